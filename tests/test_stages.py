@@ -52,11 +52,17 @@ def _contents(out: Path) -> dict:
             if p.is_file() and p.name != MARKER}
 
 
-def test_second_run_skips_everything_and_changes_nothing(tmp_path):
-    assert _run(tmp_path) == {"first": "ran", "second": "ran", "third": "ran"}
+@pytest.fixture(params=[1, 2], ids=["1 job", "2 jobs"])
+def jobs(request):
+    """Stages run in this process (1) or in two worker processes (2); the outcome is the same."""
+    return request.param
+
+
+def test_second_run_skips_everything_and_changes_nothing(tmp_path, jobs):
+    assert _run(tmp_path, jobs=jobs) == {"first": "ran", "second": "ran", "third": "ran"}
     before = _contents(tmp_path)
     assert json.loads(before["third/total.json"]) == 3.0 * sum(i * i for i in range(5))
-    assert _run(tmp_path) == {"first": "skipped", "second": "skipped", "third": "skipped"}
+    assert _run(tmp_path, jobs=jobs) == {"first": "skipped", "second": "skipped", "third": "skipped"}
     assert _contents(tmp_path) == before
     marker = read_marker(tmp_path / "second")
     assert marker["files"] == {"sub/scaled.json": len(before["second/sub/scaled.json"])}
@@ -91,17 +97,65 @@ def test_stale_directory_without_marker_is_replaced(tmp_path):
     assert sorted(p.name for p in (tmp_path / "first").iterdir()) == [MARKER, "values.json"]
 
 
-def test_failing_stage_leaves_no_trace_and_keeps_finished_work(tmp_path):
-    def broken(ctx):
-        (ctx.out / "sub").mkdir()
-        (ctx.out / "sub" / "scaled.json").write_text("[1, 2")
-        raise RuntimeError("disk on fire")
+def _broken(ctx):
+    (ctx.out / "sub").mkdir()
+    (ctx.out / "sub" / "scaled.json").write_text("[1, 2")
+    raise RuntimeError("disk on fire")
 
+
+def test_failing_stage_leaves_no_trace_and_keeps_finished_work(tmp_path, jobs):
     with pytest.raises(RuntimeError, match="disk on fire"):
-        _run(tmp_path, stages=_stages(second=broken))
+        _run(tmp_path, stages=_stages(second=_broken), jobs=jobs)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["first"]
     assert read_marker(tmp_path / "first") is not None
-    assert _run(tmp_path) == {"first": "skipped", "second": "ran", "third": "ran"}
+    assert _run(tmp_path, jobs=jobs) == {"first": "skipped", "second": "ran", "third": "ran"}
+
+
+def _slow(ctx):
+    """Records when it ran (wall clock), sleeping long enough for a sibling to overlap it."""
+    start = time.time()
+    time.sleep(ctx.params["sleep_s"])
+    (ctx.out / "interval.json").write_text(json.dumps([start, time.time()]))
+
+
+def _join(ctx):
+    (ctx.out / "inputs.json").write_text(json.dumps({"started": time.time(), "upstream": sorted(ctx.upstream)}))
+
+
+def _diamond(left=_slow):
+    return [Stage("root", _first, sections=("a",)),
+            Stage("left", left, upstream=("root",), params={"sleep_s": 1.0}),
+            Stage("right", _slow, upstream=("root",), params={"sleep_s": 2.0}),
+            Stage("join", _join, upstream=("left", "right"))]
+
+
+def test_independent_stages_run_at_once_and_dependencies_wait(tmp_path):
+    parallel, sequential = tmp_path / "parallel", tmp_path / "sequential"
+    assert _run(parallel, stages=_diamond(), jobs=2) == dict.fromkeys(("root", "left", "right", "join"), "ran")
+    left = json.loads((parallel / "left" / "interval.json").read_text())
+    right = json.loads((parallel / "right" / "interval.json").read_text())
+    join = json.loads((parallel / "join" / "inputs.json").read_text())
+    assert left[0] < right[1] and right[0] < left[1], "left and right did not overlap"
+    assert join["started"] >= max(left[1], right[1]) and join["upstream"] == ["left", "right"]
+    _run(sequential, stages=_diamond(), jobs=1)
+    assert _contents(sequential).keys() == _contents(parallel).keys()
+    assert _contents(sequential)["root/values.json"] == _contents(parallel)["root/values.json"]
+
+
+def test_a_failure_lets_running_stages_finish_and_starts_nothing_new(tmp_path):
+    with pytest.raises(RuntimeError, match="disk on fire"):
+        _run(tmp_path, stages=_diamond(left=_broken), jobs=2)
+    # right was running when left failed: it finished and is kept; join never started
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["right", "root"]
+    assert read_marker(tmp_path / "right") is not None
+    assert _run(tmp_path, stages=_diamond(), jobs=2) == {"root": "skipped", "left": "ran", "right": "skipped",
+                                                         "join": "ran"}
+
+
+def test_jobs_must_be_a_positive_integer(tmp_path):
+    for bad in (0, -1, 1.5, True):
+        with pytest.raises(InputError, match="jobs"):
+            _run(tmp_path, jobs=bad)
 
 
 def test_pipeline_declaration_errors(tmp_path):
@@ -183,13 +237,15 @@ PIPELINE = textwrap.dedent('''
 
     stages = [Stage("first", first, sections=("a",)), Stage("second", second, sections=("b",), upstream=("first",)),
               Stage("third", third, upstream=("second",))]
-    records = run_stages(stages, config, out, progress="log", version="test")
+    jobs = int(sys.argv[3]) if len(sys.argv) > 3 else 1
+    records = run_stages(stages, config, out, progress="log", version="test", jobs=jobs)
     print(json.dumps({name: r.status for name, r in records.items()}))
 ''')
 
 
-def _interrupt_mid_stage(script: Path, out: Path, flag: Path, signum: int, preexec) -> subprocess.CompletedProcess:
-    process = subprocess.Popen([sys.executable, str(script), str(out), str(flag)],
+def _interrupt_mid_stage(script: Path, out: Path, flag: Path, signum: int, preexec,
+                         jobs: int) -> subprocess.CompletedProcess:
+    process = subprocess.Popen([sys.executable, str(script), str(out), str(flag), str(jobs)],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=preexec)
     deadline = time.monotonic() + 60
     while not flag.exists():
@@ -202,12 +258,12 @@ def _interrupt_mid_stage(script: Path, out: Path, flag: Path, signum: int, preex
 
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
-def test_real_interruption_resumes_to_the_uninterrupted_result(tmp_path, signum, interruptible):
+def test_real_interruption_resumes_to_the_uninterrupted_result(tmp_path, signum, interruptible, jobs):
     script = tmp_path / "pipeline.py"
     script.write_text(PIPELINE)
     out, reference = tmp_path / "out", tmp_path / "reference"
 
-    interrupted = _interrupt_mid_stage(script, out, tmp_path / "flag", signum, interruptible)
+    interrupted = _interrupt_mid_stage(script, out, tmp_path / "flag", signum, interruptible, jobs)
     assert interrupted.returncode != 0
     assert "KeyboardInterrupt" in interrupted.stderr or "Terminated" in interrupted.stderr
     # Stage 1 finished and is kept; stage 2 left neither a directory nor a temporary directory.

@@ -60,12 +60,13 @@ def test_continuation_starts_nearest_1_3_and_continues_from_nearest_solved():
 def test_stage_graph_of_the_default_study():
     config = default_config()
     stages = {s.name: s for s in build_stages(config)}
-    assert list(stages) == ["model", "gait_1.30", "gait_1.10", "gait_1.50", "gait_0.90", "placement", "stiffness",
-                            "report"]
+    assert list(stages) == ["model", "gait_1.30", "normative_1.10", "normative_1.50", "normative_0.90", "gait_1.10",
+                            "gait_1.50", "gait_0.90", "placement", "stiffness", "report"]
     assert stages["gait_1.30"].upstream == ("model",)
-    assert stages["gait_1.10"].upstream == ("model", "gait_1.30")
-    assert stages["gait_1.50"].upstream == ("model", "gait_1.30")
-    assert stages["gait_0.90"].upstream == ("model", "gait_1.10")
+    assert all(stages[f"normative_{v}"].upstream == ("model",) for v in ("1.10", "1.50", "0.90"))
+    assert stages["gait_1.10"].upstream == ("model", "normative_1.10", "gait_1.30")
+    assert stages["gait_1.50"].upstream == ("model", "normative_1.50", "gait_1.30")
+    assert stages["gait_0.90"].upstream == ("model", "normative_0.90", "gait_1.10")
     assert stages["placement"].upstream == ("gait_1.30",)
     assert set(stages["stiffness"].upstream) == {"gait_0.90", "gait_1.10", "gait_1.30", "gait_1.50", "placement"}
     assert speed_key(1.3) == "1.3" and gait_stage_name(0.9) == "gait_0.90" and gait_stage_name(1.25) == "gait_1.25"
@@ -120,8 +121,14 @@ def _json(path: Path):
 
 def test_folder_layout_and_config_copy(study):
     out, config, summary = study
-    for name in ("model", "gait_1.30", "gait_1.50", "placement", "stiffness", "report"):
+    for name in ("model", "gait_1.30", "normative_1.50", "gait_1.50", "placement", "stiffness", "report"):
         assert (out / name / MARKER).is_file(), name
+    # the continued speed kept the better of its two starts, the normative one solved in its own stage
+    solver = _json(out / "gait_1.50" / "gait.json")["scalars"]["solver"]
+    normative = _json(out / "normative_1.50" / "gait.json")["scalars"]["solver"]
+    assert set(solver["starts"]) == {"gait at 1.3 m/s", "normative tracking"}
+    assert solver["starts"]["normative tracking"] == normative["objective_nlp"]
+    assert solver["objective_nlp"] == min(solver["starts"].values())
     for name in ("gait.json", "kinematics.mot", "moments.csv", "validation.json", "validation.txt"):
         assert (out / "gait_1.30" / name).stat().st_size > 0
     for name in ("placement.json", "moments.csv", "powers.csv", "device.csv", "model_with_device.osim",
@@ -209,22 +216,27 @@ def test_rerun_skips_every_stage_and_gives_the_same_summary(study, capsys):
 def test_force_recomputes_every_stage(study, monkeypatch):
     """--force runs every stage again; the gait solver is replaced by the stored solutions (the solve
     itself is covered by the fixture), which also checks the starts of each speed: the normative
-    start alone for the first, the continuation and the normative start for the others."""
-    from walkassist import gait as gait_package
+    start alone for the first, the normative start and the continuation for the others (one job,
+    so that the replaced solver is the one that runs)."""
+    import importlib
+
+    from walkassist.gait import Gait
+
+    predict_module = importlib.import_module("walkassist.gait.predict")  # the package's `predict` is the function
 
     out, config, summary = study
-    stored = {v: gait_package.Gait.load(out / gait_stage_name(v)) for v in config.gait.speeds_m_s}
+    stored = {v: Gait.load(out / gait_stage_name(v)) for v in config.gait.speeds_m_s}
     calls = []
 
-    def solved(model, speed, starts, *, settings=None, processes=2):
-        calls.append((speed, [None if g is None else g.speed for g in starts], settings.collocation.nodes))
+    def solved(model, speed, *, settings=None, initial_guess=None):
+        calls.append((speed, None if initial_guess is None else initial_guess.speed, settings.collocation.nodes))
         return stored[speed]
 
-    monkeypatch.setattr(gait_package, "predict_best", solved)
+    monkeypatch.setattr(predict_module, "predict", solved)
     before = {name: read_marker(out / name)["finished_utc"] for name in summary["timing_s"]}
     marker_before = {name: read_marker(out / name)["compute_s"] for name in summary["timing_s"]}
-    again = run(config, out, force=True, quiet=True)
-    assert calls == [(1.3, [None], 25), (1.5, [1.3, None], 25)]
+    again = run(config, out, force=True, quiet=True, jobs=1)
+    assert calls == [(1.3, None, 25), (1.5, None, 25), (1.5, 1.3, 25)]
     for name in summary["timing_s"]:
         marker = read_marker(out / name)
         assert marker["finished_utc"] >= before[name]
@@ -234,8 +246,9 @@ def test_force_recomputes_every_stage(study, monkeypatch):
 
 def test_same_config_gives_the_same_summary_in_a_fresh_process(study, tmp_path):
     """Determinism: the whole coarse study recomputed by the CLI in another process (where the
-    BLAS thread count could differ) reproduces every number of the summary exactly; only the
-    timing fields may differ. The placement's global search is seeded by ``placement.seed``."""
+    BLAS thread count could differ), with one job instead of the fixture's one per CPU,
+    reproduces every number of the summary exactly; only the timing fields may differ. The
+    placement's global search is seeded by ``placement.seed``."""
     import subprocess
     import sys
 
@@ -245,7 +258,7 @@ def test_same_config_gives_the_same_summary_in_a_fresh_process(study, tmp_path):
     path = tmp_path / "study.toml"
     path.write_text(to_toml(config), encoding="utf-8")
     result = subprocess.run([sys.executable, "-m", "walkassist.cli", "reproduce", "--config", str(path),
-                             "--out", str(tmp_path / "again"), "--quiet"], capture_output=True, text=True,
+                             "--out", str(tmp_path / "again"), "--quiet", "--jobs", "1"], capture_output=True, text=True,
                             timeout=600)
     assert result.returncode == 0, result.stderr
     again = _json(tmp_path / "again" / "summary.json")

@@ -248,12 +248,14 @@ def optimize_stiffness_command(gait_dirs: tuple[Path, ...], placement_file: Path
               show_default=True, help="Output folder; rerunning into it resumes.")
 @click.option("--force", is_flag=True, help="Recompute every stage, even those up to date.")
 @click.option("--quiet", is_flag=True, help="Print nothing but errors.")
-def reproduce_command(config_file: str | None, out: Path, force: bool, quiet: bool) -> None:
+@click.option("--jobs", type=click.IntRange(min=1), default=None, metavar="N",
+              help="Stages run at once, one process each (default: the number of CPUs); results do not depend on it.")
+def reproduce_command(config_file: str | None, out: Path, force: bool, quiet: bool, jobs: int | None) -> None:
     """Run (or resume) the paper's whole study and write OUT/summary.json and the stage folders."""
     from .study import load_config, run
 
     config = load_config(config_file) if config_file is not None else None
-    run(config, out, force=force, quiet=quiet)
+    run(config, out, force=force, quiet=quiet, jobs=jobs)
     if not quiet:
         click.echo(f"study written to {out} (summary.json)")
 

@@ -39,12 +39,12 @@ joint angles at the requested speed (:func:`.track.track_reference`), or a given
 from __future__ import annotations
 
 import multiprocessing
-import signal
 from dataclasses import dataclass, field, replace
 
 import casadi as ca
 import numpy as np
 
+from .._workers import quiet_worker
 from ..errors import InputError, SolverError
 from ..model import COORDINATE_NAMES, HumanModel
 from .collocation import CollocationSettings, HalfCycleProblem, Trajectory
@@ -224,14 +224,8 @@ def predict(model: HumanModel, speed: float, *, settings: PredictSettings | None
     return problem.full_cycle(trajectory, info)
 
 
-def _quiet_worker() -> None:
-    """Workers leave interrupts to the parent and die silently when it terminates them (they
-    would otherwise inherit the parent's handlers, e.g. the study's SIGTERM-to-exception)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-
-
-def _predict_or_error(model, speed, settings, initial_guess):
+def predict_or_error(model, speed, settings, initial_guess):
+    """:func:`predict`, returning the :class:`SolverError` of a failed solve instead of raising it."""
     try:
         return predict(model, speed, settings=settings, initial_guess=initial_guess)
     except SolverError as error:
@@ -261,11 +255,43 @@ def predict_best(model: HumanModel, speed: float, starts, *, settings: PredictSe
         raise InputError("starts", starts, "at least one start (a Gait or None)")
     if processes > 1 and len(starts) > 1:
         # A Pool's context exit terminates the workers, so an interrupt stops at once.
-        with multiprocessing.get_context("fork").Pool(min(processes, len(starts)), _quiet_worker) as pool:
-            outcomes = pool.starmap(_predict_or_error, [(model, speed, settings, g) for g in starts])
+        with multiprocessing.get_context("fork").Pool(min(processes, len(starts)), quiet_worker) as pool:
+            outcomes = pool.starmap(predict_or_error, [(model, speed, settings, g) for g in starts])
     else:
-        outcomes = [_predict_or_error(model, speed, settings, g) for g in starts]
-    labels = ["normative tracking" if g is None else f"gait at {g.speed:g} m/s" for g in starts]
+        outcomes = [predict_or_error(model, speed, settings, g) for g in starts]
+    labels = [start_label(g) for g in starts]
+    return select_best(outcomes, labels)
+
+
+def start_label(start: Gait | None) -> str:
+    """How a start is named in ``solver["starts"]``: ``"normative tracking"`` or ``"gait at 1.3 m/s"``."""
+    return "normative tracking" if start is None else f"gait at {start.speed:g} m/s"
+
+
+def select_best(outcomes, labels) -> Gait:
+    """The converged outcome with the lowest NLP objective ``J`` (the first of equals).
+
+    Parameters
+    ----------
+    outcomes : sequence of Gait or SolverError
+        One per start, in start order.
+    labels : sequence of str
+        The starts' names (:func:`start_label`).
+
+    Returns
+    -------
+    Gait
+        The best solution, with ``solver["starts"]`` (label -> J, or ``"failed: <status>"``) and
+        ``solver["start"]`` (the label of the start it came from).
+
+    Raises
+    ------
+    SolverError
+        If no outcome converged (the first outcome's error).
+    """
+    outcomes, labels = list(outcomes), list(labels)
+    if len(outcomes) != len(labels) or not outcomes:
+        raise InputError("labels", labels, f"one label per outcome ({len(outcomes)} outcomes, at least one)")
     solved = [(o.solver["objective_nlp"], k) for k, o in enumerate(outcomes) if isinstance(o, Gait)]
     if not solved:
         raise outcomes[0]

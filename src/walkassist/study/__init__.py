@@ -11,6 +11,7 @@ hash and ``timing_s`` per stage). Layout and schema: ``docs/outputs.md``.
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 from typing import Callable
 
@@ -67,7 +68,7 @@ def build_stages(config: StudyConfig) -> list[Stage]:
 
 
 def run(config: StudyConfig | str | Path | None = None, out: str | Path = "walkassist-study", *,
-        force: bool = False, quiet: bool = False) -> dict:
+        force: bool = False, quiet: bool = False, jobs: int | None = None) -> dict:
     """Run (or resume) a whole study and write its summary.
 
     Parameters
@@ -80,6 +81,9 @@ def run(config: StudyConfig | str | Path | None = None, out: str | Path = "walka
         Recompute every stage.
     quiet : bool
         Print nothing (errors still raise).
+    jobs : int, optional
+        Stages run at once, each in its own process (:func:`.stages.run_stages`); default: the
+        number of CPUs. The results do not depend on it (``timing_s`` does).
 
     Returns
     -------
@@ -106,7 +110,7 @@ def run(config: StudyConfig | str | Path | None = None, out: str | Path = "walka
     atomic_write_text(out / "config.toml", to_toml(config))
     stages = build_stages(config)
     records = run_stages(stages, config, out, force=force, progress="quiet" if quiet else "auto",
-                         version=__version__)
+                         version=__version__, jobs=(os.cpu_count() or 1) if jobs is None else jobs)
     summary: dict = {"version": __version__, "config_sha256": config_hash(config)}
     for stage in stages:
         if stage.summarize is not None:

@@ -10,11 +10,14 @@ Notes
 **Gaits by continuation.** The speed nearest :data:`CONTINUATION_START_M_S` (1.3 m/s; ties go to
 the lower speed) is predicted first from the normative (Bovi 2011) initialization; every other
 speed is solved both from the solved gait at the nearest speed already solved (visiting speeds
-in order of ``|v - 1.3|``) and from its own normative initialization, in parallel, keeping the
-better optimum (:func:`walkassist.gait.predict_best`; the problem has several local optima).
-This is the order of :func:`walkassist.gait.predict_speeds`; here each solve
-is its own stage whose upstream is the stage it starts from, so the fingerprint of a gait
-changes whenever any gait it was continued from changes.
+in order of ``|v - 1.3|``) and from its own normative initialization, keeping the better optimum
+(the problem has several local optima). These are the solves of
+:func:`walkassist.gait.predict_speeds`, split into stages: the normative-start solves
+(``normative_<v>``) depend on no other gait, so a study with several jobs runs them alongside the
+continuation chain; ``gait_<v>`` depends on its ``normative_<v>`` and on the gait it continues
+from, so the fingerprint of a gait changes whenever any gait it was continued from changes. The
+results are those of :func:`~walkassist.gait.predict_speeds` whatever the number of jobs
+(IPOPT runs single-threaded and deterministically in every process).
 
 **Settings mapping.** Every ``[gait]`` key except ``speeds_m_s`` is a field of
 :class:`~walkassist.gait.PredictSettings` or of its
@@ -29,7 +32,7 @@ import json
 from dataclasses import fields
 from pathlib import Path
 
-from ..errors import InputError
+from ..errors import InputError, SolverError
 from .stages import Stage, StageContext
 
 #: The speed at which the continuation starts (the paper's step-1 speed), m/s.
@@ -38,6 +41,8 @@ CONTINUATION_START_M_S = 1.3
 SENSITIVITY_FACTORS = (0.5, 2.0)
 #: Name of the initial-guess parameter of a gait stage started from the normative data.
 NORMATIVE = "normative (Bovi 2011 tracking)"
+#: File a normative-start stage writes instead of a gait when its solve fails.
+FAILED_START = "failed_start.json"
 DESIGNS = ("speed_specific", "general")
 
 
@@ -56,6 +61,11 @@ def speed_label(speed: float) -> str:
 def gait_stage_name(speed: float) -> str:
     """Folder of the gait at ``speed``: ``gait_1.30``."""
     return f"gait_{speed_label(speed)}"
+
+
+def normative_stage_name(speed: float) -> str:
+    """Folder of the prediction at ``speed`` from its own normative start: ``normative_1.10``."""
+    return f"normative_{speed_label(speed)}"
 
 
 def continuation_plan(speeds) -> list[tuple[float, float | None]]:
@@ -124,14 +134,44 @@ def _read_json(path: Path):
 
 
 # ------------------------------------------------------------------------------------- gaits
-def _gait_stage(context: StageContext) -> None:
-    from ..gait import Gait, predict_best, validate
+def _normative_stage(context: StageContext) -> None:
+    from ..gait.predict import predict_or_error
 
     config = context.config
-    source = context.params["initial_guess"]
-    starts = [None] if source == NORMATIVE else [Gait.load(context.upstream[source]), None]
-    gait = predict_best(config.model.human_model(), context.params["speed_m_s"], starts,
-                        settings=predict_settings(config.gait))
+    outcome = predict_or_error(config.model.human_model(), context.params["speed_m_s"], predict_settings(config.gait),
+                               None)
+    if isinstance(outcome, SolverError):
+        # a failed start is a record for the gait stage, which can still converge from its other start
+        _write_json(context.out / FAILED_START, {"what": outcome.what, "status": outcome.status, "hint": outcome.hint})
+    else:
+        outcome.save(context.out)
+
+
+def _load_start(directory: Path):
+    """The gait of a normative-start stage, or its SolverError when that solve failed."""
+    from ..gait import Gait
+
+    failed = directory / FAILED_START
+    if failed.is_file():
+        record = _read_json(failed)
+        return SolverError(record["what"], record["status"], record["hint"])
+    return Gait.load(directory)
+
+
+def _gait_stage(context: StageContext) -> None:
+    from ..gait import Gait, predict_best, validate
+    from ..gait.predict import predict_or_error, select_best, start_label
+
+    config = context.config
+    speed, source = context.params["speed_m_s"], context.params["initial_guess"]
+    model, settings = config.model.human_model(), predict_settings(config.gait)
+    if source == NORMATIVE:
+        gait = predict_best(model, speed, [None], settings=settings)
+    else:
+        continued_from = Gait.load(context.upstream[source])
+        continued = predict_or_error(model, speed, settings, continued_from)
+        gait = select_best([continued, _load_start(context.upstream[normative_stage_name(speed)])],
+                           [start_label(continued_from), start_label(None)])
     gait.save(context.out)
     validation = validate(gait)
     _write_json(context.out / "validation.json", validation.as_dict())
@@ -150,20 +190,34 @@ def _gait_summary(directory: Path) -> dict:
 
 
 def gait_stages(config) -> list[Stage]:
-    """One stage per speed, ``gait_<v>``, in continuation order (module Notes).
+    """The gait stages in continuation order (module Notes).
 
-    Each writes the :class:`~walkassist.gait.Gait` (``gait.save``: gait.json, kinematics.mot,
-    moments.csv, ...) plus ``validation.json`` and ``validation.txt`` (comparison with Bovi 2011).
+    First ``normative_<v>`` for every speed continued from another one: the prediction from its own
+    normative start (a gait folder, or ``failed_start.json`` with IPOPT's status); these are
+    independent and run in parallel when the study has several jobs. Then one ``gait_<v>`` per
+    speed: the first speed from its normative start, every other one the better of its
+    ``normative_<v>`` and the prediction continued from ``gait_<source>``. Each ``gait_<v>`` writes
+    the :class:`~walkassist.gait.Gait` (``gait.save``: gait.json, kinematics.mot, moments.csv, ...)
+    plus ``validation.json`` and ``validation.txt`` (comparison with Bovi 2011).
     """
-    stages = []
-    for speed, source in continuation_plan(config.gait.speeds_m_s):
-        upstream = ("model",) if source is None else ("model", gait_stage_name(source))
-        stages.append(Stage(
-            gait_stage_name(speed), _gait_stage, sections=("model", *_gait_keys(config)), upstream=upstream,
+    sections = ("model", *_gait_keys(config))
+    plan = continuation_plan(config.gait.speeds_m_s)
+    starts = [Stage(normative_stage_name(speed), _normative_stage, sections=sections, upstream=("model",),
+                    params={"speed_m_s": speed}, label=f"gait {speed:g} m/s from the normative start")
+              for speed, source in plan if source is not None]
+    gaits = []
+    for speed, source in plan:
+        if source is None:
+            upstream, label = ("model",), f"gait {speed:g} m/s"
+        else:
+            upstream = ("model", normative_stage_name(speed), gait_stage_name(source))
+            label = f"gait {speed:g} m/s from {source:g} m/s (best of both starts)"
+        gaits.append(Stage(
+            gait_stage_name(speed), _gait_stage, sections=sections, upstream=upstream,
             params={"speed_m_s": speed, "initial_guess": NORMATIVE if source is None else gait_stage_name(source)},
-            label=f"gait {speed:g} m/s" + ("" if source is None else f" (from {source:g} m/s and normative)"),
-            summarize=_gait_summary))
-    return stages
+            label=label, summarize=_gait_summary))
+    # the first gait before the independent normative starts: it heads the longest chain
+    return gaits[:1] + starts + gaits[1:]
 
 
 # ---------------------------------------------------------------------------------- placement

@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterator, Literal, Mapping, Sequence, TextIO
 
+from .._workers import quiet_worker
 from ..errors import InputError
 
 #: Completion marker inside each finished stage directory.
@@ -165,8 +166,8 @@ class StageRecord:
 
 def run_stages(stages: Sequence[Stage], config: Any, out: str | Path, *, force: bool = False,
                progress: ProgressMode = "auto", version: str | None = None,
-               stream: TextIO | None = None) -> dict[str, StageRecord]:
-    """Run stages in order, skipping those whose outputs are up to date.
+               stream: TextIO | None = None, jobs: int = 1) -> dict[str, StageRecord]:
+    """Run stages (in dependency order, several at once with ``jobs > 1``), skipping those up to date.
 
     Parameters
     ----------
@@ -185,20 +186,30 @@ def run_stages(stages: Sequence[Stage], config: Any, out: str | Path, *, force: 
         Package version entering every fingerprint (default: ``walkassist.__version__``).
     stream : text file, optional
         Where progress goes (default ``sys.stdout``).
+    jobs : int
+        Stages run at once, each in its own worker process (fork) when ``jobs > 1``; 1 runs every
+        stage in this process. The outputs do not depend on it.
 
     Returns
     -------
     dict of str to StageRecord
-        In execution order.
+        In the order of ``stages``.
 
     Notes
     -----
     fingerprint = SHA-256(canonical JSON of {stage name, values of ``sections``, ``params``,
     upstream fingerprints, version}). A stage is skipped iff ``OUT/<name>/.done`` parses, holds
     that fingerprint, and every file it lists exists with its recorded size.
+
+    With ``jobs > 1`` a stage starts once all its upstream stages are finished, earlier stages of
+    ``stages`` first. When a stage fails, no further stage starts, the running ones finish (their
+    outputs are kept) and the first failure is raised; an interrupt (Ctrl-C, SIGTERM) terminates
+    the workers at once and removes their temporary directories.
     """
     if version is None:
         from .. import __version__ as version
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise InputError("jobs", jobs, "an integer >= 1 (stages run at once)")
     stream = sys.stdout if stream is None else stream
     out = Path(out)
     data = config.model_dump(mode="json") if hasattr(config, "model_dump") else dict(config)
@@ -207,29 +218,18 @@ def run_stages(stages: Sequence[Stage], config: Any, out: str | Path, *, force: 
     _remove_leftovers(out, [s.name for s in stages])
 
     fingerprints: dict[str, str] = {}
-    records: dict[str, StageRecord] = {}
-    reporter = _Progress(progress, len(stages), stream)
+    for stage in stages:
+        fingerprints[stage.name] = fingerprint(stage, data, {u: fingerprints[u] for u in stage.upstream}, version)
+    run = _Run(stages, config, out, fingerprints, version, force, _Progress(progress, len(stages), stream))
     try:
         with terminate_as_exception():
-            for index, stage in enumerate(stages, start=1):
-                fp = fingerprint(stage, data, {u: fingerprints[u] for u in stage.upstream}, version)
-                fingerprints[stage.name] = fp
-                reporter.start(index, stage.title)
-                start = time.perf_counter()
-                final = out / stage.name
-                marker = None if force else _valid_marker(final, fp)
-                if marker is not None:
-                    status = "skipped"
-                else:
-                    marker = _execute(stage, config, out, fp, version)
-                    status = "ran"
-                elapsed = time.perf_counter() - start
-                records[stage.name] = StageRecord(stage.name, stage.title, status, elapsed,
-                                                  float(marker["compute_s"]), fp, final)
-                reporter.finish(index, stage.title, status, elapsed)
+            if jobs == 1:
+                run.sequential()
+            else:
+                run.parallel(jobs)
     finally:
-        reporter.close()
-    return records
+        run.reporter.close()
+    return {s.name: run.records[s.name] for s in stages if s.name in run.records}
 
 
 def fingerprint(stage: Stage, config_data: Mapping[str, Any], upstream: Mapping[str, str], version: str) -> str:
@@ -376,6 +376,84 @@ def _remove_leftovers(out: Path, names: Sequence[str]) -> None:
         for pattern in (f".{name}.tmp-*", f".{name}.old-*"):
             for path in out.glob(pattern):
                 shutil.rmtree(path, ignore_errors=True)
+
+
+class _Run:
+    """The state of one :func:`run_stages` call: which stages are finished, and their records."""
+
+    def __init__(self, stages, config, out, fingerprints, version, force, reporter):
+        self.stages, self.config, self.out = list(stages), config, out
+        self.fingerprints, self.version, self.force, self.reporter = fingerprints, version, force, reporter
+        self.index = {s.name: k for k, s in enumerate(self.stages, start=1)}
+        self.records: dict[str, StageRecord] = {}
+        self.started: dict[str, float] = {}
+
+    def up_to_date(self, stage: Stage) -> dict | None:
+        """The stage's valid marker when it can be skipped, else None."""
+        return None if self.force else _valid_marker(self.out / stage.name, self.fingerprints[stage.name])
+
+    def begin(self, stage: Stage) -> None:
+        self.started[stage.name] = time.perf_counter()
+        self.reporter.start(self.index[stage.name], stage.title)
+
+    def end(self, stage: Stage, marker: dict, status: str) -> None:
+        elapsed = time.perf_counter() - self.started[stage.name]
+        self.records[stage.name] = StageRecord(stage.name, stage.title, status, elapsed, float(marker["compute_s"]),
+                                               self.fingerprints[stage.name], self.out / stage.name)
+        self.reporter.finish(self.index[stage.name], stage.title, status, elapsed)
+
+    def sequential(self) -> None:
+        for stage in self.stages:
+            self.begin(stage)
+            marker = self.up_to_date(stage)
+            if marker is not None:
+                self.end(stage, marker, "skipped")
+            else:
+                self.end(stage, _execute(stage, self.config, self.out, self.fingerprints[stage.name],
+                                         self.version), "ran")
+
+    def parallel(self, jobs: int) -> None:
+        import multiprocessing
+        import queue
+
+        pending = list(self.stages)
+        running: set[str] = set()
+        failure: BaseException | None = None
+        finished: queue.Queue = queue.Queue()
+        try:
+            with multiprocessing.get_context("fork").Pool(jobs, quiet_worker) as pool:
+                while pending or running:
+                    while failure is None and len(running) < jobs:
+                        stage = next((s for s in pending if all(u in self.records for u in s.upstream)), None)
+                        if stage is None:
+                            break
+                        pending.remove(stage)
+                        self.begin(stage)
+                        marker = self.up_to_date(stage)
+                        if marker is not None:
+                            self.end(stage, marker, "skipped")
+                            continue
+                        running.add(stage.name)
+                        pool.apply_async(
+                            _execute, (stage, self.config, self.out, self.fingerprints[stage.name], self.version),
+                            callback=lambda m, s=stage: finished.put((s, m, None)),
+                            error_callback=lambda e, s=stage: finished.put((s, None, e)))
+                    if not running:
+                        break
+                    try:
+                        stage, marker, error = finished.get(timeout=0.2)  # short waits keep signals prompt
+                    except queue.Empty:
+                        continue
+                    running.discard(stage.name)
+                    if error is None:
+                        self.end(stage, marker, "ran")
+                    elif failure is None:
+                        failure = error
+        finally:
+            # terminated workers leave their temporary directories behind
+            _remove_leftovers(self.out, list(self.index))
+        if failure is not None:
+            raise failure
 
 
 class _Progress:
