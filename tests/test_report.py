@@ -59,6 +59,9 @@ def test_report_embeds_existing_figures_and_has_every_finding_row(written):
     assert "walkassist test" in text
     for v in (0.9, 1.3, 1.5):
         assert f"**{v:g} m/s: " in text  # one validation verdict per speed, whatever it is
+    page = (out / "report.html").read_text(encoding="utf-8")
+    assert page.startswith("<!DOCTYPE html>") and page.count("<table>") == text.count("\n|---") > 0
+    assert re.findall(r'<img alt="[^"]*" src="([^"]+)"', page) == re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text)
     stored = json.loads((out / "findings.json").read_text(encoding="utf-8"))
     assert [f["id"] for f in stored] == [f[0] for f in PAPER_FINDINGS]
     assert stored == [dataclasses.asdict(f) for f in findings]

@@ -458,9 +458,37 @@ def render_report(results: StudyResults, findings: list[Finding], files: dict, v
     return "\n".join(out) + "\n"
 
 
+#: Style of report.html: readable line length, ruled tables, figures scaled to the page.
+HTML_STYLE = """
+body { font-family: system-ui, sans-serif; max-width: 60rem; margin: 2rem auto; padding: 0 1rem;
+       line-height: 1.45; color: #222; }
+table { border-collapse: collapse; margin: 1rem 0; font-size: 0.9rem; }
+th, td { border: 1px solid #ccc; padding: 0.25rem 0.5rem; vertical-align: top; }
+th { background: #f3f3f3; }
+img { max-width: 100%; }
+code { background: #f6f6f6; padding: 0 0.2rem; }
+"""
+
+
+def render_html(markdown_text: str, title: str) -> str:
+    """A standalone HTML page of ``report.md`` (Python-Markdown with its ``tables`` extension).
+
+    Figures stay separate files referenced by the same relative paths as in the Markdown, so
+    the page is read from the report folder.
+    """
+    import html
+
+    import markdown
+
+    body = markdown.markdown(markdown_text, extensions=["tables"], output_format="html")
+    return (f'<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n'
+            f"<title>{html.escape(title)}</title>\n<style>{HTML_STYLE}</style>\n</head>\n"
+            f"<body>\n{body}\n</body>\n</html>\n")
+
+
 def write_report(results: StudyResults, directory, formats=("png", "pdf"), animation: bool = True,
                  version: str | None = None) -> list[Finding]:
-    """Write the figures, ``report.md`` and ``findings.json`` into ``directory``.
+    """Write the figures, ``report.md``, its rendering ``report.html`` and ``findings.json`` into ``directory``.
 
     Parameters
     ----------
@@ -482,7 +510,10 @@ def write_report(results: StudyResults, directory, formats=("png", "pdf"), anima
     directory = Path(directory)
     files = make_figures(results, directory, formats, animation=animation)
     findings = compare_findings(results)
-    (directory / "report.md").write_text(render_report(results, findings, files, version), encoding="utf-8")
+    text = render_report(results, findings, files, version)
+    (directory / "report.md").write_text(text, encoding="utf-8")
+    (directory / "report.html").write_text(render_html(text, f"walkassist {version}: study report"),
+                                           encoding="utf-8")
     (directory / "findings.json").write_text(
         json.dumps([asdict(f) for f in findings], indent=2, allow_nan=False) + "\n", encoding="utf-8")
     return findings
