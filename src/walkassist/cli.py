@@ -10,6 +10,8 @@ command's normal output:
   message> (see '<command> --help')``, exit status 2;
 - :class:`walkassist.errors.SolverError`: ``error: <what> failed: solver status '<status>' (<hint>)``,
   exit status 1;
+- :class:`walkassist.errors.NumericalError` (NaN or inf in computed numbers): ``error: <where>:
+  non-finite value in <file or array, column, line or row>: <value>``, exit status 1;
 - :class:`OSError` (an output folder that cannot be written ...): ``error: <reason>: <path>``, exit 1;
 - Ctrl-C (SIGINT): ``interrupted``, exit status 130; SIGTERM: ``interrupted``, exit status 143.
 
@@ -67,7 +69,7 @@ class _Cli(click.Group):
             raise _Interrupted(_interrupt_status(exc)) from None
 
     def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
-        from .errors import InputError, SolverError
+        from .errors import InputError, NumericalError, SolverError
         from .study.stages import terminate_as_exception
 
         code = 0
@@ -94,7 +96,7 @@ class _Cli(click.Group):
         except InputError as exc:
             click.echo(f"error: {_one_line(str(exc))}", err=True)
             code = EXIT_INPUT
-        except SolverError as exc:
+        except (SolverError, NumericalError) as exc:
             click.echo(f"error: {_one_line(str(exc))}", err=True)
             code = EXIT_SOLVER
         except OSError as exc:
@@ -120,8 +122,28 @@ _MASS = click.option("--mass", type=float, default=70.0, show_default=True, help
 
 
 def _out(help_text: str):
-    return click.option("--out", "out", type=click.Path(file_okay=False, path_type=Path), required=True,
+    return click.option("--out", "out", type=click.Path(file_okay=False), callback=_out_path, required=True,
                         help=help_text)
+
+
+def _out_path(ctx, param, value: str | None) -> Path | None:
+    """``--out`` as a Path; an empty path (which would mean the current folder) is a usage error."""
+    if value is not None and not value.strip():
+        raise click.BadParameter("an empty path; give a directory", ctx, param)
+    return None if value is None else Path(value)
+
+
+def _check_out(out: Path, marker: str, kind: str) -> None:
+    """Refuse, before any computation, an output folder that saving the result would refuse.
+
+    The rule of :func:`walkassist._atomic.replace_directory`: ``out`` must be new, empty, or a
+    previous result (holding ``marker``), which is then replaced.
+    """
+    from .errors import InputError
+
+    if out.is_dir() and any(out.iterdir()) and not (out / marker).is_file():
+        raise InputError(f"--out {out}", f"a folder with files and no {marker}",
+                         f"a new or empty directory, or a {kind} (with {marker}) to replace")
 
 
 @click.group(cls=_Cli, context_settings={"help_option_names": ["-h", "--help"]})
@@ -129,7 +151,7 @@ def _out(help_text: str):
 def cli() -> None:
     """walkassist: place and size passive walking-assistance springs on a predictive 2D gait model.
 
-    Exit status: 0 success, 1 solver failure, 2 invalid input or usage, 130 interrupted.
+    Exit status: 0 success, 1 solver failure or NaN/inf in results, 2 invalid input or usage, 130 interrupted.
     """
 
 
@@ -174,6 +196,7 @@ def gait_command(speed: float, height: float, mass: float, out: Path) -> None:
     from . import HumanModel
     from .gait import predict
 
+    _check_out(out, "gait.json", "gait folder")
     gait = predict(HumanModel(height, mass), speed)
     gait.save(out)
     click.echo(_gait_line(gait, out))
@@ -190,6 +213,7 @@ def track_command(data: Path, speed: float | None, height: float, mass: float, o
     from . import HumanModel
     from .gait import track
 
+    _check_out(out, "gait.json", "gait folder")
     gait = track(HumanModel(height, mass), data, speed=speed)
     gait.save(out)
     click.echo(_gait_line(gait, out))
@@ -205,7 +229,8 @@ def _gait_line(gait, out: Path) -> str:
               help="A gait folder (from `walkassist gait`).")
 @click.option("--stiffness", type=float, default=None,
               help="Fixed spring stiffness of step 1, N/m (default: placement.stiffness_N_per_m of the default config).")
-@click.option("--seed", type=int, default=None, help="Random seed of the global search (default: from the default config).")
+@click.option("--seed", type=click.IntRange(min=0), default=None,
+              help="Random seed of the global search, >= 0 (default: from the default config).")
 @_out("Directory for placement.json, the assisted moments.csv/powers.csv, device.csv and model_with_device.osim.")
 def optimize_placement_command(gait_dir: Path, stiffness: float | None, seed: int | None, out: Path) -> None:
     """Step 1 (paper Eq. 3-4): the spring placement minimizing total positive joint power."""
@@ -214,12 +239,23 @@ def optimize_placement_command(gait_dir: Path, stiffness: float | None, seed: in
     from .study import default_config
 
     defaults = default_config().placement
+    _check_seed(seed, defaults.restarts)
+    _check_out(out, "placement.json", "placement folder")
     result = optimize_placement(Gait.load(gait_dir),
                                 stiffness=defaults.stiffness_N_per_m if stiffness is None else stiffness,
                                 seed=defaults.seed if seed is None else seed, restarts=defaults.restarts)
     result.save(out)
     click.echo(f"placement: {result.body1} - {result.body2}, objective {result.objective_baseline:.2f} -> "
                f"{result.objective_assisted:.2f} W ({result.reduction_pct:.1f} % less) -> {out}")
+
+
+def _check_seed(seed: int | None, restarts: int) -> None:
+    """Restart ``r`` of the global search uses ``seed + r``, which SciPy needs below 2**32."""
+    from .errors import InputError
+
+    highest = 2**32 - restarts
+    if seed is not None and seed > highest:
+        raise InputError("--seed", seed, f"an integer in 0-{highest} (restart r uses seed + r, a 32-bit seed)")
 
 
 @cli.command("optimize-stiffness", short_help="Step 2: speed-specific and general stiffness.")
@@ -234,6 +270,7 @@ def optimize_stiffness_command(gait_dirs: tuple[Path, ...], placement_file: Path
     from .optimize import load_placement, optimize_stiffness
     from .study import default_config
 
+    _check_out(out, "stiffness.json", "stiffness folder")
     placement = load_placement(placement_file)
     result = optimize_stiffness([Gait.load(d) for d in gait_dirs], placement,
                                 stiffness_bounds=tuple(default_config().stiffness.bounds_N_per_m))

@@ -1,7 +1,8 @@
 """Exceptions raised by walkassist.
 
 User mistakes raise :class:`InputError` (the CLI turns it into one line and exit status 2);
-optimizer failures raise :class:`SolverError` (exit status 1). Neither is ever written as a result.
+optimizer failures raise :class:`SolverError` and NaN or inf in computed arrays
+:class:`NumericalError` (both exit status 1). None of them is ever written as a result.
 """
 
 from __future__ import annotations
@@ -38,6 +39,29 @@ class SolverError(WalkassistError, RuntimeError):
 
     def __reduce__(self):  # picklable across worker processes
         return (type(self), (self.what, self.status, self.hint))
+
+
+class NumericalError(WalkassistError, ArithmeticError):
+    """A NaN or inf appeared in computed numbers: names the place, the first offending entry and its value.
+
+    Parameters
+    ----------
+    where : str
+        The place: a stage, a file, a function.
+    entry : str
+        The first offending entry: array or file, column, row (and time, when known).
+    value : float
+        The non-finite value found there.
+    """
+
+    def __init__(self, where: str, entry: str, value: float):
+        self.where = where
+        self.entry = entry
+        self.value = value
+        super().__init__(f"{where}: non-finite value in {entry}: {value!r}")
+
+    def __reduce__(self):  # picklable across worker processes
+        return (type(self), (self.where, self.entry, self.value))
 
 
 def _short(value: object, limit: int = 60) -> str:

@@ -139,11 +139,24 @@ def read_mot(path, required: Sequence[str] = (), min_frames: int = MIN_FRAMES,
     if check_degrees and in_degrees:
         angles = [c for c in (angle_columns if angle_columns is not None else required)
                   if c in labels and c not in TRANSLATIONS]
-        _check_degrees(table, angles)
+        check_declared_degrees(table, angles)
     return table
 
 
-def _check_degrees(table: Table, angles: Sequence[str]) -> None:
+def check_declared_degrees(table: Table, angles: Sequence[str], declared: str = "inDegrees=yes",
+                  remedy: str = "write inDegrees=no for radians") -> None:
+    """Reject angle columns declared in degrees that look like radians (see :func:`read_mot`, Notes).
+
+    Parameters
+    ----------
+    table : Table
+    angles : sequence of str
+        The columns declared in degrees.
+    declared : str
+        How the file declares degrees, for the message.
+    remedy : str
+        How to declare radians instead, for the message.
+    """
     if not angles:
         return
     values = table.columns(angles)
@@ -151,6 +164,6 @@ def _check_degrees(table: Table, angles: Sequence[str]) -> None:
     if ranges.max() > 0.0 and ranges.max() < RADIAN_LOOKING_RANGE and np.abs(values).max() <= 2 * np.pi:
         j = int(np.argmax(ranges))
         raise InputError(f"{table.path}, column {angles[j]!r}",
-                         f"angles within {values[:, j].min():.4g}..{values[:, j].max():.4g} under inDegrees=yes",
+                         f"angles within {values[:, j].min():.4g}..{values[:, j].max():.4g} under {declared}",
                          "angles in degrees (these look like radians: every angle column moves less than "
-                         "3.2 units); write inDegrees=no for radians")
+                         f"3.2 units); {remedy}")

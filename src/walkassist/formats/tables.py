@@ -84,18 +84,24 @@ class Table:
         """Coordinate columns in SI units (m, rad), shape (frames, len(names)).
 
         Angle columns (every name not in :data:`TRANSLATIONS`) are converted from degrees when the
-        file says they are in degrees (``inDegrees=yes``, or unit ``deg``).
+        file says they are in degrees (``inDegrees=yes``, or unit ``deg``). A table with units must
+        give ``m`` for translations and ``rad`` or ``deg`` for angles (else :class:`InputError`).
         """
         values = self.columns(names).copy()
         for k, name in enumerate(names):
-            if name not in TRANSLATIONS and self._column_in_degrees(name):
+            if self._column_in_degrees(name) and name not in TRANSLATIONS:
                 values[:, k] = np.deg2rad(values[:, k])
         return values
 
     def _column_in_degrees(self, name: str) -> bool:
-        if self.units is not None:
-            return self.units[self.labels.index(name)].strip().lower() in DEGREE_UNITS
-        return bool(self.in_degrees)
+        if self.units is None:
+            return bool(self.in_degrees)
+        unit = self.units[self.labels.index(name)].strip()
+        allowed = {"m"} if name in TRANSLATIONS else DEGREE_UNITS | RADIAN_UNITS
+        if unit.lower() not in allowed:
+            raise InputError(f"{self.path or 'table'}, column {name!r}: unit", unit,
+                             "m (a translation)" if name in TRANSLATIONS else "rad or deg (an angle)")
+        return unit.lower() in DEGREE_UNITS
 
 
 def read_file_text(path) -> tuple[str, list[str]]:

@@ -37,6 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from .._atomic import replace_directory
+from .._guards import first_non_finite
 from ..errors import InputError
 from ..formats import (grf_labels, read_external_loads, read_mot, read_table, write_external_loads,
                        write_mot, write_table)
@@ -198,6 +199,9 @@ def _read_meta(path: Path) -> dict:
         raise InputError(f"{path} line {err.lineno}, column {err.colno}", err.msg, "valid JSON") from None
     except UnicodeDecodeError:
         raise InputError(str(path), "binary content", "a UTF-8 JSON file") from None
+    non_finite = first_non_finite(meta)
+    if non_finite is not None:
+        raise InputError(f"{path}: {non_finite[0]}", non_finite[1], "a finite number (no NaN or Infinity)")
     if not isinstance(meta, dict) or meta.get("format") != FORMAT:
         raise InputError(f"{path}: format", meta.get("format") if isinstance(meta, dict) else meta, repr(FORMAT))
     if meta.get("format_version") != FORMAT_VERSION:
@@ -242,14 +246,15 @@ def load_gait(directory) -> Gait:
     Raises
     ------
     InputError
-        Missing directory or files; a file that fails its reader's checks; files that do not
+        Missing directory or files; a file that fails its reader's checks (in the tables: a NaN or
+        inf, named by file, line and column; in gait.json: by key); files that do not
         belong together: model parameters the rebuilt model does not reproduce, a ``model.osim``
         whose bodies differ from that model, tables whose times or columns differ, or
         ``kinematics.mot``/``powers.csv``/``grf.mot`` inconsistent with the states.
     """
     d = Path(directory)
     if not d.is_dir():
-        raise InputError("directory", str(d), "an existing gait directory written by save_gait")
+        raise InputError(str(d), "not a directory", "an existing gait directory written by save_gait")
     missing = [f for f in FILES if not (d / f).is_file()]
     if missing:
         raise InputError(str(d), f"missing files {', '.join(missing)}", f"a gait directory with {', '.join(FILES)}")

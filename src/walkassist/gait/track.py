@@ -26,7 +26,7 @@ import numpy as np
 from ..errors import InputError
 from ..model import COORDINATE_NAMES, HumanModel
 from .collocation import CollocationSettings, HalfCycleProblem, Trajectory
-from .predict import PredictSettings, check_speed, regularization_terms
+from .predict import SPEED_RANGE_M_S, PredictSettings, check_speed, regularization_terms
 from .result import Gait
 
 LEG_JOINTS = ("hip_flexion", "knee_angle", "ankle_angle")
@@ -89,10 +89,13 @@ def read_angle_data(data) -> AngleData:
     The file holds one gait cycle from right initial contact, a ``time`` column (s) and at least
     ``hip_flexion_r``, ``knee_angle_r``, ``ankle_angle_r``; ``_l`` columns, ``pelvis_tilt``,
     ``lumbar_extension``, ``neck_flexion`` are tracked when present, ``pelvis_tx`` gives the speed.
+    Angles declared in degrees that look like radians, and angles beyond +-180 deg (degrees
+    declared as radians), are input errors.
     """
     from ..formats import Table, read_motion
 
-    table = data if isinstance(data, Table) else read_motion(Path(data), min_frames=MIN_DATA_FRAMES)
+    table = data if isinstance(data, Table) else read_motion(Path(data), min_frames=MIN_DATA_FRAMES,
+                                                             angle_columns=TRACKABLE)
     name = table.path or "data"
     present = [n for n in TRACKABLE if n in table.labels]
     required = [f"{j}_r" for j in LEG_JOINTS]
@@ -104,6 +107,12 @@ def read_angle_data(data) -> AngleData:
     if not (0.5 <= stride_time <= 2.5):
         raise InputError(f"{name}: time span", stride_time, "one gait cycle of 0.5-2.5 s")
     values = table.coordinates(present)
+    beyond = np.abs(values) > np.pi
+    if beyond.any():
+        row, col = (int(i) for i in np.argwhere(beyond)[0])
+        raise InputError(f"{name}, column {present[col]!r}, data row {row + 1}", f"{values[row, col]:.4g} rad",
+                         "a joint angle within +-pi rad (this looks like degrees: declare them with inDegrees=yes "
+                         "in a .mot, or unit deg in the '# units:' line of a CSV)")
     knee = values[:, present.index("knee_angle_r")]
     if np.mean(knee) > 0.1:
         raise InputError(f"{name}: knee_angle_r", f"mean {np.degrees(np.mean(knee)):.1f} deg",
@@ -215,6 +224,10 @@ def track(model: HumanModel, data, *, speed: float | None = None, settings: Trac
     if speed is None:
         if angles.speed is None:
             raise InputError("speed", None, "a walking speed in m/s (the data have no pelvis_tx column)")
+        low, high = SPEED_RANGE_M_S
+        if not low <= angles.speed <= high:
+            raise InputError(f"{angles.source}: speed from pelvis_tx", angles.speed,
+                             f"a walking speed in {low}-{high} m/s (or give the speed)")
         speed = angles.speed
     speed = check_speed(speed)
     return _solve_tracking(model, speed, angles, settings or TrackSettings())

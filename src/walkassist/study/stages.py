@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterator, Literal, Mapping, Sequence, TextIO
 
+from .._guards import check_output_files
 from .._workers import quiet_worker
 from ..errors import InputError
 
@@ -345,9 +346,11 @@ def _execute(stage: Stage, config: Any, out: Path, fp: str, version: str) -> dic
         stage.function(StageContext(stage.name, tmp, config, {u: out / u for u in stage.upstream},
                                     dict(stage.params)))
         compute = time.perf_counter() - start
+        files = _files(tmp)
+        check_output_files(f"stage {stage.name!r}", tmp, list(files))
         marker = {"stage": stage.name, "fingerprint": fp, "version": version, "compute_s": compute,
                   "finished_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-                  "files": _files(tmp)}
+                  "files": files}
         with open(tmp / MARKER, "w", encoding="utf-8") as handle:
             json.dump(marker, handle, indent=1)
             handle.flush()
