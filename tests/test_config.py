@@ -49,8 +49,9 @@ restarts = 4
 stiffness_N_per_m = 5e3
 speed_m_s = 1.30
 [gait]
+continuation = false
 tracking_weight = 1e3
-load_rate_weight = 0.30
+load_rate_weight = 1.0
 torque_rate_weight = 1e-2
 acceleration_weight = 0.001
 effort_weight = 1e-1
@@ -78,6 +79,8 @@ BAD = [
     ("speed out of range", BASE.replace("1.3, 1.5]", "1.3, 2.5]"), "gait.speeds_m_s[3]", "2.5"),
     ("speed as string", BASE.replace("0.9, 1.1", '"fast", 1.1'), "gait.speeds_m_s[0]", "'fast'"),
     ("no speeds", BASE.replace("[0.9, 1.1, 1.3, 1.5]", "[]"), "gait.speeds_m_s", "[]"),
+    ("continuation not a bool", BASE.replace("continuation = false", 'continuation = "yes"'), "gait.continuation",
+     "'yes'"),
     ("duplicate speeds", BASE.replace("0.9, 1.1", "1.1, 1.1"), "gait.speeds_m_s", "1.1"),
     ("nodes float", BASE.replace("nodes = 50", "nodes = 50.0"), "gait.nodes", "50.0"),
     ("nodes bool", BASE.replace("nodes = 50", "nodes = true"), "gait.nodes", "True"),

@@ -22,8 +22,9 @@ from walkassist.study import (build_stages, continuation_plan, default_config, g
                               predict_settings, run, speed_key, validate_config)
 from walkassist.study.stages import MARKER, fingerprint, read_marker
 
-#: The coarsest setting found to converge at both speeds (IPOPT Solve_Succeeded) in about 40 s.
-COARSE = {"speeds_m_s": [1.3, 1.5], "nodes": 25}
+#: The coarsest setting found to converge at both speeds (IPOPT Solve_Succeeded) in about 40 s;
+#: with continuation, so that the end-to-end run covers both kinds of gait stage.
+COARSE = {"speeds_m_s": [1.3, 1.5], "nodes": 25, "continuation": True}
 
 
 def coarse_config(**gait):
@@ -60,16 +61,29 @@ def test_continuation_starts_nearest_1_3_and_continues_from_nearest_solved():
 def test_stage_graph_of_the_default_study():
     config = default_config()
     stages = {s.name: s for s in build_stages(config)}
+    assert list(stages) == ["model", "gait_1.30", "gait_1.10", "gait_1.50", "gait_0.90", "placement", "stiffness",
+                            "animation", "report"]
+    assert all(stages[f"gait_{v}"].upstream == ("model",) for v in ("1.30", "1.10", "1.50", "0.90"))
+    assert stages["placement"].upstream == ("gait_1.30",)
+    assert stages["animation"].upstream == ("gait_1.30", "placement")
+    assert set(stages["stiffness"].upstream) == {"gait_0.90", "gait_1.10", "gait_1.30", "gait_1.50", "placement"}
+    assert speed_key(1.3) == "1.3" and gait_stage_name(0.9) == "gait_0.90" and gait_stage_name(1.25) == "gait_1.25"
+
+
+def test_stage_graph_with_continuation():
+    data = default_config().model_dump(mode="json")
+    data["gait"]["continuation"] = True
+    stages = {s.name: s for s in build_stages(validate_config(data))}
     assert list(stages) == ["model", "gait_1.30", "normative_1.10", "normative_1.50", "normative_0.90", "gait_1.10",
-                            "gait_1.50", "gait_0.90", "placement", "stiffness", "report"]
+                            "gait_1.50", "gait_0.90", "placement", "stiffness", "animation", "report"]
     assert stages["gait_1.30"].upstream == ("model",)
     assert all(stages[f"normative_{v}"].upstream == ("model",) for v in ("1.10", "1.50", "0.90"))
     assert stages["gait_1.10"].upstream == ("model", "normative_1.10", "gait_1.30")
     assert stages["gait_1.50"].upstream == ("model", "normative_1.50", "gait_1.30")
     assert stages["gait_0.90"].upstream == ("model", "normative_0.90", "gait_1.10")
-    assert stages["placement"].upstream == ("gait_1.30",)
-    assert set(stages["stiffness"].upstream) == {"gait_0.90", "gait_1.10", "gait_1.30", "gait_1.50", "placement"}
-    assert speed_key(1.3) == "1.3" and gait_stage_name(0.9) == "gait_0.90" and gait_stage_name(1.25) == "gait_1.25"
+    # the first gait is the same solve as without continuation (same fingerprint: it is not recomputed)
+    assert fingerprints(validate_config(data))["gait_1.30"] == fingerprints(default_config())["gait_1.30"]
+    assert stages["normative_1.10"].params == {"speed_m_s": 1.1}
 
 
 def test_fingerprints_follow_the_inputs_each_stage_reads():
@@ -83,10 +97,12 @@ def test_fingerprints_follow_the_inputs_each_stage_reads():
     data = default_config().model_dump(mode="json")
     data["placement"]["seed"] = 7
     seed = fingerprints(validate_config(data))
-    assert [n for n in base if seed[n] != base[n]] == ["placement", "stiffness", "report"]
+    assert [n for n in base if seed[n] != base[n]] == ["placement", "stiffness", "animation", "report"]
 
     # adding a speed leaves the gaits already solved (and their chain) unchanged
     data = default_config().model_dump(mode="json")
+    data["gait"]["continuation"] = True
+    base = fingerprints(validate_config(data))
     data["gait"]["speeds_m_s"] = [0.9, 1.1, 1.3, 1.5, 1.7]
     more = fingerprints(validate_config(data))
     assert all(more[g] == base[g] for g in ("gait_0.90", "gait_1.10", "gait_1.30", "gait_1.50"))

@@ -12,9 +12,13 @@ the objective (all terms per unit body mass, so the weights do not depend on bod
       + w_F   mean_k sum_c ((F_k+1,c - F_kc) / (h 10 m g / s))^2   vertical load rate per contact point
       + w_q [ mean_k sum_j (q_kj - r_j(phi_k))^2 + mean_k (theta_trunk^2 + theta_head^2) ]
 
-with ``r_j`` the normative leg joint angles (Bovi et al. 2011, interpolated to the speed and
-scaled to the height) at the node's phase ``phi_k`` of the cycle and ``theta`` the ground angles
-of trunk and head (upright posture, level gaze).
+with ``r_j`` the normative leg joint angles and pelvis tilt (Bovi et al. 2011, interpolated to
+the speed and scaled to the height) at the node's phase ``phi_k`` of the cycle and ``theta`` the
+ground angles of trunk and head (upright posture, level gaze). The pelvis tilt matters: the hip
+angles are relative to the pelvis, so without it the optimizer tilted the pelvis about 13 deg
+further forward (the lumbar joint keeping the trunk upright), which rotated the legs backwards,
+landed the foot flat instead of on the heel and compressed weight acceptance into a first
+vertical GRF peak of 1.4-1.7 BW.
 
 Why each term: pure positive-power minimization is degenerate (DESIGN.md): isometric moments and
 negative work cost nothing, so crouched postures, ringing accelerations, foot slaps with
@@ -71,7 +75,8 @@ class PredictSettings:
         ``0.1 m g`` per 0.1 s.
     tracking_weight : float
         ``w_q``: weight of the normative-kinematics prior: the mean squared deviation (rad^2) of
-        the leg joint angles from the normative curves at the same phase of the cycle, plus the
+        the leg joint angles and the pelvis tilt from the normative curves at the same phase of
+        the cycle, plus the
         mean squared ground angle of trunk and head (upright posture). 0 = pure prediction.
     load_rate_weight : float
         ``w_F``: weight of the mean squared rate of change of each contact point's vertical
@@ -83,7 +88,7 @@ class PredictSettings:
     acceleration_weight: float = 1e-3
     torque_rate_weight: float = 0.01
     tracking_weight: float = 1000.0
-    load_rate_weight: float = 0.3
+    load_rate_weight: float = 1.0
 
     def __post_init__(self):
         if not isinstance(self.collocation, CollocationSettings):

@@ -129,7 +129,10 @@ def reference_angles(model: HumanModel, speed: float) -> AngleData:
     """Normative joint angles of Bovi et al. (2011) at ``speed`` for the model's height.
 
     Knee flexion is negated (OpenSim sign); the ankle is re-zeroed at initial contact (the data
-    carry an offset of about -22 deg there, see the data README).
+    carry an offset of about -22 deg there, see the data README). Pelvis tilt is the data's (same
+    sign as ours: ``thigh segment angle = pelvis_tilt + hip_flexion`` in both); without it the
+    pelvis may tilt forward freely (the lumbar joint keeps the trunk upright), which rotates the
+    legs backwards and lands the foot flat instead of on the heel.
     """
     from .reference import reference_at
 
@@ -139,6 +142,7 @@ def reference_angles(model: HumanModel, speed: float) -> AngleData:
         "hip_flexion_r": np.radians(ref.mean["hip_flexion_deg"]),
         "knee_angle_r": -np.radians(ref.mean["knee_flexion_deg"]),
         "ankle_angle_r": np.radians(ankle - ankle[0]),
+        "pelvis_tilt": np.radians(ref.mean["pelvis_tilt_deg"]),
     }
     return AngleData(ref.pct / 100.0, angles, ref.stride_time, speed, "Bovi et al. 2011")
 

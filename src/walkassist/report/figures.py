@@ -346,17 +346,27 @@ def _band(ax, ref, name: str) -> None:
 
 
 # ------------------------------------------------------------------------------------- GIF
-def stick_animation(results: StudyResults, path: Path, frames: int = 30, fps: int = 15) -> None:
-    """A GIF of one cycle at the placement speed with the step-1 springs (red; line width ~ tension).
+def stick_animation(assisted, path: Path, frames: int = 30, fps: int = 15) -> None:
+    """A GIF of one cycle of an assisted gait with its springs (red; line width ~ tension).
 
+    Parameters
+    ----------
+    assisted : walkassist.device.AssistedGait
+        The gait with the step-1 springs (``StudyResults.assisted(v, "placement")``).
+    path : Path
+        The ``.gif`` to write.
+    frames, fps : int
+        Frames over the cycle and frames per second.
+
+    Notes
+    -----
     The pelvis is held at x = 0 (the ground moves under the body).
     """
     from matplotlib.animation import FuncAnimation, PillowWriter
 
-    v = results.placement_speed
-    gait = results.gaits[v]
+    gait = assisted.gait
+    v = gait.speed
     model = gait.model
-    assisted = results.assisted(v, "placement")
     peak = max(float(s.force.max()) for s in assisted.states) or 1.0
     index = np.linspace(0, len(gait.time) - 1, frames).round().astype(int)
     tx = model.coordinate_names.index("pelvis_tx")
@@ -432,6 +442,6 @@ def make_figures(results: StudyResults, directory, formats=("png", "pdf"), anima
         name = f"bovi_{speed_label(v)}"
         out[name] = _save(fig_bovi(results, v), directory, name, formats)
     if animation:
-        stick_animation(results, directory / "walking.gif")
+        stick_animation(results.assisted(results.placement_speed, "placement"), directory / "walking.gif")
         out["walking"] = ["walking.gif"]
     return out

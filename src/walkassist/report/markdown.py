@@ -486,7 +486,7 @@ def render_html(markdown_text: str, title: str) -> str:
             f"<body>\n{body}\n</body>\n</html>\n")
 
 
-def write_report(results: StudyResults, directory, formats=("png", "pdf"), animation: bool = True,
+def write_report(results: StudyResults, directory, formats=("png", "pdf"), animation: bool | str | Path = True,
                  version: str | None = None) -> list[Finding]:
     """Write the figures, ``report.md``, its rendering ``report.html`` and ``findings.json`` into ``directory``.
 
@@ -496,8 +496,9 @@ def write_report(results: StudyResults, directory, formats=("png", "pdf"), anima
     directory : path
         Existing directory.
     formats : sequence of {"png", "pdf", "svg"}
-    animation : bool
-        Also write ``walking.gif``.
+    animation : bool or path
+        True draws ``walking.gif`` (:func:`.figures.stick_animation`), False leaves it out, a path
+        copies that GIF in as ``walking.gif`` (the study draws it in its own stage).
     version : str, optional
         Package version shown in the title (default: ``walkassist.__version__``).
 
@@ -505,10 +506,15 @@ def write_report(results: StudyResults, directory, formats=("png", "pdf"), anima
     -------
     list of Finding
     """
+    import shutil
+
     if version is None:
         from .. import __version__ as version
     directory = Path(directory)
-    files = make_figures(results, directory, formats, animation=animation)
+    files = make_figures(results, directory, formats, animation=animation is True)
+    if not isinstance(animation, bool):
+        shutil.copyfile(animation, directory / "walking.gif")
+        files["walking"] = ["walking.gif"]
     findings = compare_findings(results)
     text = render_report(results, findings, files, version)
     (directory / "report.md").write_text(text, encoding="utf-8")

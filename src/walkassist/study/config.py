@@ -117,6 +117,7 @@ class GaitConfig(_Section):
 
     speeds_m_s: list[Speed] = Field(min_length=1, max_length=12,
                                     description="a list of 1-12 distinct speeds, each 0.7-1.8 m/s")
+    continuation: bool = Field(description="true or false (also solve each speed from the nearest solved one)")
     nodes: int = Field(ge=10, le=400, description="an integer in 10-400 (collocation nodes per half cycle)")
     max_iterations: int = Field(ge=1, le=100_000, description="an integer in 1-100000 (IPOPT iterations)")
     tolerance: float = Field(ge=1e-12, le=1e-2, description="a number in 1e-12-1e-2 (IPOPT tol)")

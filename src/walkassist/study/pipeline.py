@@ -7,19 +7,22 @@ summary schema are documented in ``docs/outputs.md``.
 
 Notes
 -----
-**Gaits by continuation.** The speed nearest :data:`CONTINUATION_START_M_S` (1.3 m/s; ties go to
-the lower speed) is predicted first from the normative (Bovi 2011) initialization; every other
+**Gaits.** By default (``[gait] continuation = false``) every speed is predicted from its own
+normative (Bovi 2011 tracking) start: the gait stages are independent, run in parallel when the
+study has several jobs, and each equals ``walkassist gait --speed V`` for the same body and
+settings. With ``continuation = true`` the speed nearest :data:`CONTINUATION_START_M_S`
+(1.3 m/s; ties go to the lower speed) is predicted first from the normative start; every other
 speed is solved both from the solved gait at the nearest speed already solved (visiting speeds
-in order of ``|v - 1.3|``) and from its own normative initialization, keeping the better optimum
-(the problem has several local optima). These are the solves of
+in order of ``|v - 1.3|``) and from its own normative start, keeping the better optimum (the
+problem has several local optima). These are the solves of
 :func:`walkassist.gait.predict_speeds`, split into stages: the normative-start solves
-(``normative_<v>``) depend on no other gait, so a study with several jobs runs them alongside the
-continuation chain; ``gait_<v>`` depends on its ``normative_<v>`` and on the gait it continues
-from, so the fingerprint of a gait changes whenever any gait it was continued from changes. The
-results are those of :func:`~walkassist.gait.predict_speeds` whatever the number of jobs
-(IPOPT runs single-threaded and deterministically in every process).
+(``normative_<v>``) depend on no other gait, so they run alongside the continuation chain;
+``gait_<v>`` depends on its ``normative_<v>`` and on the gait it continues from, so the
+fingerprint of a gait changes whenever any gait it was continued from changes. The results do
+not depend on the number of jobs (IPOPT runs single-threaded and deterministically in every
+process).
 
-**Settings mapping.** Every ``[gait]`` key except ``speeds_m_s`` is a field of
+**Settings mapping.** Every ``[gait]`` key except ``speeds_m_s`` and ``continuation`` is a field of
 :class:`~walkassist.gait.PredictSettings` or of its
 :class:`~walkassist.gait.CollocationSettings` of the same name (``nodes``, ``max_iterations``,
 ``tolerance``, and any regularization key added to the configuration later); a key that is
@@ -41,6 +44,8 @@ CONTINUATION_START_M_S = 1.3
 SENSITIVITY_FACTORS = (0.5, 2.0)
 #: Name of the initial-guess parameter of a gait stage started from the normative data.
 NORMATIVE = "normative (Bovi 2011 tracking)"
+#: ``[gait]`` keys that shape the study rather than each solve (not PredictSettings fields).
+STUDY_ONLY_GAIT_KEYS = ("speeds_m_s", "continuation")
 #: File a normative-start stage writes instead of a gait when its solve fails.
 FAILED_START = "failed_start.json"
 DESIGNS = ("speed_specific", "general")
@@ -68,18 +73,21 @@ def normative_stage_name(speed: float) -> str:
     return f"normative_{speed_label(speed)}"
 
 
-def continuation_plan(speeds) -> list[tuple[float, float | None]]:
-    """The order of the gait solves and the speed each starts from (None: normative start).
+def continuation_plan(speeds, continuation: bool = True) -> list[tuple[float, float | None]]:
+    """The order of the gait solves and the speed each continues from (None: normative start only).
 
     Parameters
     ----------
     speeds : sequence of float
         Distinct walking speeds, m/s.
+    continuation : bool
+        False: every speed from its own normative start (sources all None), in the same order.
 
     Returns
     -------
     list of (speed, source speed or None)
-        In solve order; every source appears earlier in the list.
+        In solve order (nearest :data:`CONTINUATION_START_M_S` first); every source appears
+        earlier in the list.
     """
     def distance(a: float, b: float) -> float:
         # rounded so that ties (1.2 and 1.4 around 1.3) do not depend on binary round-off
@@ -89,8 +97,14 @@ def continuation_plan(speeds) -> list[tuple[float, float | None]]:
     plan: list[tuple[float, float | None]] = []
     for v in order:
         solved = [s for s, _ in plan]
-        plan.append((v, min(solved, key=lambda s: (distance(s, v), s)) if solved else None))
+        source = min(solved, key=lambda s: (distance(s, v), s)) if solved and continuation else None
+        plan.append((v, source))
     return plan
+
+
+def study_plan(config) -> list[tuple[float, float | None]]:
+    """:func:`continuation_plan` of a configuration's ``[gait]`` speeds and ``continuation`` switch."""
+    return continuation_plan(config.gait.speeds_m_s, config.gait.continuation)
 
 
 def predict_settings(gait_config):
@@ -107,7 +121,7 @@ def predict_settings(gait_config):
     collocation_fields = {f.name: f for f in fields(CollocationSettings)}
     top, collocation = {}, {}
     for key, value in gait_config.model_dump().items():
-        if key == "speeds_m_s":
+        if key in STUDY_ONLY_GAIT_KEYS:
             continue
         if isinstance(value, list):
             value = tuple(value)
@@ -122,7 +136,7 @@ def predict_settings(gait_config):
 
 
 def _gait_keys(config) -> tuple[str, ...]:
-    return tuple(f"gait.{k}" for k in type(config.gait).model_fields if k != "speeds_m_s")
+    return tuple(f"gait.{k}" for k in type(config.gait).model_fields if k not in STUDY_ONLY_GAIT_KEYS)
 
 
 def _write_json(path: Path, data) -> None:
@@ -201,7 +215,7 @@ def gait_stages(config) -> list[Stage]:
     plus ``validation.json`` and ``validation.txt`` (comparison with Bovi 2011).
     """
     sections = ("model", *_gait_keys(config))
-    plan = continuation_plan(config.gait.speeds_m_s)
+    plan = study_plan(config)
     starts = [Stage(normative_stage_name(speed), _normative_stage, sections=sections, upstream=("model",),
                     params={"speed_m_s": speed}, label=f"gait {speed:g} m/s from the normative start")
               for speed, source in plan if source is not None]
@@ -389,12 +403,23 @@ def _stiffness_summary(directory: Path) -> dict:
 
 def stiffness_stages(config) -> list[Stage]:
     """Step 2: speed-specific and general designs at the step-1 placement, ``stiffness/``."""
-    upstream = tuple(gait_stage_name(v) for v, _ in continuation_plan(config.gait.speeds_m_s)) + ("placement",)
+    upstream = tuple(gait_stage_name(v) for v, _ in study_plan(config)) + ("placement",)
     return [Stage("stiffness", _stiffness_stage, sections=("stiffness",), upstream=upstream,
                   label="step 2: stiffness per speed and general", summarize=_stiffness_summary)]
 
 
 # ------------------------------------------------------------------------------------- report
+def _animation_stage(context: StageContext) -> None:
+    from ..device import assist
+    from ..gait import Gait
+    from ..report.figures import stick_animation
+
+    gait = Gait.load(context.upstream[gait_stage_name(context.config.placement.speed_m_s)])
+    p = _read_json(context.upstream["placement"] / "placement.json")
+    springs = design_springs(gait, p, p["stiffness_N_per_m"], p["free_length_m"], p["free_length_left_m"])
+    stick_animation(assist(gait, springs), context.out / "walking.gif")
+
+
 def _report_stage(context: StageContext) -> None:
     from ..report import StudyResults, write_report
     from .stages import read_marker
@@ -404,7 +429,8 @@ def _report_stage(context: StageContext) -> None:
     timing = {name: float(read_marker(path)["compute_s"]) for name, path in context.upstream.items()}
     results = StudyResults.load({v: context.upstream[gait_stage_name(v)] for v in speeds},
                                 context.upstream["placement"], context.upstream["stiffness"], timing_s=timing)
-    write_report(results, context.out, formats=tuple(config.report.formats))
+    write_report(results, context.out, formats=tuple(config.report.formats),
+                 animation=context.upstream["animation"] / "walking.gif")
 
 
 def _report_summary(directory: Path) -> dict:
@@ -413,10 +439,15 @@ def _report_summary(directory: Path) -> dict:
 
 
 def report_stages(config) -> list[Stage]:
-    """Figures, ``report.md`` and ``findings.json`` in ``report/``."""
-    upstream = ("model", *(gait_stage_name(v) for v, _ in continuation_plan(config.gait.speeds_m_s)),
-                "placement", "stiffness")
-    return [Stage("report", _report_stage, sections=("report",), upstream=upstream, label="report",
+    """``animation/walking.gif`` (stick figure with the step-1 springs; it needs only the placement, so
+    it runs beside the last gaits) and the report: figures, ``report.md``/``.html``, ``findings.json``
+    and a copy of the GIF in ``report/``."""
+    speed = config.placement.speed_m_s
+    upstream = ("model", *(gait_stage_name(v) for v, _ in study_plan(config)),
+                "placement", "stiffness", "animation")
+    return [Stage("animation", _animation_stage, upstream=(gait_stage_name(speed), "placement"),
+                  label=f"stick-figure animation at {speed:g} m/s"),
+            Stage("report", _report_stage, sections=("report",), upstream=upstream, label="report",
                   summarize=_report_summary)]
 
 
