@@ -52,6 +52,7 @@ speed_m_s = 1.30
 continuation = false
 tracking_weight = 1e3
 load_rate_weight = 1.0
+support_rate_weight = 10
 torque_rate_weight = 1e-2
 acceleration_weight = 0.001
 effort_weight = 1e-1

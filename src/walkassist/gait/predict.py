@@ -10,6 +10,7 @@ the objective (all terms per unit body mass, so the weights do not depend on bod
       + w_a   mean_k sum_j (a_kj / 50 s^-2)^2                    joint accelerations
       + w_r   mean_k sum_j ((tau_k+1,j - tau_kj) / (h m g / s))^2  joint-moment rate
       + w_F   mean_k sum_c ((F_k+1,c - F_kc) / (h 10 m g / s))^2   vertical load rate per contact point
+      + w_S   mean_k ((F_k+1 - F_k) / (h 10 m g / s))^2              rate of the total vertical GRF
       + w_q [ mean_k sum_j (q_kj - r_j(phi_k))^2 + mean_k (theta_trunk^2 + theta_head^2) ]
 
 with ``r_j`` the normative leg joint angles and pelvis tilt (Bovi et al. 2011, interpolated to
@@ -26,7 +27,11 @@ impacts of 2-4 body weights and, depending on the start, very different gaits (c
 steps/min at 1.3 m/s in our sweeps) all come out "optimal". The effort and acceleration terms
 remove the free postures and the ringing; the moment-rate term ("force rate", Doke & Kuo 2007)
 removes bang-bang joint moments that the positive part otherwise favours; the load-rate term
-removes impact transients (humans avoid them); the normative prior selects the human-like solution among the many local optima
+removes impact transients (humans avoid them); the total-support-rate term (``F_k`` the sum of the
+vertical forces of both feet, ``= m (g + a_com,y)``, so the term is the squared vertical jerk of
+the centre of mass) smooths the transfer of weight from the trailing to the leading leg, which
+the optimizer otherwise compressed into the few per cent of the cycle after the trailing toe-off
+(first vertical GRF peak 1.52 BW at 1.5 m/s without it, 1.26 with ``w_S = 10``); the normative prior selects the human-like solution among the many local optima
 (nearby optima within a few per cent remain: re-solving from a perturbed start can end 1-7 %
 lower).
 With ``w_q = 0`` the method is pure prediction. The reported objective is always the exact
@@ -81,6 +86,10 @@ class PredictSettings:
     load_rate_weight : float
         ``w_F``: weight of the mean squared rate of change of each contact point's vertical
         force, in units of body weight per 0.1 s (penalizes impact transients).
+    support_rate_weight : float
+        ``w_S``: weight of the mean squared rate of change of the total vertical ground reaction
+        force of both feet, in units of body weight per 0.1 s (the vertical jerk of the centre of
+        mass; smooths the weight transfer between the legs).
     """
 
     collocation: CollocationSettings = field(default_factory=CollocationSettings)
@@ -89,12 +98,13 @@ class PredictSettings:
     torque_rate_weight: float = 0.01
     tracking_weight: float = 1000.0
     load_rate_weight: float = 1.0
+    support_rate_weight: float = 10.0
 
     def __post_init__(self):
         if not isinstance(self.collocation, CollocationSettings):
             raise InputError("settings.collocation", self.collocation, "a walkassist.gait.CollocationSettings")
         for name in ("effort_weight", "acceleration_weight", "torque_rate_weight", "tracking_weight",
-                     "load_rate_weight"):
+                     "load_rate_weight", "support_rate_weight"):
             value = getattr(self, name)
             if isinstance(value, bool) or not (isinstance(value, (int, float)) and np.isfinite(value) and value >= 0):
                 raise InputError(f"settings.{name}", value, "a finite number >= 0")
@@ -123,6 +133,11 @@ def regularization_terms(problem: HalfCycleProblem, settings: PredictSettings):
         vertical = problem.grf[1::2, :]
         rate = (vertical[:, 1:] - vertical[:, :-1]) / (h * 10.0 * model.mass * model.gravity)
         terms = terms + settings.load_rate_weight * ca.sum2(ca.sum1(rate**2)) / problem.settings.nodes
+    if settings.support_rate_weight > 0:
+        h = problem.half / problem.settings.nodes
+        support = ca.sum1(problem.grf[1::2, :])
+        rate = (support[:, 1:] - support[:, :-1]) / (h * 10.0 * model.mass * model.gravity)
+        terms = terms + settings.support_rate_weight * ca.sum2(rate**2) / problem.settings.nodes
     return terms
 
 
@@ -223,6 +238,7 @@ def predict(model: HumanModel, speed: float, *, settings: PredictSettings | None
                      "torque_rate_weight": settings.torque_rate_weight,
                      "tracking_weight": settings.tracking_weight,
                      "load_rate_weight": settings.load_rate_weight,
+                     "support_rate_weight": settings.support_rate_weight,
                      "min_support_BW": settings.collocation.min_support,
                      "tolerance": settings.collocation.tolerance},
     })

@@ -49,10 +49,12 @@ class TrackSettings:
         self.regularization()  # validates the weights
 
     def regularization(self) -> PredictSettings:
-        """The regularization terms as :class:`PredictSettings` (no prior: tracking is the prior)."""
+        """The regularization terms as :class:`PredictSettings` (no prior: tracking is the prior;
+        no moment-rate or support-rate term)."""
         return PredictSettings(self.collocation, effort_weight=self.effort_weight,
                                acceleration_weight=self.acceleration_weight, torque_rate_weight=0.0,
-                               tracking_weight=0.0, load_rate_weight=self.load_rate_weight)
+                               tracking_weight=0.0, load_rate_weight=self.load_rate_weight,
+                               support_rate_weight=0.0)
 
 
 @dataclass(frozen=True)

@@ -125,6 +125,8 @@ class GaitConfig(_Section):
     acceleration_weight: float = Field(ge=0.0, le=1e6, description="a number >= 0 (joint-acceleration regularization)")
     torque_rate_weight: float = Field(ge=0.0, le=1e6, description="a number >= 0 (joint-moment-rate regularization)")
     load_rate_weight: float = Field(ge=0.0, le=1e6, description="a number >= 0 (contact load-rate regularization)")
+    support_rate_weight: float = Field(ge=0.0, le=1e6,
+                                       description="a number >= 0 (total vertical GRF rate regularization)")
     tracking_weight: float = Field(ge=0.0, le=1e6,
                                    description="a number >= 0 (normative-kinematics prior; 0 = pure prediction)")
 
