@@ -123,9 +123,10 @@ def test_objective_is_exact_eq2_of_the_motion(gait):
 
 
 # ---------------------------------------------------------------------------- a real optimum
-@pytest.mark.xfail(strict=True, reason="measured 2026-12-13 at 30 nodes with the default weights (single-"
-                                       "threaded IPOPT): the seeded +-2 deg perturbation reaches 67.22 W "
-                                       "against 68.13 W (-1.3 %, limit 1 %): nearby local optima remain")
+@pytest.mark.xfail(strict=True, reason="measured 2026-12-13 (session 2 objective: pelvis tilt in the prior, "
+                                       "w_F = 1, w_S = 10) at 30 nodes: the seeded +-2 deg perturbation reaches "
+                                       "69.47 W against 77.05 W (-9.8 %, limit 1 %): other local optima remain. "
+                                       "At 50 nodes the same seed gives -0.5 % (J 2.721 vs 2.695), seed 4 +52 %")
 def test_resolving_from_a_perturbed_start_reaches_the_same_objective(gait):
     rng = np.random.default_rng(3)
     q = gait.q.copy()
@@ -169,10 +170,10 @@ def _forward_simulation(gait: Gait, first: int, duration: float):
 
 
 FORWARD_FROM_INITIAL_CONTACT = (
-    "measured 2026-12-13 at 30 nodes (default objective with the normative prior): 0.1 s after "
-    "right initial contact a contact point is 5.6 mm off the collocated motion (limit 5 mm) while "
-    "the left foot pushes off; the contact transient between nodes (h = 18 ms) is not exactly the "
-    "collocated one. From mid-stance the simulation stays within the limits")
+    "measured 2026-12-13 at 30 nodes (session 2 objective): 0.1 s after right initial contact a "
+    "contact point is 6.5 mm off the collocated motion (limit 5 mm) and an angle 3.3 deg (limit 3) "
+    "while the weight passes from the left to the right foot; the contact transient between nodes "
+    "(h = 18 ms) is not exactly the collocated one. From mid-stance: 1.6 mm, 0.28 deg")
 
 
 @pytest.mark.parametrize("first", [
@@ -244,13 +245,10 @@ def test_bad_collocation_settings_are_input_errors(field, value):
 
 
 # ---------------------------------------------------------------------------- realism
-REALISM_MISSES = ("measured 2026-12-13 at 1.3 m/s, 30 nodes: every target passes (cadence -4.9 %, "
-                  "stride +5.2 %, correlations >= 0.9993, positive work -9.5 %) except the "
-                  "vertical GRF first peak, 1.40 BW against the 1.00-1.30 BW target")
-
-
-@pytest.mark.xfail(strict=True, reason=REALISM_MISSES)
 def test_realistic_against_bovi_2011(gait):
+    """The issue's realism targets at one speed on the coarse mesh. Measured 2026-12-13 (30 nodes,
+    1.3 m/s): cadence -5.4 %, stride length +5.7 %, correlations >= 0.9986, positive work +2.4 %,
+    vertical GRF peaks 1.21 and 1.14 BW."""
     result = validate(gait)
     assert result.passed, "\n".join(result.failures)
     # The issue's targets, stated here so that a change of ValidationTargets' defaults cannot
