@@ -1,10 +1,14 @@
 """Coverage of the users' range: predicted gait over heights x masses x speeds (issue 6).
 
 Run: ``python benchmarks/bench_coverage.py [--heights 1.5 1.7 1.9] [--masses 50 70 100]
-[--speeds 0.8 1.0 1.2 1.4 1.6] [--nodes 50] [--processes 2] [--results FILE]``.
+[--speeds 0.8 1.0 1.2 1.4 1.6] [--nodes 50] [--processes 2] [--continuation] [--results FILE]``.
 
-Every case is what a user gets from ``walkassist gait --speed V --height H --mass M``: one
-:func:`walkassist.gait.predict` from the normative start (no continuation), validated by
+Without ``--continuation`` every case is what a user gets from ``walkassist gait --speed V
+--height H --mass M``: one :func:`walkassist.gait.predict` from the normative start. With
+``--continuation`` each body's speeds are solved together by
+:func:`walkassist.gait.predict_speeds` (what a study with ``[gait] continuation = true`` does:
+each speed from its normative start and from the nearest solved speed, the lower objective
+kept; the wall time of a case is then that of its speed's solves). Every gait is validated by
 :func:`walkassist.gait.validate` against Bovi et al. (2011) scaled to the height (Froude
 speed, Hof's rules). Per case it prints convergence, wall time, cadence, stride length,
 positive power and both vertical GRF peaks against the scaled reference, and the failed
@@ -23,7 +27,7 @@ from pathlib import Path
 
 from walkassist import HumanModel
 from walkassist.errors import SolverError
-from walkassist.gait import CollocationSettings, PredictSettings, predict, validate
+from walkassist.gait import CollocationSettings, PredictSettings, predict, predict_speeds, validate
 
 
 def solve_case(case):
@@ -31,17 +35,50 @@ def solve_case(case):
     height, mass, speed, nodes = case
     settings = PredictSettings(collocation=CollocationSettings(nodes=nodes))
     start = time.perf_counter()
-    row = {"height_m": height, "mass_kg": mass, "speed_m_s": speed, "nodes": nodes}
     try:
         gait = predict(HumanModel(height=height, mass=mass), speed, settings=settings)
     except SolverError as error:
-        row.update(converged=False, status=error.status, wall_s=time.perf_counter() - start)
-        return row
+        return failed_row(case, error, time.perf_counter() - start)
+    return gait_row(case, gait, time.perf_counter() - start)
+
+
+def solve_body(body):
+    """All speeds of one (height m, mass kg) body by continuation with a second start; rows."""
+    height, mass, speeds, nodes = body
+    settings = PredictSettings(collocation=CollocationSettings(nodes=nodes))
+    clock = {"last": time.perf_counter()}
+    rows = {}
+
+    def progress(speed, gait):
+        now = time.perf_counter()
+        rows[speed] = gait_row((height, mass, speed, nodes), gait, now - clock["last"], continuation=True)
+        clock["last"] = now
+
+    try:
+        predict_speeds(HumanModel(height=height, mass=mass), speeds, settings=settings, progress=progress)
+    except SolverError as error:
+        for speed in speeds:
+            if speed not in rows:
+                rows[speed] = failed_row((height, mass, speed, nodes), error, time.perf_counter() - clock["last"],
+                                         continuation=True)
+    return [rows[v] for v in speeds]
+
+
+def failed_row(case, error, wall, continuation=False):
+    height, mass, speed, nodes = case
+    return {"height_m": height, "mass_kg": mass, "speed_m_s": speed, "nodes": nodes, "continuation": continuation,
+            "converged": False, "status": error.status, "wall_s": wall}
+
+
+def gait_row(case, gait, wall, continuation=False):
+    height, mass, speed, nodes = case
+    row = {"height_m": height, "mass_kg": mass, "speed_m_s": speed, "nodes": nodes, "continuation": continuation,
+           "start": gait.solver.get("start", "normative tracking")}
     check = validate(gait)
     metrics = check.as_dict()["metrics"]
     row.update(
         converged=True, status=gait.solver["status"], iterations=gait.solver["iterations"],
-        wall_s=time.perf_counter() - start, max_pelvis_residual=gait.max_pelvis_residual,
+        wall_s=wall, max_pelvis_residual=gait.max_pelvis_residual, objective_nlp=gait.solver["objective_nlp"],
         objective_W_per_kg=gait.objective_per_kg, passed=check.passed, failures=check.failures,
         **{f"{key}_{part}": metrics[key][part]
            for key in ("cadence_steps_per_min", "stride_length_m", "positive_power_W_per_kg",
@@ -66,7 +103,8 @@ def print_row(r):
     print(f"{r['height_m']:5.2f} {r['mass_kg']:5.0f} {r['speed_m_s']:5.2f} {r['iterations']:5d} {r['wall_s']:6.1f} "
           f"{rel('cadence_steps_per_min')} {rel('stride_length_m')} {rel('positive_power_W_per_kg')} "
           f"{r['grf_first_peak_BW_value']:5.2f} {r['grf_second_peak_BW_value']:5.2f} "
-          f"{'pass' if r['passed'] else 'FAIL'}", flush=True)
+          f"{'pass' if r['passed'] else 'FAIL'}" + (f"  (kept: {r['start']})" if r.get("continuation") else ""),
+          flush=True)
     for line in r["failures"]:
         print(f"{'':19}- {line}", flush=True)
 
@@ -77,7 +115,10 @@ def main():
     parser.add_argument("--masses", type=float, nargs="+", default=[50.0, 70.0, 100.0], help="kg")
     parser.add_argument("--speeds", type=float, nargs="+", default=[0.8, 1.0, 1.2, 1.4, 1.6], help="m/s")
     parser.add_argument("--nodes", type=int, default=50, help="mesh intervals per half cycle")
-    parser.add_argument("--processes", type=int, default=2, help="cases solved in parallel")
+    parser.add_argument("--processes", type=int, default=2,
+                        help="cases solved in parallel (with --continuation: the two starts of each speed)")
+    parser.add_argument("--continuation", action="store_true",
+                        help="solve each body's speeds together by predict_speeds (continuation + normative start)")
     parser.add_argument("--results", default="coverage.jsonl", help="JSON-lines file of finished cases")
     args = parser.parse_args()
 
@@ -86,22 +127,37 @@ def main():
     if results.exists():
         for line in results.read_text().splitlines():
             r = json.loads(line)
-            if r.get("nodes") == args.nodes:
+            if r.get("nodes") == args.nodes and r.get("continuation", False) == args.continuation:
                 done[(r["height_m"], r["mass_kg"], r["speed_m_s"])] = r
     cases = [(h, m, v, args.nodes) for h, m, v in itertools.product(args.heights, args.masses, args.speeds)
              if (h, m, v) not in done]
-    print(f"walkassist coverage benchmark: {len(cases)} cases to solve, {len(done)} already in {results}")
+    mode = "continuation + normative start per speed" if args.continuation else "one normative-start solve per case"
+    print(f"walkassist coverage benchmark ({mode}): {len(cases)} cases to solve, {len(done)} already in {results}")
     print(f"{'H m':>5} {'kg':>5} {'m/s':>5} {'iter':>5} {'wall s':>6} {'cadence (err)':>18} "
           f"{'stride m (err)':>18} {'P+ W/kg (err)':>18} {'GRF1':>5} {'GRF2':>5} result")
     for r in done.values():
         print_row(r)
     start = time.perf_counter()
-    with multiprocessing.get_context("fork").Pool(args.processes, _quiet) as pool, results.open("a") as out:
-        for r in pool.imap_unordered(solve_case, cases):
-            out.write(json.dumps(r) + "\n")
-            out.flush()
-            done[(r["height_m"], r["mass_kg"], r["speed_m_s"])] = r
-            print_row(r)
+
+    def record(r, out):
+        out.write(json.dumps(r) + "\n")
+        out.flush()
+        done[(r["height_m"], r["mass_kg"], r["speed_m_s"])] = r
+        print_row(r)
+
+    with results.open("a") as out:
+        if args.continuation:
+            # a body is solved as a whole (its speeds continue from each other); predict_best runs
+            # the two starts of each speed in parallel
+            # (an unfinished body is solved again whole: its speeds depend on each other)
+            bodies = sorted({(h, m) for h, m, _, _ in cases})
+            for h, m in bodies:
+                for r in solve_body((h, m, list(args.speeds), args.nodes)):
+                    record(r, out)
+        else:
+            with multiprocessing.get_context("fork").Pool(args.processes, _quiet) as pool:
+                for r in pool.imap_unordered(solve_case, cases):
+                    record(r, out)
     rows = list(done.values())
     converged = [r for r in rows if r["converged"]]
     passed = [r for r in converged if r["passed"]]

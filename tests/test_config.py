@@ -80,6 +80,8 @@ BAD = [
     ("speed out of range", BASE.replace("1.3, 1.5]", "1.3, 2.5]"), "gait.speeds_m_s[3]", "2.5"),
     ("speed as string", BASE.replace("0.9, 1.1", '"fast", 1.1'), "gait.speeds_m_s[0]", "'fast'"),
     ("no speeds", BASE.replace("[0.9, 1.1, 1.3, 1.5]", "[]"), "gait.speeds_m_s", "[]"),
+    ("seed leaves no room for the restarts", BASE.replace("seed = 2023", "seed = 4294967295"), "placement.seed",
+     "4294967295"),
     ("continuation not a bool", BASE.replace("continuation = false", 'continuation = "yes"'), "gait.continuation",
      "'yes'"),
     ("duplicate speeds", BASE.replace("0.9, 1.1", "1.1, 1.1"), "gait.speeds_m_s", "1.1"),

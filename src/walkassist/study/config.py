@@ -146,6 +146,15 @@ class PlacementConfig(_Section):
     restarts: int = Field(ge=1, le=1000, description="an integer in 1-1000 (global-search restarts)")
     seed: int = Field(ge=0, le=2**32 - 1, description="an integer in 0-4294967295 (random seed)")
 
+    @model_validator(mode="after")
+    def _seeds_of_every_restart_exist(self) -> "PlacementConfig":
+        # restart r draws from seed + r (walkassist.optimize.optimize_placement)
+        if self.seed + self.restarts > 2**32:
+            raise InputError("seed", self.seed,
+                             f"an integer in 0-{2**32 - self.restarts} (restart r uses seed + r, "
+                             f"restarts = {self.restarts})")
+        return self
+
 
 class StiffnessConfig(_Section):
     """Step 2: search range of the stiffness optimization (paper Eq. 5; free length within Eq. 4's d_s range)."""
