@@ -4,10 +4,11 @@ Run: ``python benchmarks/bench_coverage.py [--heights 1.5 1.7 1.9] [--masses 50 
 [--speeds 0.8 1.0 1.2 1.4 1.6] [--nodes 50] [--processes 2] [--continuation] [--results FILE]``.
 
 Without ``--continuation`` every case is what a user gets from ``walkassist gait --speed V
---height H --mass M``: one :func:`walkassist.gait.predict` from the normative start. With
+--height H --mass M``: :func:`walkassist.gait.predict_best` from the two normative starts
+(pelvis tilt tracked, pelvis free) in two worker processes, the lower objective kept. With
 ``--continuation`` each body's speeds are solved together by
 :func:`walkassist.gait.predict_speeds` (what a study with ``[gait] continuation = true`` does:
-each speed from its normative start and from the nearest solved speed, the lower objective
+each speed from its normative starts and from the nearest solved speed, the lowest objective
 kept; the wall time of a case is then that of its speed's solves). Every gait is validated by
 :func:`walkassist.gait.validate` against Bovi et al. (2011) scaled to the height (Froude
 speed, Hof's rules). Per case it prints convergence, wall time, cadence, stride length,
@@ -20,29 +21,29 @@ Target (issue 6): every case converges and passes every validation target.
 import argparse
 import itertools
 import json
-import multiprocessing
-import signal
 import time
 from pathlib import Path
 
 from walkassist import HumanModel
 from walkassist.errors import SolverError
-from walkassist.gait import CollocationSettings, PredictSettings, predict, predict_speeds, validate
+from walkassist.gait import CollocationSettings, PredictSettings, predict_best, predict_speeds, validate
+from walkassist.gait.predict import DEFAULT_STARTS
 
 
-def solve_case(case):
+def solve_case(case, processes):
     """Predict and validate one (height m, mass kg, speed m/s) case; a JSON-ready row."""
     height, mass, speed, nodes = case
     settings = PredictSettings(collocation=CollocationSettings(nodes=nodes))
     start = time.perf_counter()
     try:
-        gait = predict(HumanModel(height=height, mass=mass), speed, settings=settings)
+        gait = predict_best(HumanModel(height=height, mass=mass), speed, DEFAULT_STARTS, settings=settings,
+                            processes=processes)
     except SolverError as error:
         return failed_row(case, error, time.perf_counter() - start)
     return gait_row(case, gait, time.perf_counter() - start)
 
 
-def solve_body(body):
+def solve_body(body, processes):
     """All speeds of one (height m, mass kg) body by continuation with a second start; rows."""
     height, mass, speeds, nodes = body
     settings = PredictSettings(collocation=CollocationSettings(nodes=nodes))
@@ -55,7 +56,8 @@ def solve_body(body):
         clock["last"] = now
 
     try:
-        predict_speeds(HumanModel(height=height, mass=mass), speeds, settings=settings, progress=progress)
+        predict_speeds(HumanModel(height=height, mass=mass), speeds, settings=settings, continuation=True,
+                       processes=processes, progress=progress)
     except SolverError as error:
         for speed in speeds:
             if speed not in rows:
@@ -73,7 +75,7 @@ def failed_row(case, error, wall, continuation=False):
 def gait_row(case, gait, wall, continuation=False):
     height, mass, speed, nodes = case
     row = {"height_m": height, "mass_kg": mass, "speed_m_s": speed, "nodes": nodes, "continuation": continuation,
-           "start": gait.solver.get("start", "normative tracking")}
+           "start": gait.solver["start"], "starts": gait.solver["starts"]}
     check = validate(gait)
     metrics = check.as_dict()["metrics"]
     row.update(
@@ -85,10 +87,6 @@ def gait_row(case, gait, wall, continuation=False):
                        "grf_first_peak_BW", "grf_second_peak_BW")
            for part in ("value", "reference")})
     return row
-
-
-def _quiet():
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def print_row(r):
@@ -103,8 +101,7 @@ def print_row(r):
     print(f"{r['height_m']:5.2f} {r['mass_kg']:5.0f} {r['speed_m_s']:5.2f} {r['iterations']:5d} {r['wall_s']:6.1f} "
           f"{rel('cadence_steps_per_min')} {rel('stride_length_m')} {rel('positive_power_W_per_kg')} "
           f"{r['grf_first_peak_BW_value']:5.2f} {r['grf_second_peak_BW_value']:5.2f} "
-          f"{'pass' if r['passed'] else 'FAIL'}" + (f"  (kept: {r['start']})" if r.get("continuation") else ""),
-          flush=True)
+          f"{'pass' if r['passed'] else 'FAIL'}  (kept: {r['start']})", flush=True)
     for line in r["failures"]:
         print(f"{'':19}- {line}", flush=True)
 
@@ -115,8 +112,7 @@ def main():
     parser.add_argument("--masses", type=float, nargs="+", default=[50.0, 70.0, 100.0], help="kg")
     parser.add_argument("--speeds", type=float, nargs="+", default=[0.8, 1.0, 1.2, 1.4, 1.6], help="m/s")
     parser.add_argument("--nodes", type=int, default=50, help="mesh intervals per half cycle")
-    parser.add_argument("--processes", type=int, default=2,
-                        help="cases solved in parallel (with --continuation: the two starts of each speed)")
+    parser.add_argument("--processes", type=int, default=2, help="worker processes for the starts of each case")
     parser.add_argument("--continuation", action="store_true",
                         help="solve each body's speeds together by predict_speeds (continuation + normative start)")
     parser.add_argument("--results", default="coverage.jsonl", help="JSON-lines file of finished cases")
@@ -131,7 +127,7 @@ def main():
                 done[(r["height_m"], r["mass_kg"], r["speed_m_s"])] = r
     cases = [(h, m, v, args.nodes) for h, m, v in itertools.product(args.heights, args.masses, args.speeds)
              if (h, m, v) not in done]
-    mode = "continuation + normative start per speed" if args.continuation else "one normative-start solve per case"
+    mode = "continuation + normative starts per speed" if args.continuation else "two normative starts per case"
     print(f"walkassist coverage benchmark ({mode}): {len(cases)} cases to solve, {len(done)} already in {results}")
     print(f"{'H m':>5} {'kg':>5} {'m/s':>5} {'iter':>5} {'wall s':>6} {'cadence (err)':>18} "
           f"{'stride m (err)':>18} {'P+ W/kg (err)':>18} {'GRF1':>5} {'GRF2':>5} result")
@@ -147,17 +143,14 @@ def main():
 
     with results.open("a") as out:
         if args.continuation:
-            # a body is solved as a whole (its speeds continue from each other); predict_best runs
-            # the two starts of each speed in parallel
-            # (an unfinished body is solved again whole: its speeds depend on each other)
-            bodies = sorted({(h, m) for h, m, _, _ in cases})
-            for h, m in bodies:
-                for r in solve_body((h, m, list(args.speeds), args.nodes)):
+            # a body is solved as a whole (its speeds continue from each other; an unfinished body
+            # is solved again whole)
+            for h, m in sorted({(h, m) for h, m, _, _ in cases}):
+                for r in solve_body((h, m, list(args.speeds), args.nodes), args.processes):
                     record(r, out)
         else:
-            with multiprocessing.get_context("fork").Pool(args.processes, _quiet) as pool:
-                for r in pool.imap_unordered(solve_case, cases):
-                    record(r, out)
+            for case in cases:
+                record(solve_case(case, args.processes), out)
     rows = list(done.values())
     converged = [r for r in rows if r["converged"]]
     passed = [r for r in converged if r["passed"]]

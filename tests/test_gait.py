@@ -278,3 +278,40 @@ def test_predict_best_keeps_the_lowest_objective_of_parallel_starts(gait):
     assert best.max_pelvis_residual < 1e-6
     with pytest.raises(InputError):
         predict_best(gait.model, SPEED, [], settings=settings)
+    with pytest.raises(InputError, match=r"starts\[1\]"):
+        predict_best(gait.model, SPEED, [None, "standing"], settings=settings)
+
+
+def test_predict_speeds_keeps_the_best_start_of_every_speed(monkeypatch):
+    """The bookkeeping of predict_speeds without solving: a stand-in for predict returns a
+    synthetic gait whose NLP objective depends on (speed, start); each speed keeps its lowest,
+    with continuation every speed after the first also gets the nearest solved speed's gait."""
+    import importlib
+
+    from walkassist.device.synthetic import synthetic_gait
+
+    module = importlib.import_module("walkassist.gait.predict")
+    model = HumanModel()
+    cost = {"normative": 2.0, "normative_free_pelvis": 1.0}
+    calls = []
+
+    def stand_in(model, speed, *, settings=None, initial_guess=None):
+        label = module.start_label(initial_guess)
+        calls.append((speed, label))
+        gait = synthetic_gait(model, speed=speed, seed=1)
+        # the free-pelvis start wins at 1.1 m/s only; continuation wins wherever it is offered
+        j = 0.5 if isinstance(initial_guess, Gait) else cost[initial_guess] if speed == 1.1 else 3.0 - cost[initial_guess]
+        gait.solver.update({"objective_nlp": j, "status": "Solve_Succeeded"})
+        return gait
+
+    monkeypatch.setattr(module, "predict", stand_in)
+    gaits = predict_speeds(model, [1.1, 1.3], processes=1)
+    assert list(gaits) == [1.1, 1.3]
+    assert gaits[1.1].solver["start"] == "normative tracking, free pelvis"
+    assert gaits[1.3].solver["start"] == "normative tracking"
+    assert sorted(calls) == sorted((v, module.NORMATIVE_STARTS[s]) for v in (1.1, 1.3) for s in module.DEFAULT_STARTS)
+    calls.clear()
+    gaits = predict_speeds(model, [1.1, 1.3], continuation=True, processes=1)
+    assert calls[:2] == [(1.3, "normative tracking"), (1.3, "normative tracking, free pelvis")]
+    assert calls[2] == (1.1, "gait at 1.3 m/s") and len(calls) == 5
+    assert gaits[1.1].solver["start"] == "gait at 1.3 m/s"

@@ -61,9 +61,14 @@ def test_continuation_starts_nearest_1_3_and_continues_from_nearest_solved():
 def test_stage_graph_of_the_default_study():
     config = default_config()
     stages = {s.name: s for s in build_stages(config)}
-    assert list(stages) == ["model", "gait_1.30", "gait_1.10", "gait_1.50", "gait_0.90", "placement", "stiffness",
-                            "animation", "report"]
-    assert all(stages[f"gait_{v}"].upstream == ("model",) for v in ("1.30", "1.10", "1.50", "0.90"))
+    expected = ["model"]
+    for v in ("1.30", "1.10", "1.50", "0.90"):
+        expected += [f"start_{v}_normative", f"start_{v}_normative_free_pelvis", f"gait_{v}"]
+    assert list(stages) == expected + ["placement", "stiffness", "animation", "report"]
+    for v in ("1.30", "1.10", "1.50", "0.90"):
+        assert stages[f"start_{v}_normative"].upstream == ("model",)
+        assert stages[f"start_{v}_normative"].params == {"speed_m_s": float(v), "start": "normative"}
+        assert stages[f"gait_{v}"].upstream == ("model", f"start_{v}_normative", f"start_{v}_normative_free_pelvis")
     assert stages["placement"].upstream == ("gait_1.30",)
     assert stages["animation"].upstream == ("gait_1.30", "placement")
     assert set(stages["stiffness"].upstream) == {"gait_0.90", "gait_1.10", "gait_1.30", "gait_1.50", "placement"}
@@ -74,16 +79,17 @@ def test_stage_graph_with_continuation():
     data = default_config().model_dump(mode="json")
     data["gait"]["continuation"] = True
     stages = {s.name: s for s in build_stages(validate_config(data))}
-    assert list(stages) == ["model", "gait_1.30", "normative_1.10", "normative_1.50", "normative_0.90", "gait_1.10",
-                            "gait_1.50", "gait_0.90", "placement", "stiffness", "animation", "report"]
-    assert stages["gait_1.30"].upstream == ("model",)
-    assert all(stages[f"normative_{v}"].upstream == ("model",) for v in ("1.10", "1.50", "0.90"))
-    assert stages["gait_1.10"].upstream == ("model", "normative_1.10", "gait_1.30")
-    assert stages["gait_1.50"].upstream == ("model", "normative_1.50", "gait_1.30")
-    assert stages["gait_0.90"].upstream == ("model", "normative_0.90", "gait_1.10")
-    # the first gait is the same solve as without continuation (same fingerprint: it is not recomputed)
-    assert fingerprints(validate_config(data))["gait_1.30"] == fingerprints(default_config())["gait_1.30"]
-    assert stages["normative_1.10"].params == {"speed_m_s": 1.1}
+    starts = ("start_{}_normative", "start_{}_normative_free_pelvis")
+    assert stages["gait_1.30"].upstream == ("model", *(s.format("1.30") for s in starts))
+    assert stages["gait_1.10"].upstream == ("model", *(s.format("1.10") for s in starts), "gait_1.30")
+    assert stages["gait_1.50"].upstream == ("model", *(s.format("1.50") for s in starts), "gait_1.30")
+    assert stages["gait_0.90"].upstream == ("model", *(s.format("0.90") for s in starts), "gait_1.10")
+    # the starts and the first gait are the same solves as without continuation (not recomputed)
+    plain = fingerprints(default_config())
+    with_continuation = fingerprints(validate_config(data))
+    assert all(with_continuation[n] == plain[n] for n in plain if n.startswith("start_")) and \
+        with_continuation["gait_1.30"] == plain["gait_1.30"]
+    assert with_continuation["gait_1.10"] != plain["gait_1.10"]
 
 
 def test_fingerprints_follow_the_inputs_each_stage_reads():
@@ -137,14 +143,19 @@ def _json(path: Path):
 
 def test_folder_layout_and_config_copy(study):
     out, config, summary = study
-    for name in ("model", "gait_1.30", "normative_1.50", "gait_1.50", "placement", "stiffness", "report"):
+    for name in ("model", "start_1.50_normative", "start_1.50_normative_free_pelvis", "gait_1.30", "gait_1.50",
+                 "placement", "stiffness", "animation", "report"):
         assert (out / name / MARKER).is_file(), name
-    # the continued speed kept the better of its two starts, the normative one solved in its own stage
+    # the continued speed kept the best of its three starts, the normative ones solved in their own stages
     solver = _json(out / "gait_1.50" / "gait.json")["scalars"]["solver"]
-    normative = _json(out / "normative_1.50" / "gait.json")["scalars"]["solver"]
-    assert set(solver["starts"]) == {"gait at 1.3 m/s", "normative tracking"}
-    assert solver["starts"]["normative tracking"] == normative["objective_nlp"]
-    assert solver["objective_nlp"] == min(solver["starts"].values())
+    assert set(solver["starts"]) == {"gait at 1.3 m/s", "normative tracking", "normative tracking, free pelvis"}
+    for stage, label in (("start_1.50_normative", "normative tracking"),
+                         ("start_1.50_normative_free_pelvis", "normative tracking, free pelvis")):
+        if (out / stage / "gait.json").is_file():
+            assert solver["starts"][label] == _json(out / stage / "gait.json")["scalars"]["solver"]["objective_nlp"]
+        else:
+            assert solver["starts"][label].startswith("failed: ")
+    assert solver["objective_nlp"] == min(j for j in solver["starts"].values() if isinstance(j, float))
     for name in ("gait.json", "kinematics.mot", "moments.csv", "validation.json", "validation.txt"):
         assert (out / "gait_1.30" / name).stat().st_size > 0
     for name in ("placement.json", "moments.csv", "powers.csv", "device.csv", "model_with_device.osim",
@@ -231,9 +242,9 @@ def test_rerun_skips_every_stage_and_gives_the_same_summary(study, capsys):
 
 def test_force_recomputes_every_stage(study, monkeypatch):
     """--force runs every stage again; the gait solver is replaced by the stored solutions (the solve
-    itself is covered by the fixture), which also checks the starts of each speed: the normative
-    start alone for the first, the normative start and the continuation for the others (one job,
-    so that the replaced solver is the one that runs)."""
+    itself is covered by the fixture), which also checks the starts of each speed: the two
+    normative starts for the first, those and the continuation for the others (one job, so that
+    the replaced solver is the one that runs)."""
     import importlib
 
     from walkassist.gait import Gait
@@ -245,14 +256,16 @@ def test_force_recomputes_every_stage(study, monkeypatch):
     calls = []
 
     def solved(model, speed, *, settings=None, initial_guess=None):
-        calls.append((speed, None if initial_guess is None else initial_guess.speed, settings.collocation.nodes))
+        calls.append((speed, initial_guess if isinstance(initial_guess, str) else initial_guess.speed,
+                      settings.collocation.nodes))
         return stored[speed]
 
     monkeypatch.setattr(predict_module, "predict", solved)
     before = {name: read_marker(out / name)["finished_utc"] for name in summary["timing_s"]}
     marker_before = {name: read_marker(out / name)["compute_s"] for name in summary["timing_s"]}
     again = run(config, out, force=True, quiet=True, jobs=1)
-    assert calls == [(1.3, None, 25), (1.5, None, 25), (1.5, 1.3, 25)]
+    assert calls == [(1.3, "normative", 25), (1.3, "normative_free_pelvis", 25), (1.5, "normative", 25),
+                     (1.5, "normative_free_pelvis", 25), (1.5, 1.3, 25)]
     for name in summary["timing_s"]:
         marker = read_marker(out / name)
         assert marker["finished_utc"] >= before[name]

@@ -192,12 +192,15 @@ def config_command(show: bool, check: str | None) -> None:
 @_MASS
 @_out("Directory for the gait files (gait.json, kinematics.mot, moments.csv, ...).")
 def gait_command(speed: float, height: float, mass: float, out: Path) -> None:
-    """Predict a gait by minimizing total positive joint power (paper Eq. 2) and save it."""
+    """Predict a gait by minimizing total positive joint power (paper Eq. 2) and save it.
+
+    Solved from both normative starts in parallel; the better optimum is kept."""
     from . import HumanModel
-    from .gait import predict
+    from .gait import predict_best
+    from .gait.predict import DEFAULT_STARTS
 
     _check_out(out, "gait.json", "gait folder")
-    gait = predict(HumanModel(height, mass), speed)
+    gait = predict_best(HumanModel(height, mass), speed, DEFAULT_STARTS)
     gait.save(out)
     click.echo(_gait_line(gait, out))
 

@@ -61,6 +61,12 @@ from .result import Gait
 
 #: Speeds users may ask for, m/s.
 SPEED_RANGE_M_S = (0.7, 1.8)
+#: Named initializations of :func:`predict`: the dynamically consistent tracking solution of the
+#: normative (Bovi 2011) angles, with the pelvis tilt tracked or left free
+#: (:func:`.track.track_reference`), and their labels in ``Gait.solver["starts"]``.
+NORMATIVE_STARTS = {"normative": "normative tracking", "normative_free_pelvis": "normative tracking, free pelvis"}
+#: The starts :func:`predict_best` is given by the CLI, :func:`predict_speeds` and the study.
+DEFAULT_STARTS = ("normative", "normative_free_pelvis")
 
 
 @dataclass(frozen=True)
@@ -176,7 +182,7 @@ def resample(gait: Gait, nodes: int, speed: float) -> Trajectory:
 
 
 def predict(model: HumanModel, speed: float, *, settings: PredictSettings | None = None,
-            initial_guess: Gait | None = None) -> Gait:
+            initial_guess: Gait | str | None = None) -> Gait:
     """Predict the gait at ``speed`` that minimizes total positive joint power (paper Eq. 2).
 
     Parameters
@@ -185,9 +191,12 @@ def predict(model: HumanModel, speed: float, *, settings: PredictSettings | None
     speed : float
         Average forward walking speed, m/s (0.7-1.8).
     settings : PredictSettings, optional
-    initial_guess : Gait, optional
-        A gait to start from (e.g. the solution at a nearby speed). Without it, the
-        dynamically consistent tracking solution of the normative joint angles is used.
+    initial_guess : Gait or str, optional
+        A gait to start from (e.g. the solution at a nearby speed), or a key of
+        :data:`NORMATIVE_STARTS`: ``"normative"`` (the default) starts from the dynamically
+        consistent tracking solution of the normative leg angles and pelvis tilt,
+        ``"normative_free_pelvis"`` from that of the leg angles alone. One solve from one start:
+        :func:`predict_best` solves from several and keeps the best.
 
     Returns
     -------
@@ -207,14 +216,18 @@ def predict(model: HumanModel, speed: float, *, settings: PredictSettings | None
     if not isinstance(settings, PredictSettings):
         raise InputError("settings", settings, "a walkassist.gait.PredictSettings")
     nodes = settings.collocation.nodes
-    if initial_guess is not None and not isinstance(initial_guess, Gait):
-        raise InputError("initial_guess", initial_guess, "a walkassist.gait.Gait or None")
     if initial_guess is None:
+        initial_guess = "normative"
+    if not isinstance(initial_guess, Gait) and not (isinstance(initial_guess, str) and initial_guess in NORMATIVE_STARTS):
+        raise InputError("initial_guess", initial_guess, f"a walkassist.gait.Gait or one of {sorted(NORMATIVE_STARTS)}")
+    start = start_label(initial_guess)
+    if not isinstance(initial_guess, Gait):
         # Starting straight from the normative angles (feet sliding, impacts) can end in a poor
         # local optimum on coarse meshes; their dynamically consistent tracking solution does not.
         from .track import track_reference
 
-        initial_guess = track_reference(model, speed, collocation=settings.collocation)
+        initial_guess = track_reference(model, speed, collocation=settings.collocation,
+                                        pelvis_tilt=initial_guess == "normative")
     guess = resample(initial_guess, nodes, speed)
     problem = HalfCycleProblem(model, speed, settings.collocation)
     power = problem.positive_power() / model.mass
@@ -232,6 +245,7 @@ def predict(model: HumanModel, speed: float, *, settings: PredictSettings | None
     share = float(ca.Function("r", [problem.variables()], [regularization])(x)) / info["objective_nlp"]
     info.update({
         "method": "predict",
+        "initial_guess": start,
         "regularization_share": share,
         "settings": {"nodes": nodes, "effort_weight": settings.effort_weight,
                      "acceleration_weight": settings.acceleration_weight,
@@ -258,8 +272,9 @@ def predict_best(model: HumanModel, speed: float, starts, *, settings: PredictSe
     """Solve from several starts and keep the optimum with the lowest objective ``J``.
 
     The problem has several local optima (docs/gait.md); which one IPOPT reaches depends on the
-    start. Each start is a :class:`Gait` or None (the normative tracking start of
-    :func:`predict`). Starts run in parallel worker processes (fork) when ``processes > 1``.
+    start. Each start is what :func:`predict` takes as ``initial_guess``: a :class:`Gait`, a key
+    of :data:`NORMATIVE_STARTS` or None (``"normative"``); :data:`DEFAULT_STARTS` are both
+    normative starts. Starts run in parallel worker processes (fork) when ``processes > 1``.
 
     Returns
     -------
@@ -273,7 +288,10 @@ def predict_best(model: HumanModel, speed: float, starts, *, settings: PredictSe
     """
     starts = list(starts)
     if not starts:
-        raise InputError("starts", starts, "at least one start (a Gait or None)")
+        raise InputError("starts", starts, "at least one start (a Gait, a key of NORMATIVE_STARTS or None)")
+    for k, start in enumerate(starts):
+        if not (start is None or isinstance(start, Gait) or (isinstance(start, str) and start in NORMATIVE_STARTS)):
+            raise InputError(f"starts[{k}]", start, f"a walkassist.gait.Gait, None or one of {sorted(NORMATIVE_STARTS)}")
     if processes > 1 and len(starts) > 1:
         # A Pool's context exit terminates the workers, so an interrupt stops at once.
         with multiprocessing.get_context("fork").Pool(min(processes, len(starts)), quiet_worker) as pool:
@@ -284,9 +302,12 @@ def predict_best(model: HumanModel, speed: float, starts, *, settings: PredictSe
     return select_best(outcomes, labels)
 
 
-def start_label(start: Gait | None) -> str:
-    """How a start is named in ``solver["starts"]``: ``"normative tracking"`` or ``"gait at 1.3 m/s"``."""
-    return "normative tracking" if start is None else f"gait at {start.speed:g} m/s"
+def start_label(start: Gait | str | None) -> str:
+    """How a start is named in ``solver["starts"]``: ``"normative tracking"``, ``"normative
+    tracking, free pelvis"`` or ``"gait at 1.3 m/s"``."""
+    if isinstance(start, Gait):
+        return f"gait at {start.speed:g} m/s"
+    return NORMATIVE_STARTS["normative" if start is None else start]
 
 
 def select_best(outcomes, labels) -> Gait:
@@ -323,36 +344,63 @@ def select_best(outcomes, labels) -> Gait:
     return best
 
 
-def predict_speeds(model: HumanModel, speeds, *, settings: PredictSettings | None = None,
-                   progress=None) -> dict[float, Gait]:
-    """Predict gaits at several speeds by continuation with a second, normative start.
+def predict_speeds(model: HumanModel, speeds, *, settings: PredictSettings | None = None, continuation: bool = False,
+                   processes: int = 2, progress=None) -> dict[float, Gait]:
+    """Predict gaits at several speeds, each the best optimum of several starts.
 
-    The speed closest to 1.3 m/s is solved first from the normative initialization; each other
-    speed is solved both from the solution at the nearest speed already solved (outwards in both
-    directions) and from its own normative initialization, keeping the better optimum
-    (:func:`predict_best`).
+    Without continuation (the default, as in a study) every speed is solved from its two
+    normative starts (:data:`DEFAULT_STARTS`), all (speed, start) solves at once in
+    ``processes`` worker processes. With ``continuation=True`` the speed closest to 1.3 m/s is
+    solved first from its normative starts; each other speed is solved from the solution at the
+    nearest speed already solved (outwards in both directions) and from its own normative
+    starts, keeping the best optimum (:func:`predict_best`).
 
     Parameters
     ----------
+    model : HumanModel
+    speeds : sequence of float
+        m/s, each 0.7-1.8.
+    settings : PredictSettings, optional
+    continuation : bool
+        Also start each speed from the nearest speed already solved.
+    processes : int
+        Worker processes (fork); 1 solves in this process.
     progress : callable, optional
-        Called as ``progress(speed, gait)`` after each solve.
+        Called as ``progress(speed, gait)`` after each speed.
 
     Returns
     -------
     dict of float to Gait, in the order of ``speeds``.
+
+    Raises
+    ------
+    SolverError
+        If no start of a speed converges (the speeds after it are not solved with continuation).
     """
     speeds = [check_speed(v) for v in speeds]
     if not speeds:
         raise InputError("speeds", speeds, "at least one speed")
     order = sorted(set(speeds), key=lambda v: (abs(v - 1.3), v))
     solved: dict[float, Gait] = {}
+    if not continuation:
+        jobs = [(model, v, settings, start) for v in order for start in DEFAULT_STARTS]
+        if processes > 1:
+            with multiprocessing.get_context("fork").Pool(min(processes, len(jobs)), quiet_worker) as pool:
+                outcomes = pool.starmap(predict_or_error, jobs)
+        else:
+            outcomes = [predict_or_error(*job) for job in jobs]
+        n = len(DEFAULT_STARTS)
+        for k, v in enumerate(order):
+            solved[v] = select_best(outcomes[k * n:(k + 1) * n], [start_label(start) for start in DEFAULT_STARTS])
+            if progress is not None:
+                progress(v, solved[v])
+        return {v: solved[v] for v in speeds}
     for v in order:
         nearest = min(solved, key=lambda s: abs(s - v)) if solved else None
-        starts = [None] if nearest is None else [solved[nearest], None]
-        gait = predict_best(model, v, starts, settings=settings)
-        solved[v] = gait
+        starts = list(DEFAULT_STARTS) if nearest is None else [solved[nearest], *DEFAULT_STARTS]
+        solved[v] = predict_best(model, v, starts, settings=settings, processes=processes)
         if progress is not None:
-            progress(v, gait)
+            progress(v, solved[v])
     return {v: solved[v] for v in speeds}
 
 

@@ -127,9 +127,19 @@ def read_angle_data(data) -> AngleData:
     return AngleData(phase, {n: values[:, k] for k, n in enumerate(present)}, stride_time, speed, name)
 
 
-def reference_angles(model: HumanModel, speed: float) -> AngleData:
+def reference_angles(model: HumanModel, speed: float, *, pelvis_tilt: bool = True) -> AngleData:
     """Normative joint angles of Bovi et al. (2011) at ``speed`` for the model's height.
 
+    Parameters
+    ----------
+    model : HumanModel
+    speed : float
+        m/s.
+    pelvis_tilt : bool
+        Include the pelvis tilt (the prediction's prior always does).
+
+    Notes
+    -----
     Knee flexion is negated (OpenSim sign); the ankle is re-zeroed at initial contact (the data
     carry an offset of about -22 deg there, see the data README). Pelvis tilt is the data's (same
     sign as ours: ``thigh segment angle = pelvis_tilt + hip_flexion`` in both); without it the
@@ -144,8 +154,9 @@ def reference_angles(model: HumanModel, speed: float) -> AngleData:
         "hip_flexion_r": np.radians(ref.mean["hip_flexion_deg"]),
         "knee_angle_r": -np.radians(ref.mean["knee_flexion_deg"]),
         "ankle_angle_r": np.radians(ankle - ankle[0]),
-        "pelvis_tilt": np.radians(ref.mean["pelvis_tilt_deg"]),
     }
+    if pelvis_tilt:
+        angles["pelvis_tilt"] = np.radians(ref.mean["pelvis_tilt_deg"])
     return AngleData(ref.pct / 100.0, angles, ref.stride_time, speed, "Bovi et al. 2011")
 
 
@@ -239,7 +250,26 @@ def track(model: HumanModel, data, *, speed: float | None = None, settings: Trac
     return _solve_tracking(model, speed, angles, settings or TrackSettings())
 
 
-def track_reference(model: HumanModel, speed: float, *, collocation: CollocationSettings | None = None) -> Gait:
-    """Tracking solution of the normative angles at ``speed``: the initialization of prediction."""
+def track_reference(model: HumanModel, speed: float, *, collocation: CollocationSettings | None = None,
+                    pelvis_tilt: bool = True) -> Gait:
+    """Tracking solution of the normative angles at ``speed``: an initialization of prediction.
+
+    Parameters
+    ----------
+    model : HumanModel
+    speed : float
+        m/s.
+    collocation : CollocationSettings, optional
+    pelvis_tilt : bool
+        Track the normative pelvis tilt as well as the leg angles (True), or leave the pelvis
+        free (False). The two starts reach different optima of the prediction, neither always
+        the better one (measured 2026-12-13, 1.70 m, 50 nodes: with the tilt tracked the
+        tracking needed 2027 IPOPT iterations at 0.85 m/s and did not converge in 3000 at 0.8 m/s,
+        where the free-pelvis start converges in 327 and its prediction passes every validation
+        target; at 1.1 and 1.3 m/s the prediction from the free-pelvis start ends in optima with
+        56-68 % more positive work than from the tilt start), hence the two normative starts of
+        :func:`walkassist.gait.predict_best`.
+    """
     settings = TrackSettings(collocation or CollocationSettings())
-    return _solve_tracking(model, check_speed(speed), reference_angles(model, speed), settings)
+    return _solve_tracking(model, check_speed(speed), reference_angles(model, speed, pelvis_tilt=pelvis_tilt),
+                           settings)

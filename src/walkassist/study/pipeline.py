@@ -7,20 +7,20 @@ summary schema are documented in ``docs/outputs.md``.
 
 Notes
 -----
-**Gaits.** By default (``[gait] continuation = false``) every speed is predicted from its own
-normative (Bovi 2011 tracking) start: the gait stages are independent, run in parallel when the
-study has several jobs, and each equals ``walkassist gait --speed V`` for the same body and
-settings. With ``continuation = true`` the speed nearest :data:`CONTINUATION_START_M_S`
-(1.3 m/s; ties go to the lower speed) is predicted first from the normative start; every other
-speed is solved both from the solved gait at the nearest speed already solved (visiting speeds
-in order of ``|v - 1.3|``) and from its own normative start, keeping the better optimum (the
-problem has several local optima). These are the solves of
-:func:`walkassist.gait.predict_speeds`, split into stages: the normative-start solves
-(``normative_<v>``) depend on no other gait, so they run alongside the continuation chain;
-``gait_<v>`` depends on its ``normative_<v>`` and on the gait it continues from, so the
-fingerprint of a gait changes whenever any gait it was continued from changes. The results do
-not depend on the number of jobs (IPOPT runs single-threaded and deterministically in every
-process).
+**Gaits.** Every speed is predicted from the two normative starts of
+:data:`walkassist.gait.predict.DEFAULT_STARTS` (the tracking solution of the Bovi 2011 angles
+with the pelvis tilt tracked, and with the pelvis free), each in its own stage
+``start_<v>_<start>``; ``gait_<v>`` keeps the one with the lower NLP objective (the problem
+has several local optima and neither start always reaches the better one, docs/gait.md). The
+start stages are independent and run in parallel when the study has several jobs; by default
+(``[gait] continuation = false``) ``gait_<v>`` equals ``walkassist gait --speed V`` for the same
+body and settings. With ``continuation = true`` the speed nearest
+:data:`CONTINUATION_START_M_S` (1.3 m/s; ties go to the lower speed) is taken first; every
+other speed is also solved from the gait at the nearest speed already solved (visiting speeds
+in order of ``|v - 1.3|``), inside its ``gait_<v>`` stage, whose upstream then includes that
+gait, so its fingerprint follows the whole chain. These are the solves of
+:func:`walkassist.gait.predict_speeds`. The results do not depend on the number of jobs
+(IPOPT runs single-threaded and deterministically in every process).
 
 **Settings mapping.** Every ``[gait]`` key except ``speeds_m_s`` and ``continuation`` is a field of
 :class:`~walkassist.gait.PredictSettings` or of its
@@ -42,7 +42,7 @@ from .stages import Stage, StageContext
 CONTINUATION_START_M_S = 1.3
 #: Stiffness factors of the step-1 sensitivity study (half and double the fixed stiffness).
 SENSITIVITY_FACTORS = (0.5, 2.0)
-#: Name of the initial-guess parameter of a gait stage started from the normative data.
+#: The initial-guess parameter of a gait stage that has only its normative starts.
 NORMATIVE = "normative (Bovi 2011 tracking)"
 #: ``[gait]`` keys that shape the study rather than each solve (not PredictSettings fields).
 STUDY_ONLY_GAIT_KEYS = ("speeds_m_s", "continuation")
@@ -68,9 +68,9 @@ def gait_stage_name(speed: float) -> str:
     return f"gait_{speed_label(speed)}"
 
 
-def normative_stage_name(speed: float) -> str:
-    """Folder of the prediction at ``speed`` from its own normative start: ``normative_1.10``."""
-    return f"normative_{speed_label(speed)}"
+def start_stage_name(speed: float, start: str) -> str:
+    """Folder of the prediction at ``speed`` from one normative start: ``start_1.30_normative``."""
+    return f"start_{speed_label(speed)}_{start}"
 
 
 def continuation_plan(speeds, continuation: bool = True) -> list[tuple[float, float | None]]:
@@ -148,21 +148,21 @@ def _read_json(path: Path):
 
 
 # ------------------------------------------------------------------------------------- gaits
-def _normative_stage(context: StageContext) -> None:
+def _start_stage(context: StageContext) -> None:
     from ..gait.predict import predict_or_error
 
     config = context.config
     outcome = predict_or_error(config.model.human_model(), context.params["speed_m_s"], predict_settings(config.gait),
-                               None)
+                               context.params["start"])
     if isinstance(outcome, SolverError):
-        # a failed start is a record for the gait stage, which can still converge from its other start
+        # a failed start is a record for the gait stage, which can still converge from its other starts
         _write_json(context.out / FAILED_START, {"what": outcome.what, "status": outcome.status, "hint": outcome.hint})
     else:
         outcome.save(context.out)
 
 
 def _load_start(directory: Path):
-    """The gait of a normative-start stage, or its SolverError when that solve failed."""
+    """The gait of a start stage, or its SolverError when that solve failed."""
     from ..gait import Gait
 
     failed = directory / FAILED_START
@@ -173,19 +173,19 @@ def _load_start(directory: Path):
 
 
 def _gait_stage(context: StageContext) -> None:
-    from ..gait import Gait, predict_best, validate
-    from ..gait.predict import predict_or_error, select_best, start_label
+    from ..gait import Gait, validate
+    from ..gait.predict import DEFAULT_STARTS, predict_or_error, select_best, start_label
 
     config = context.config
     speed, source = context.params["speed_m_s"], context.params["initial_guess"]
-    model, settings = config.model.human_model(), predict_settings(config.gait)
-    if source == NORMATIVE:
-        gait = predict_best(model, speed, [None], settings=settings)
-    else:
+    outcomes = [_load_start(context.upstream[start_stage_name(speed, start)]) for start in DEFAULT_STARTS]
+    labels = [start_label(start) for start in DEFAULT_STARTS]
+    if source != NORMATIVE:
         continued_from = Gait.load(context.upstream[source])
-        continued = predict_or_error(model, speed, settings, continued_from)
-        gait = select_best([continued, _load_start(context.upstream[normative_stage_name(speed)])],
-                           [start_label(continued_from), start_label(None)])
+        outcomes.insert(0, predict_or_error(config.model.human_model(), speed, predict_settings(config.gait),
+                                            continued_from))
+        labels.insert(0, start_label(continued_from))
+    gait = select_best(outcomes, labels)
     gait.save(context.out)
     validation = validate(gait)
     _write_json(context.out / "validation.json", validation.as_dict())
@@ -204,34 +204,36 @@ def _gait_summary(directory: Path) -> dict:
 
 
 def gait_stages(config) -> list[Stage]:
-    """The gait stages in continuation order (module Notes).
+    """The gait stages in solve order (module Notes).
 
-    First ``normative_<v>`` for every speed continued from another one: the prediction from its own
-    normative start (a gait folder, or ``failed_start.json`` with IPOPT's status); these are
-    independent and run in parallel when the study has several jobs. Then one ``gait_<v>`` per
-    speed: the first speed from its normative start, every other one the better of its
-    ``normative_<v>`` and the prediction continued from ``gait_<source>``. Each ``gait_<v>`` writes
+    For every speed ``v`` and every normative start of :data:`walkassist.gait.predict.DEFAULT_STARTS`
+    a stage ``start_<v>_<start>``: the prediction from that start alone (a gait folder, or
+    ``failed_start.json`` with IPOPT's status); these are independent and run in parallel when the
+    study has several jobs. Then ``gait_<v>``: the best of its starts (lowest NLP objective), with
+    continuation also of the prediction continued from ``gait_<source>``. Each ``gait_<v>`` writes
     the :class:`~walkassist.gait.Gait` (``gait.save``: gait.json, kinematics.mot, moments.csv, ...)
     plus ``validation.json`` and ``validation.txt`` (comparison with Bovi 2011).
     """
+    from ..gait.predict import DEFAULT_STARTS, NORMATIVE_STARTS
+
     sections = ("model", *_gait_keys(config))
-    plan = study_plan(config)
-    starts = [Stage(normative_stage_name(speed), _normative_stage, sections=sections, upstream=("model",),
-                    params={"speed_m_s": speed}, label=f"gait {speed:g} m/s from the normative start")
-              for speed, source in plan if source is not None]
-    gaits = []
-    for speed, source in plan:
-        if source is None:
-            upstream, label = ("model",), f"gait {speed:g} m/s"
-        else:
-            upstream = ("model", normative_stage_name(speed), gait_stage_name(source))
-            label = f"gait {speed:g} m/s from {source:g} m/s (best of both starts)"
-        gaits.append(Stage(
+    stages = []
+    for speed, source in study_plan(config):
+        starts = [Stage(start_stage_name(speed, start), _start_stage, sections=sections, upstream=("model",),
+                        params={"speed_m_s": speed, "start": start},
+                        label=f"gait {speed:g} m/s from the {NORMATIVE_STARTS[start]} start")
+                  for start in DEFAULT_STARTS]
+        upstream = ("model", *(s.name for s in starts))
+        label = f"gait {speed:g} m/s: best of {len(starts)} starts"
+        if source is not None:
+            upstream += (gait_stage_name(source),)
+            label = f"gait {speed:g} m/s: best of {len(starts)} starts and the continuation from {source:g} m/s"
+        # each gait right after its starts, so that what depends on it (step 1) can start early
+        stages += [*starts, Stage(
             gait_stage_name(speed), _gait_stage, sections=sections, upstream=upstream,
             params={"speed_m_s": speed, "initial_guess": NORMATIVE if source is None else gait_stage_name(source)},
-            label=label, summarize=_gait_summary))
-    # the first gait before the independent normative starts: it heads the longest chain
-    return gaits[:1] + starts + gaits[1:]
+            label=label, summarize=_gait_summary)]
+    return stages
 
 
 # ---------------------------------------------------------------------------------- placement
