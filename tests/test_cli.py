@@ -118,10 +118,14 @@ def test_config_check_valid_and_missing_file(tmp_path):
 
 
 def test_solver_failure_is_one_line_exit_1_and_writes_nothing(tmp_path, monkeypatch):
+    """Every start fails (the solver is replaced inside the module, so predict_best's workers
+    inherit the failure): the first start's error is reported."""
+    import importlib
+
     def failing_predict(model, speed, **kwargs):
         raise SolverError("gait prediction at 1.3 m/s", "Maximum_Iterations_Exceeded", "raise gait.max_iterations")
 
-    monkeypatch.setattr(walkassist.gait, "predict", failing_predict, raising=False)
+    monkeypatch.setattr(importlib.import_module("walkassist.gait.predict"), "predict", failing_predict)
     result = invoke("gait", "--speed", "1.3", "--out", str(tmp_path / "g"))
     assert_one_line_error(result, 1, "Maximum_Iterations_Exceeded", "raise gait.max_iterations")
     assert not (tmp_path / "g").exists() or not any((tmp_path / "g").iterdir())
