@@ -8,6 +8,7 @@ and fingerprints without solving anything.
 from __future__ import annotations
 
 import json
+import signal
 from pathlib import Path
 
 import pytest
@@ -294,11 +295,11 @@ def test_same_config_gives_the_same_summary_in_a_fresh_process(study, tmp_path):
     assert {k: v for k, v in again.items() if k != "timing_s"} == {k: v for k, v in summary.items() if k != "timing_s"}
 
 
-def test_interrupted_study_resumes_to_the_same_summary(study, tmp_path, interruptible):
-    """Ctrl-C (SIGINT) during the second gait stage of a real run: the CLI exits with 130 and
-    keeps the finished stages; rerunning completes the study with the summary of an
-    uninterrupted run (timing aside)."""
-    import signal
+@pytest.mark.parametrize("signum,code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["SIGINT", "SIGTERM"])
+def test_interrupted_study_resumes_to_the_same_summary(study, tmp_path, interruptible, signum, code):
+    """Ctrl-C (SIGINT) or SIGTERM while the second speed's start stages run in a real run (two
+    jobs): the CLI exits with 130 / 143 and keeps the finished stages; rerunning completes the
+    study with the summary of an uninterrupted run (timing aside)."""
     import subprocess
     import sys
     import time
@@ -317,13 +318,14 @@ def test_interrupted_study_resumes_to_the_same_summary(study, tmp_path, interrup
     while not first.exists() and process.poll() is None and time.monotonic() < deadline:
         time.sleep(0.2)
     assert first.exists() and process.poll() is None, "the first gait stage did not finish in time"
-    time.sleep(2.0)  # inside the second gait stage's solves
-    process.send_signal(signal.SIGINT)
+    time.sleep(2.0)  # inside the second speed's start solves
+    process.send_signal(signum)
     _, stderr = process.communicate(timeout=120)
-    assert process.returncode == 130, stderr
+    assert process.returncode == code, stderr
     assert stderr.strip().splitlines()[-1] == "interrupted"
     assert not (tmp_path / "run" / "summary.json").exists()
     assert not (tmp_path / "run" / gait_stage_name(1.5) / MARKER).exists()
+    assert not list((tmp_path / "run").glob(".*tmp-*")), "an interrupted stage left its temporary folder"
     result = subprocess.run(command, capture_output=True, text=True, timeout=600)
     assert result.returncode == 0, result.stderr
     again = _json(tmp_path / "run" / "summary.json")
