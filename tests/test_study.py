@@ -62,14 +62,9 @@ def test_continuation_starts_nearest_1_3_and_continues_from_nearest_solved():
 def test_stage_graph_of_the_default_study():
     config = default_config()
     stages = {s.name: s for s in build_stages(config)}
-    expected = ["model"]
-    for v in ("1.30", "1.10", "1.50", "0.90"):
-        expected += [f"start_{v}_normative", f"start_{v}_normative_free_pelvis", f"gait_{v}"]
-    assert list(stages) == expected + ["placement", "stiffness", "animation", "report"]
-    for v in ("1.30", "1.10", "1.50", "0.90"):
-        assert stages[f"start_{v}_normative"].upstream == ("model",)
-        assert stages[f"start_{v}_normative"].params == {"speed_m_s": float(v), "start": "normative"}
-        assert stages[f"gait_{v}"].upstream == ("model", f"start_{v}_normative", f"start_{v}_normative_free_pelvis")
+    assert list(stages) == ["model", "gait_1.30", "gait_1.10", "gait_1.50", "gait_0.90", "placement", "stiffness",
+                            "animation", "report"]
+    assert all(stages[f"gait_{v}"].upstream == ("model",) for v in ("1.30", "1.10", "1.50", "0.90"))
     assert stages["placement"].upstream == ("gait_1.30",)
     assert stages["animation"].upstream == ("gait_1.30", "placement")
     assert set(stages["stiffness"].upstream) == {"gait_0.90", "gait_1.10", "gait_1.30", "gait_1.50", "placement"}
@@ -80,16 +75,14 @@ def test_stage_graph_with_continuation():
     data = default_config().model_dump(mode="json")
     data["gait"]["continuation"] = True
     stages = {s.name: s for s in build_stages(validate_config(data))}
-    starts = ("start_{}_normative", "start_{}_normative_free_pelvis")
-    assert stages["gait_1.30"].upstream == ("model", *(s.format("1.30") for s in starts))
-    assert stages["gait_1.10"].upstream == ("model", *(s.format("1.10") for s in starts), "gait_1.30")
-    assert stages["gait_1.50"].upstream == ("model", *(s.format("1.50") for s in starts), "gait_1.30")
-    assert stages["gait_0.90"].upstream == ("model", *(s.format("0.90") for s in starts), "gait_1.10")
-    # the starts and the first gait are the same solves as without continuation (not recomputed)
+    assert stages["gait_1.30"].upstream == ("model",)
+    assert stages["gait_1.10"].upstream == ("model", "gait_1.30")
+    assert stages["gait_1.50"].upstream == ("model", "gait_1.30")
+    assert stages["gait_0.90"].upstream == ("model", "gait_1.10")
+    # the first gait is the same solve as without continuation (not recomputed)
     plain = fingerprints(default_config())
     with_continuation = fingerprints(validate_config(data))
-    assert all(with_continuation[n] == plain[n] for n in plain if n.startswith("start_")) and \
-        with_continuation["gait_1.30"] == plain["gait_1.30"]
+    assert with_continuation["gait_1.30"] == plain["gait_1.30"]
     assert with_continuation["gait_1.10"] != plain["gait_1.10"]
 
 
@@ -144,18 +137,11 @@ def _json(path: Path):
 
 def test_folder_layout_and_config_copy(study):
     out, config, summary = study
-    for name in ("model", "start_1.50_normative", "start_1.50_normative_free_pelvis", "gait_1.30", "gait_1.50",
-                 "placement", "stiffness", "animation", "report"):
+    for name in ("model", "gait_1.30", "gait_1.50", "placement", "stiffness", "animation", "report"):
         assert (out / name / MARKER).is_file(), name
-    # the continued speed kept the best of its three starts, the normative ones solved in their own stages
+    # the continued speed kept the best of its three starts
     solver = _json(out / "gait_1.50" / "gait.json")["scalars"]["solver"]
     assert set(solver["starts"]) == {"gait at 1.3 m/s", "normative tracking", "normative tracking, free pelvis"}
-    for stage, label in (("start_1.50_normative", "normative tracking"),
-                         ("start_1.50_normative_free_pelvis", "normative tracking, free pelvis")):
-        if (out / stage / "gait.json").is_file():
-            assert solver["starts"][label] == _json(out / stage / "gait.json")["scalars"]["solver"]["objective_nlp"]
-        else:
-            assert solver["starts"][label].startswith("failed: ")
     assert solver["objective_nlp"] == min(j for j in solver["starts"].values() if isinstance(j, float))
     for name in ("gait.json", "kinematics.mot", "moments.csv", "validation.json", "validation.txt"):
         assert (out / "gait_1.30" / name).stat().st_size > 0
@@ -265,8 +251,8 @@ def test_force_recomputes_every_stage(study, monkeypatch):
     before = {name: read_marker(out / name)["finished_utc"] for name in summary["timing_s"]}
     marker_before = {name: read_marker(out / name)["compute_s"] for name in summary["timing_s"]}
     again = run(config, out, force=True, quiet=True, jobs=1)
-    assert calls == [(1.3, "normative", 25), (1.3, "normative_free_pelvis", 25), (1.5, "normative", 25),
-                     (1.5, "normative_free_pelvis", 25), (1.5, 1.3, 25)]
+    assert calls == [(1.3, "normative", 25), (1.3, "normative_free_pelvis", 25), (1.5, 1.3, 25),
+                     (1.5, "normative", 25), (1.5, "normative_free_pelvis", 25)]
     for name in summary["timing_s"]:
         marker = read_marker(out / name)
         assert marker["finished_utc"] >= before[name]
@@ -297,8 +283,7 @@ def test_same_config_gives_the_same_summary_in_a_fresh_process(study, tmp_path):
 
 @pytest.mark.parametrize("signum,code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["SIGINT", "SIGTERM"])
 def test_interrupted_study_resumes_to_the_same_summary(study, tmp_path, interruptible, signum, code):
-    """Ctrl-C (SIGINT) or SIGTERM while the second speed's start stages run in a real run (two
-    jobs): the CLI exits with 130 / 143 and keeps the finished stages; rerunning completes the
+    """Ctrl-C (SIGINT) or SIGTERM while the second gait stage runs in a real run (two jobs): the CLI exits with 130 / 143 and keeps the finished stages; rerunning completes the
     study with the summary of an uninterrupted run (timing aside)."""
     import subprocess
     import sys
@@ -318,7 +303,7 @@ def test_interrupted_study_resumes_to_the_same_summary(study, tmp_path, interrup
     while not first.exists() and process.poll() is None and time.monotonic() < deadline:
         time.sleep(0.2)
     assert first.exists() and process.poll() is None, "the first gait stage did not finish in time"
-    time.sleep(2.0)  # inside the second speed's start solves
+    time.sleep(2.0)  # inside the second gait stage's solves
     process.send_signal(signum)
     _, stderr = process.communicate(timeout=120)
     assert process.returncode == code, stderr

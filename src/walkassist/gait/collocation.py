@@ -169,6 +169,7 @@ class HalfCycleProblem:
         self.stride_time = stride_time
         self.speed = float(speed)
         self.settings = settings
+        self._solver = None  # (objective, constraint count, nlpsol) of the last solve
         n_nodes = settings.nodes + 1
         n_q = len(COORDINATE_NAMES)
         self.n_q = n_q
@@ -325,8 +326,6 @@ class HalfCycleProblem:
             If IPOPT does not report ``Solve_Succeeded``.
         """
         st = self.settings
-        g = ca.vertcat(*self._g)
-        nlp = {"x": self.variables(), "f": objective, "g": g}
         options = {
             "ipopt.max_iter": st.max_iterations,
             "ipopt.tol": st.tolerance,
@@ -339,7 +338,12 @@ class HalfCycleProblem:
         }
         options.update({f"ipopt.{k}": v for k, v in st.extra_ipopt})
         load_ipopt_single_threaded()
-        solver = ca.nlpsol("gait", "ipopt", nlp, options)
+        # Building the solver (IPOPT's derivative functions) costs about as much as a solve: a
+        # second solve of the same objective from another guess reuses it.
+        if self._solver is None or self._solver[0] is not objective or self._solver[1] != len(self._g):
+            nlp = {"x": self.variables(), "f": objective, "g": ca.vertcat(*self._g)}
+            self._solver = (objective, len(self._g), ca.nlpsol("gait", "ipopt", nlp, options))
+        solver = self._solver[2]
         lbx, ubx = self.bounds()
         x0 = np.clip(self.initial_point(guess), lbx, ubx)
         start = _time.perf_counter()

@@ -47,6 +47,7 @@ joint angles at the requested speed (:func:`.track.track_reference`), or a given
 
 from __future__ import annotations
 
+import json
 import multiprocessing
 from dataclasses import dataclass, field, replace
 
@@ -229,18 +230,8 @@ def predict(model: HumanModel, speed: float, *, settings: PredictSettings | None
         initial_guess = track_reference(model, speed, collocation=settings.collocation,
                                         pelvis_tilt=initial_guess == "normative")
     guess = resample(initial_guess, nodes, speed)
-    problem = HalfCycleProblem(model, speed, settings.collocation)
-    power = problem.positive_power() / model.mass
-    regularization = regularization_terms(problem, settings)
-    if settings.tracking_weight > 0:
-        from .track import reference_angles, tracked_curves
-
-        targets = tracked_curves(reference_angles(model, speed), nodes)
-        rows = [COORDINATE_NAMES.index(n) for n in targets]
-        reference = np.array([targets[n] for n in targets])
-        deviation = problem.trapezoid_mean(ca.sum1((problem.q[rows, :] - reference) ** 2))
-        regularization = regularization + settings.tracking_weight * (deviation + upright_posture(problem))
-    trajectory, info = problem.solve(power + regularization, guess, f"gait prediction at {speed:g} m/s")
+    problem, objective, regularization = _prediction_nlp(model, speed, settings)
+    trajectory, info = problem.solve(objective, guess, f"gait prediction at {speed:g} m/s")
     x = problem.initial_point(trajectory)
     share = float(ca.Function("r", [problem.variables()], [regularization])(x)) / info["objective_nlp"]
     info.update({
@@ -257,6 +248,36 @@ def predict(model: HumanModel, speed: float, *, settings: PredictSettings | None
                      "tolerance": settings.collocation.tolerance},
     })
     return problem.full_cycle(trajectory, info)
+
+
+#: The prediction NLP last built in this process, by (body, speed, settings): see _prediction_nlp.
+_LAST_NLP: dict = {}
+
+
+def _prediction_nlp(model: HumanModel, speed: float, settings: PredictSettings):
+    """``(problem, objective, regularization)`` of the prediction at ``speed``, built once per body,
+    speed and settings in a process.
+
+    Several starts of one speed solve the same NLP; building it, and IPOPT's derivative
+    functions with it (``nlpsol``, cached by the problem), costs about 4 s at 50 nodes, as much
+    as a solve. Only the last NLP is kept.
+    """
+    key = (json.dumps(model.to_dict(), sort_keys=True), speed, settings)
+    if key not in _LAST_NLP:
+        _LAST_NLP.clear()
+        problem = HalfCycleProblem(model, speed, settings.collocation)
+        power = problem.positive_power() / model.mass
+        regularization = regularization_terms(problem, settings)
+        if settings.tracking_weight > 0:
+            from .track import reference_angles, tracked_curves
+
+            targets = tracked_curves(reference_angles(model, speed), settings.collocation.nodes)
+            rows = [COORDINATE_NAMES.index(n) for n in targets]
+            reference = np.array([targets[n] for n in targets])
+            deviation = problem.trapezoid_mean(ca.sum1((problem.q[rows, :] - reference) ** 2))
+            regularization = regularization + settings.tracking_weight * (deviation + upright_posture(problem))
+        _LAST_NLP[key] = (problem, power + regularization, regularization)
+    return _LAST_NLP[key]
 
 
 def predict_or_error(model, speed, settings, initial_guess):
@@ -344,13 +365,22 @@ def select_best(outcomes, labels) -> Gait:
     return best
 
 
+def _best_in_one_process(model, speed, starts, settings):
+    """:func:`predict_best` of ``starts`` one after the other (they share the prediction NLP),
+    returning the SolverError when none converges."""
+    try:
+        return predict_best(model, speed, starts, settings=settings, processes=1)
+    except SolverError as error:
+        return error
+
+
 def predict_speeds(model: HumanModel, speeds, *, settings: PredictSettings | None = None, continuation: bool = False,
                    processes: int = 2, progress=None) -> dict[float, Gait]:
     """Predict gaits at several speeds, each the best optimum of several starts.
 
     Without continuation (the default, as in a study) every speed is solved from its two
-    normative starts (:data:`DEFAULT_STARTS`), all (speed, start) solves at once in
-    ``processes`` worker processes. With ``continuation=True`` the speed closest to 1.3 m/s is
+    normative starts (:data:`DEFAULT_STARTS`), one after the other (sharing the NLP), the speeds
+    in ``processes`` worker processes. With ``continuation=True`` the speed closest to 1.3 m/s is
     solved first from its normative starts; each other speed is solved from the solution at the
     nearest speed already solved (outwards in both directions) and from its own normative
     starts, keeping the best optimum (:func:`predict_best`).
@@ -383,17 +413,18 @@ def predict_speeds(model: HumanModel, speeds, *, settings: PredictSettings | Non
     order = sorted(set(speeds), key=lambda v: (abs(v - 1.3), v))
     solved: dict[float, Gait] = {}
     if not continuation:
-        jobs = [(model, v, settings, start) for v in order for start in DEFAULT_STARTS]
+        jobs = [(model, v, DEFAULT_STARTS) for v in order]
         if processes > 1:
             with multiprocessing.get_context("fork").Pool(min(processes, len(jobs)), quiet_worker) as pool:
-                outcomes = pool.starmap(predict_or_error, jobs)
+                outcomes = pool.starmap(_best_in_one_process, [(*job, settings) for job in jobs])
         else:
-            outcomes = [predict_or_error(*job) for job in jobs]
-        n = len(DEFAULT_STARTS)
-        for k, v in enumerate(order):
-            solved[v] = select_best(outcomes[k * n:(k + 1) * n], [start_label(start) for start in DEFAULT_STARTS])
+            outcomes = [_best_in_one_process(*job, settings) for job in jobs]
+        for v, outcome in zip(order, outcomes):
+            if isinstance(outcome, SolverError):
+                raise outcome
+            solved[v] = outcome
             if progress is not None:
-                progress(v, solved[v])
+                progress(v, outcome)
         return {v: solved[v] for v in speeds}
     for v in order:
         nearest = min(solved, key=lambda s: abs(s - v)) if solved else None

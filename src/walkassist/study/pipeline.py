@@ -9,18 +9,19 @@ Notes
 -----
 **Gaits.** Every speed is predicted from the two normative starts of
 :data:`walkassist.gait.predict.DEFAULT_STARTS` (the tracking solution of the Bovi 2011 angles
-with the pelvis tilt tracked, and with the pelvis free), each in its own stage
-``start_<v>_<start>``; ``gait_<v>`` keeps the one with the lower NLP objective (the problem
-has several local optima and neither start always reaches the better one, docs/gait.md). The
-start stages are independent and run in parallel when the study has several jobs; by default
-(``[gait] continuation = false``) ``gait_<v>`` equals ``walkassist gait --speed V`` for the same
-body and settings. With ``continuation = true`` the speed nearest
+with the pelvis tilt tracked, and with the pelvis free) in its stage ``gait_<v>``, which keeps
+the lower NLP objective (the problem has several local optima and neither start always
+reaches the better one, docs/gait.md). The starts of a speed run one after the other in the
+stage's process, sharing the prediction NLP (its construction costs about as much as a solve);
+the speeds are independent and run in parallel when the study has several jobs. By default
+(``[gait] continuation = false``) ``gait_<v>`` equals ``walkassist gait --speed V`` for the
+same body and settings. With ``continuation = true`` the speed nearest
 :data:`CONTINUATION_START_M_S` (1.3 m/s; ties go to the lower speed) is taken first; every
 other speed is also solved from the gait at the nearest speed already solved (visiting speeds
-in order of ``|v - 1.3|``), inside its ``gait_<v>`` stage, whose upstream then includes that
-gait, so its fingerprint follows the whole chain. These are the solves of
-:func:`walkassist.gait.predict_speeds`. The results do not depend on the number of jobs
-(IPOPT runs single-threaded and deterministically in every process).
+in order of ``|v - 1.3|``), whose stage is then upstream, so the fingerprint follows the whole
+chain. These are the solves of :func:`walkassist.gait.predict_speeds`. The results do not
+depend on the number of jobs (IPOPT runs single-threaded and deterministically in every
+process).
 
 **Settings mapping.** Every ``[gait]`` key except ``speeds_m_s`` and ``continuation`` is a field of
 :class:`~walkassist.gait.PredictSettings` or of its
@@ -35,7 +36,7 @@ import json
 from dataclasses import fields
 from pathlib import Path
 
-from ..errors import InputError, SolverError
+from ..errors import InputError
 from .stages import Stage, StageContext
 
 #: The speed at which the continuation starts (the paper's step-1 speed), m/s.
@@ -46,8 +47,6 @@ SENSITIVITY_FACTORS = (0.5, 2.0)
 NORMATIVE = "normative (Bovi 2011 tracking)"
 #: ``[gait]`` keys that shape the study rather than each solve (not PredictSettings fields).
 STUDY_ONLY_GAIT_KEYS = ("speeds_m_s", "continuation")
-#: File a normative-start stage writes instead of a gait when its solve fails.
-FAILED_START = "failed_start.json"
 DESIGNS = ("speed_specific", "general")
 
 
@@ -67,10 +66,6 @@ def gait_stage_name(speed: float) -> str:
     """Folder of the gait at ``speed``: ``gait_1.30``."""
     return f"gait_{speed_label(speed)}"
 
-
-def start_stage_name(speed: float, start: str) -> str:
-    """Folder of the prediction at ``speed`` from one normative start: ``start_1.30_normative``."""
-    return f"start_{speed_label(speed)}_{start}"
 
 
 def continuation_plan(speeds, continuation: bool = True) -> list[tuple[float, float | None]]:
@@ -148,44 +143,16 @@ def _read_json(path: Path):
 
 
 # ------------------------------------------------------------------------------------- gaits
-def _start_stage(context: StageContext) -> None:
-    from ..gait.predict import predict_or_error
-
-    config = context.config
-    outcome = predict_or_error(config.model.human_model(), context.params["speed_m_s"], predict_settings(config.gait),
-                               context.params["start"])
-    if isinstance(outcome, SolverError):
-        # a failed start is a record for the gait stage, which can still converge from its other starts
-        _write_json(context.out / FAILED_START, {"what": outcome.what, "status": outcome.status, "hint": outcome.hint})
-    else:
-        outcome.save(context.out)
-
-
-def _load_start(directory: Path):
-    """The gait of a start stage, or its SolverError when that solve failed."""
-    from ..gait import Gait
-
-    failed = directory / FAILED_START
-    if failed.is_file():
-        record = _read_json(failed)
-        return SolverError(record["what"], record["status"], record["hint"])
-    return Gait.load(directory)
-
-
 def _gait_stage(context: StageContext) -> None:
-    from ..gait import Gait, validate
-    from ..gait.predict import DEFAULT_STARTS, predict_or_error, select_best, start_label
+    from ..gait import Gait, predict_best, validate
+    from ..gait.predict import DEFAULT_STARTS
 
     config = context.config
     speed, source = context.params["speed_m_s"], context.params["initial_guess"]
-    outcomes = [_load_start(context.upstream[start_stage_name(speed, start)]) for start in DEFAULT_STARTS]
-    labels = [start_label(start) for start in DEFAULT_STARTS]
-    if source != NORMATIVE:
-        continued_from = Gait.load(context.upstream[source])
-        outcomes.insert(0, predict_or_error(config.model.human_model(), speed, predict_settings(config.gait),
-                                            continued_from))
-        labels.insert(0, start_label(continued_from))
-    gait = select_best(outcomes, labels)
+    starts = list(DEFAULT_STARTS) if source == NORMATIVE else [Gait.load(context.upstream[source]), *DEFAULT_STARTS]
+    # one process: the starts share the prediction NLP (built once); the study runs speeds in parallel
+    gait = predict_best(config.model.human_model(), speed, starts, settings=predict_settings(config.gait),
+                        processes=1)
     gait.save(context.out)
     validation = validate(gait)
     _write_json(context.out / "validation.json", validation.as_dict())
@@ -204,35 +171,25 @@ def _gait_summary(directory: Path) -> dict:
 
 
 def gait_stages(config) -> list[Stage]:
-    """The gait stages in solve order (module Notes).
+    """One stage ``gait_<v>`` per speed, in solve order (module Notes).
 
-    For every speed ``v`` and every normative start of :data:`walkassist.gait.predict.DEFAULT_STARTS`
-    a stage ``start_<v>_<start>``: the prediction from that start alone (a gait folder, or
-    ``failed_start.json`` with IPOPT's status); these are independent and run in parallel when the
-    study has several jobs. Then ``gait_<v>``: the best of its starts (lowest NLP objective), with
-    continuation also of the prediction continued from ``gait_<source>``. Each ``gait_<v>`` writes
-    the :class:`~walkassist.gait.Gait` (``gait.save``: gait.json, kinematics.mot, moments.csv, ...)
-    plus ``validation.json`` and ``validation.txt`` (comparison with Bovi 2011).
+    Each solves its speed from the normative starts of :data:`walkassist.gait.predict.DEFAULT_STARTS`
+    (with continuation also from ``gait_<source>``) and keeps the lowest NLP objective; it writes
+    the :class:`~walkassist.gait.Gait` (``gait.save``: gait.json, kinematics.mot, moments.csv, ...;
+    every start's objective in ``gait.json``) plus ``validation.json`` and ``validation.txt``
+    (comparison with Bovi 2011).
     """
-    from ..gait.predict import DEFAULT_STARTS, NORMATIVE_STARTS
-
     sections = ("model", *_gait_keys(config))
     stages = []
     for speed, source in study_plan(config):
-        starts = [Stage(start_stage_name(speed, start), _start_stage, sections=sections, upstream=("model",),
-                        params={"speed_m_s": speed, "start": start},
-                        label=f"gait {speed:g} m/s from the {NORMATIVE_STARTS[start]} start")
-                  for start in DEFAULT_STARTS]
-        upstream = ("model", *(s.name for s in starts))
-        label = f"gait {speed:g} m/s: best of {len(starts)} starts"
+        upstream, label = ("model",), f"gait {speed:g} m/s (two normative starts)"
         if source is not None:
             upstream += (gait_stage_name(source),)
-            label = f"gait {speed:g} m/s: best of {len(starts)} starts and the continuation from {source:g} m/s"
-        # each gait right after its starts, so that what depends on it (step 1) can start early
-        stages += [*starts, Stage(
+            label = f"gait {speed:g} m/s (two normative starts and the gait at {source:g} m/s)"
+        stages.append(Stage(
             gait_stage_name(speed), _gait_stage, sections=sections, upstream=upstream,
             params={"speed_m_s": speed, "initial_guess": NORMATIVE if source is None else gait_stage_name(source)},
-            label=label, summarize=_gait_summary)]
+            label=label, summarize=_gait_summary))
     return stages
 
 
