@@ -1,12 +1,13 @@
 """Design a passive band for one user: predict the gait, place the spring, size it.
 
-Run with ``python examples/hip_band_for_a_user.py`` (about a minute on a laptop). The pattern
+Run with ``python examples/hip_band_for_a_user.py`` (220 s on two cores, 2026-12-13). The pattern
 is ``build_problem(config)`` to set everything up from a small config, then ``main()`` to solve
-and print; change ``CONFIG`` for another body, speed or stiffness.
+and print; change ``CONFIG`` for another body, speed or stiffness. Each gait is the better of
+the two normative starts (what ``walkassist gait`` and a study do), the speeds in parallel.
 """
 
 from walkassist import HumanModel
-from walkassist.gait import predict, validate
+from walkassist.gait import predict_speeds, validate
 from walkassist.optimize import optimize_placement, optimize_stiffness
 
 CONFIG = {"height_m": 1.85, "mass_kg": 85.0, "speeds_m_s": (1.1, 1.3), "stiffness_N_per_m": 5000.0, "seed": 1}
@@ -15,12 +16,7 @@ CONFIG = {"height_m": 1.85, "mass_kg": 85.0, "speeds_m_s": (1.1, 1.3), "stiffnes
 def build_problem(config: dict):
     """The user's body model and predicted gaits at each speed (SI units)."""
     model = HumanModel(height=config["height_m"], mass=config["mass_kg"])
-    gaits = {}
-    previous = None
-    for speed in config["speeds_m_s"]:
-        previous = predict(model, speed, initial_guess=previous)  # continuation speed to speed
-        gaits[speed] = previous
-    return model, gaits
+    return model, predict_speeds(model, config["speeds_m_s"])
 
 
 def main(config: dict = CONFIG) -> None:
