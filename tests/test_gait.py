@@ -315,3 +315,8 @@ def test_predict_speeds_keeps_the_best_start_of_every_speed(monkeypatch):
     assert calls[:2] == [(1.3, "normative tracking"), (1.3, "normative tracking, free pelvis")]
     assert calls[2] == (1.1, "gait at 1.3 m/s") and len(calls) == 5
     assert gaits[1.1].solver["start"] == "gait at 1.3 m/s"
+    # the order of the study's continuation plan: a tie around 1.3 m/s goes to the lower speed
+    # (1.4 - 1.3 is smaller than 1.3 - 1.2 in binary floating point)
+    calls.clear()
+    predict_speeds(model, [1.4, 1.2], continuation=True, processes=1)
+    assert [c[0] for c in calls[:2]] == [1.2, 1.2] and calls[2] == (1.4, "gait at 1.2 m/s")

@@ -31,9 +31,10 @@ removes impact transients (humans avoid them); the total-support-rate term (``F_
 vertical forces of both feet, ``= m (g + a_com,y)``, so the term is the squared vertical jerk of
 the centre of mass) smooths the transfer of weight from the trailing to the leading leg, which
 the optimizer otherwise compressed into the few per cent of the cycle after the trailing toe-off
-(first vertical GRF peak 1.52 BW at 1.5 m/s without it, 1.26 with ``w_S = 10``); the normative prior selects the human-like solution among the many local optima
-(nearby optima within a few per cent remain: re-solving from a perturbed start can end 1-7 %
-lower).
+(first vertical GRF peak 1.52 BW at 1.5 m/s without it, 1.26 with ``w_S = 10``); the normative
+prior selects the human-like solution among the many local optima (other optima remain:
+re-solving the 1.3 m/s gait from a perturbed start ended 0.5 % lower in one test, 52 % higher in
+another; docs/gait.md).
 With ``w_q = 0`` the method is pure prediction. The reported objective is always the exact
 Eq. 2 of the final motion (:attr:`Gait.objective`); the regularization's share of ``J`` is in
 ``Gait.solver["regularization_share"]``. The default weights were chosen by a sweep at 1.3 m/s
@@ -41,7 +42,8 @@ against the Bovi et al. (2011) data (see docs/gait.md), so realism at that speed
 calibrated; the other speeds and bodies are predictions.
 
 Initialization: a dynamically consistent tracking solution of the Bovi et al. (2011) normative
-joint angles at the requested speed (:func:`.track.track_reference`), or a given gait
+joint angles at the requested speed, with or without the pelvis tilt
+(:func:`.track.track_reference`, :data:`NORMATIVE_STARTS`), or a given gait
 (continuation from a nearby speed), resampled to the mesh.
 """
 
@@ -68,6 +70,8 @@ SPEED_RANGE_M_S = (0.7, 1.8)
 NORMATIVE_STARTS = {"normative": "normative tracking", "normative_free_pelvis": "normative tracking, free pelvis"}
 #: The starts :func:`predict_best` is given by the CLI, :func:`predict_speeds` and the study.
 DEFAULT_STARTS = ("normative", "normative_free_pelvis")
+#: The speed at which a continuation starts (the paper's step-1 speed), m/s.
+CONTINUATION_START_M_S = 1.3
 
 
 @dataclass(frozen=True)
@@ -280,6 +284,46 @@ def _prediction_nlp(model: HumanModel, speed: float, settings: PredictSettings):
     return _LAST_NLP[key]
 
 
+def continuation_plan(speeds, continuation: bool = True) -> list[tuple[float, float | None]]:
+    """The order of the gait solves and the speed each continues from (None: normative starts only).
+
+    Parameters
+    ----------
+    speeds : sequence of float
+        Distinct walking speeds, m/s.
+    continuation : bool
+        False: every speed from its own normative starts (sources all None), in the same order.
+
+    Returns
+    -------
+    list of (speed, source speed or None)
+        In solve order (nearest :data:`CONTINUATION_START_M_S` first, ties to the lower speed);
+        every source is the nearest speed earlier in the list.
+    """
+    def distance(a: float, b: float) -> float:
+        # rounded so that ties (1.2 and 1.4 around 1.3) do not depend on binary round-off
+        return round(abs(a - b), 9)
+
+    order = sorted({float(v) for v in speeds}, key=lambda v: (distance(v, CONTINUATION_START_M_S), v))
+    plan: list[tuple[float, float | None]] = []
+    for v in order:
+        solved = [s for s, _ in plan]
+        source = min(solved, key=lambda s: (distance(s, v), s)) if solved and continuation else None
+        plan.append((v, source))
+    return plan
+
+
+def _map_in_workers(function, jobs, processes: int) -> list:
+    """``[function(*job) for job in jobs]``, in a fork Pool of ``processes`` workers when there is
+    more than one of each (the Pool's context exit terminates the workers, so an interrupt stops
+    at once)."""
+    jobs = list(jobs)
+    if processes > 1 and len(jobs) > 1:
+        with multiprocessing.get_context("fork").Pool(min(processes, len(jobs)), quiet_worker) as pool:
+            return pool.starmap(function, jobs)
+    return [function(*job) for job in jobs]
+
+
 def predict_or_error(model, speed, settings, initial_guess):
     """:func:`predict`, returning the :class:`SolverError` of a failed solve instead of raising it."""
     try:
@@ -313,12 +357,7 @@ def predict_best(model: HumanModel, speed: float, starts, *, settings: PredictSe
     for k, start in enumerate(starts):
         if not (start is None or isinstance(start, Gait) or (isinstance(start, str) and start in NORMATIVE_STARTS)):
             raise InputError(f"starts[{k}]", start, f"a walkassist.gait.Gait, None or one of {sorted(NORMATIVE_STARTS)}")
-    if processes > 1 and len(starts) > 1:
-        # A Pool's context exit terminates the workers, so an interrupt stops at once.
-        with multiprocessing.get_context("fork").Pool(min(processes, len(starts)), quiet_worker) as pool:
-            outcomes = pool.starmap(predict_or_error, [(model, speed, settings, g) for g in starts])
-    else:
-        outcomes = [predict_or_error(model, speed, settings, g) for g in starts]
+    outcomes = _map_in_workers(predict_or_error, [(model, speed, settings, g) for g in starts], processes)
     labels = [start_label(g) for g in starts]
     return select_best(outcomes, labels)
 
@@ -380,10 +419,10 @@ def predict_speeds(model: HumanModel, speeds, *, settings: PredictSettings | Non
 
     Without continuation (the default, as in a study) every speed is solved from its two
     normative starts (:data:`DEFAULT_STARTS`), one after the other (sharing the NLP), the speeds
-    in ``processes`` worker processes. With ``continuation=True`` the speed closest to 1.3 m/s is
-    solved first from its normative starts; each other speed is solved from the solution at the
-    nearest speed already solved (outwards in both directions) and from its own normative
-    starts, keeping the best optimum (:func:`predict_best`).
+    in ``processes`` worker processes. With ``continuation=True`` the speeds are solved in the
+    order of :func:`continuation_plan` (nearest 1.3 m/s first): each from the solution at the
+    nearest speed already solved and from its own normative starts, keeping the best optimum
+    (:func:`predict_best`). A study solves the same plan (:mod:`walkassist.study.pipeline`).
 
     Parameters
     ----------
@@ -410,25 +449,20 @@ def predict_speeds(model: HumanModel, speeds, *, settings: PredictSettings | Non
     speeds = [check_speed(v) for v in speeds]
     if not speeds:
         raise InputError("speeds", speeds, "at least one speed")
-    order = sorted(set(speeds), key=lambda v: (abs(v - 1.3), v))
+    plan = continuation_plan(speeds, continuation)
     solved: dict[float, Gait] = {}
     if not continuation:
-        jobs = [(model, v, DEFAULT_STARTS) for v in order]
-        if processes > 1:
-            with multiprocessing.get_context("fork").Pool(min(processes, len(jobs)), quiet_worker) as pool:
-                outcomes = pool.starmap(_best_in_one_process, [(*job, settings) for job in jobs])
-        else:
-            outcomes = [_best_in_one_process(*job, settings) for job in jobs]
-        for v, outcome in zip(order, outcomes):
+        outcomes = _map_in_workers(_best_in_one_process, [(model, v, DEFAULT_STARTS, settings) for v, _ in plan],
+                                   processes)
+        for (v, _), outcome in zip(plan, outcomes):
             if isinstance(outcome, SolverError):
                 raise outcome
             solved[v] = outcome
             if progress is not None:
                 progress(v, outcome)
         return {v: solved[v] for v in speeds}
-    for v in order:
-        nearest = min(solved, key=lambda s: abs(s - v)) if solved else None
-        starts = list(DEFAULT_STARTS) if nearest is None else [solved[nearest], *DEFAULT_STARTS]
+    for v, source in plan:
+        starts = list(DEFAULT_STARTS) if source is None else [solved[source], *DEFAULT_STARTS]
         solved[v] = predict_best(model, v, starts, settings=settings, processes=processes)
         if progress is not None:
             progress(v, solved[v])

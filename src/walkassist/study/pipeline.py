@@ -37,10 +37,9 @@ from dataclasses import fields
 from pathlib import Path
 
 from ..errors import InputError
+from ..gait.predict import CONTINUATION_START_M_S, continuation_plan
 from .stages import Stage, StageContext
 
-#: The speed at which the continuation starts (the paper's step-1 speed), m/s.
-CONTINUATION_START_M_S = 1.3
 #: Stiffness factors of the step-1 sensitivity study (half and double the fixed stiffness).
 SENSITIVITY_FACTORS = (0.5, 2.0)
 #: The initial-guess parameter of a gait stage that has only its normative starts.
@@ -66,35 +65,6 @@ def gait_stage_name(speed: float) -> str:
     """Folder of the gait at ``speed``: ``gait_1.30``."""
     return f"gait_{speed_label(speed)}"
 
-
-
-def continuation_plan(speeds, continuation: bool = True) -> list[tuple[float, float | None]]:
-    """The order of the gait solves and the speed each continues from (None: normative start only).
-
-    Parameters
-    ----------
-    speeds : sequence of float
-        Distinct walking speeds, m/s.
-    continuation : bool
-        False: every speed from its own normative start (sources all None), in the same order.
-
-    Returns
-    -------
-    list of (speed, source speed or None)
-        In solve order (nearest :data:`CONTINUATION_START_M_S` first); every source appears
-        earlier in the list.
-    """
-    def distance(a: float, b: float) -> float:
-        # rounded so that ties (1.2 and 1.4 around 1.3) do not depend on binary round-off
-        return round(abs(a - b), 9)
-
-    order = sorted({float(v) for v in speeds}, key=lambda v: (distance(v, CONTINUATION_START_M_S), v))
-    plan: list[tuple[float, float | None]] = []
-    for v in order:
-        solved = [s for s, _ in plan]
-        source = min(solved, key=lambda s: (distance(s, v), s)) if solved and continuation else None
-        plan.append((v, source))
-    return plan
 
 
 def study_plan(config) -> list[tuple[float, float | None]]:
