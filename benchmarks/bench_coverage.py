@@ -27,7 +27,7 @@ from pathlib import Path
 from walkassist import HumanModel
 from walkassist.errors import SolverError
 from walkassist.gait import CollocationSettings, PredictSettings, predict_best, predict_speeds, validate
-from walkassist.gait.predict import DEFAULT_STARTS
+from walkassist.gait.predict import DEFAULT_STARTS, FALLBACK_STARTS
 
 
 def solve_case(case, processes):
@@ -36,8 +36,8 @@ def solve_case(case, processes):
     settings = PredictSettings(collocation=CollocationSettings(nodes=nodes))
     start = time.perf_counter()
     try:
-        gait = predict_best(HumanModel(height=height, mass=mass), speed, DEFAULT_STARTS, settings=settings,
-                            processes=processes)
+        gait = predict_best(HumanModel(height=height, mass=mass), speed, DEFAULT_STARTS, fallback=FALLBACK_STARTS,
+                            settings=settings, processes=processes)
     except SolverError as error:
         return failed_row(case, error, time.perf_counter() - start)
     return gait_row(case, gait, time.perf_counter() - start)

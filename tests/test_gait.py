@@ -292,14 +292,14 @@ def test_predict_speeds_keeps_the_best_start_of_every_speed(monkeypatch):
 
     module = importlib.import_module("walkassist.gait.predict")
     model = HumanModel()
-    cost = {"normative": 2.0, "normative_free_pelvis": 1.0}
+    cost = {"normative": 2.0, "normative_free_trunk": 1.0}
     calls = []
 
     def stand_in(model, speed, *, settings=None, initial_guess=None):
         label = module.start_label(initial_guess)
         calls.append((speed, label))
         gait = synthetic_gait(model, speed=speed, seed=1)
-        # the free-pelvis start wins at 1.1 m/s only; continuation wins wherever it is offered
+        # the free-trunk start wins at 1.1 m/s only; continuation wins wherever it is offered
         j = 0.5 if isinstance(initial_guess, Gait) else cost[initial_guess] if speed == 1.1 else 3.0 - cost[initial_guess]
         gait.solver.update({"objective_nlp": j, "status": "Solve_Succeeded"})
         return gait
@@ -307,12 +307,12 @@ def test_predict_speeds_keeps_the_best_start_of_every_speed(monkeypatch):
     monkeypatch.setattr(module, "predict", stand_in)
     gaits = predict_speeds(model, [1.1, 1.3], processes=1)
     assert list(gaits) == [1.1, 1.3]
-    assert gaits[1.1].solver["start"] == "normative tracking, free pelvis"
+    assert gaits[1.1].solver["start"] == "normative tracking, free trunk"
     assert gaits[1.3].solver["start"] == "normative tracking"
     assert sorted(calls) == sorted((v, module.NORMATIVE_STARTS[s]) for v in (1.1, 1.3) for s in module.DEFAULT_STARTS)
     calls.clear()
     gaits = predict_speeds(model, [1.1, 1.3], continuation=True, processes=1)
-    assert calls[:2] == [(1.3, "normative tracking"), (1.3, "normative tracking, free pelvis")]
+    assert calls[:2] == [(1.3, "normative tracking"), (1.3, "normative tracking, free trunk")]
     assert calls[2] == (1.1, "gait at 1.3 m/s") and len(calls) == 5
     assert gaits[1.1].solver["start"] == "gait at 1.3 m/s"
     # the order of the study's continuation plan: a tie around 1.3 m/s goes to the lower speed
@@ -320,3 +320,39 @@ def test_predict_speeds_keeps_the_best_start_of_every_speed(monkeypatch):
     calls.clear()
     predict_speeds(model, [1.4, 1.2], continuation=True, processes=1)
     assert [c[0] for c in calls[:2]] == [1.2, 1.2] and calls[2] == (1.4, "gait at 1.2 m/s")
+
+
+def test_fallback_starts_are_solved_only_when_no_start_converges(monkeypatch):
+    """predict_best solves FALLBACK_STARTS only if every start fails; their outcome is kept and
+    every solved start is listed; if they fail too, the first start's error is raised."""
+    import importlib
+
+    from walkassist.device.synthetic import synthetic_gait
+
+    module = importlib.import_module("walkassist.gait.predict")
+    model = HumanModel()
+    failing = set()
+    calls = []
+
+    def stand_in(model, speed, *, settings=None, initial_guess=None):
+        calls.append(initial_guess)
+        if initial_guess in failing:
+            raise SolverError(f"start {initial_guess}", "Maximum_Iterations_Exceeded", "hint")
+        gait = synthetic_gait(model, speed=speed, seed=1)
+        gait.solver.update({"objective_nlp": 1.0, "status": "Solve_Succeeded"})
+        return gait
+
+    monkeypatch.setattr(module, "predict", stand_in)
+    best = predict_best(model, SPEED, module.DEFAULT_STARTS, fallback=module.FALLBACK_STARTS, processes=1)
+    assert calls == list(module.DEFAULT_STARTS) and best.solver["start"] == "normative tracking"
+    calls.clear()
+    failing.update(module.DEFAULT_STARTS)
+    best = predict_best(model, SPEED, module.DEFAULT_STARTS, fallback=module.FALLBACK_STARTS, processes=1)
+    assert calls == [*module.DEFAULT_STARTS, *module.FALLBACK_STARTS]
+    assert best.solver["start"] == "normative tracking, free pelvis"
+    assert best.solver["starts"]["normative tracking"] == "failed: Maximum_Iterations_Exceeded"
+    failing.update(module.FALLBACK_STARTS)
+    with pytest.raises(SolverError, match="start normative"):
+        predict_best(model, SPEED, module.DEFAULT_STARTS, fallback=module.FALLBACK_STARTS, processes=1)
+    with pytest.raises(InputError, match=r"fallback\[0\]"):
+        predict_best(model, SPEED, module.DEFAULT_STARTS, fallback=["standing"], processes=1)

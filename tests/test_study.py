@@ -141,7 +141,7 @@ def test_folder_layout_and_config_copy(study):
         assert (out / name / MARKER).is_file(), name
     # the continued speed kept the best of its three starts
     solver = _json(out / "gait_1.50" / "gait.json")["scalars"]["solver"]
-    assert set(solver["starts"]) == {"gait at 1.3 m/s", "normative tracking", "normative tracking, free pelvis"}
+    assert set(solver["starts"]) == {"gait at 1.3 m/s", "normative tracking", "normative tracking, free trunk"}
     assert solver["objective_nlp"] == min(j for j in solver["starts"].values() if isinstance(j, float))
     for name in ("gait.json", "kinematics.mot", "moments.csv", "validation.json", "validation.txt"):
         assert (out / "gait_1.30" / name).stat().st_size > 0
@@ -251,8 +251,8 @@ def test_force_recomputes_every_stage(study, monkeypatch):
     before = {name: read_marker(out / name)["finished_utc"] for name in summary["timing_s"]}
     marker_before = {name: read_marker(out / name)["compute_s"] for name in summary["timing_s"]}
     again = run(config, out, force=True, quiet=True, jobs=1)
-    assert calls == [(1.3, "normative", 25), (1.3, "normative_free_pelvis", 25), (1.5, 1.3, 25),
-                     (1.5, "normative", 25), (1.5, "normative_free_pelvis", 25)]
+    assert calls == [(1.3, "normative", 25), (1.3, "normative_free_trunk", 25), (1.5, 1.3, 25),
+                     (1.5, "normative", 25), (1.5, "normative_free_trunk", 25)]
     for name in summary["timing_s"]:
         marker = read_marker(out / name)
         assert marker["finished_utc"] >= before[name]

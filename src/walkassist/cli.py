@@ -194,13 +194,14 @@ def config_command(show: bool, check: str | None) -> None:
 def gait_command(speed: float, height: float, mass: float, out: Path) -> None:
     """Predict a gait by minimizing total positive joint power (paper Eq. 2) and save it.
 
-    Solved from both normative starts in parallel; the better optimum is kept."""
+    Solved from two normative starts in parallel (a third if neither converges); the better
+    optimum is kept."""
     from . import HumanModel
     from .gait import predict_best
-    from .gait.predict import DEFAULT_STARTS
+    from .gait.predict import DEFAULT_STARTS, FALLBACK_STARTS
 
     _check_out(out, "gait.json", "gait folder")
-    gait = predict_best(HumanModel(height, mass), speed, DEFAULT_STARTS)
+    gait = predict_best(HumanModel(height, mass), speed, DEFAULT_STARTS, fallback=FALLBACK_STARTS)
     gait.save(out)
     click.echo(_gait_line(gait, out))
 

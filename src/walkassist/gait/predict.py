@@ -64,12 +64,26 @@ from .result import Gait
 
 #: Speeds users may ask for, m/s.
 SPEED_RANGE_M_S = (0.7, 1.8)
-#: Named initializations of :func:`predict`: the dynamically consistent tracking solution of the
-#: normative (Bovi 2011) angles, with the pelvis tilt tracked or left free
-#: (:func:`.track.track_reference`), and their labels in ``Gait.solver["starts"]``.
-NORMATIVE_STARTS = {"normative": "normative tracking", "normative_free_pelvis": "normative tracking, free pelvis"}
-#: The starts :func:`predict_best` is given by the CLI, :func:`predict_speeds` and the study.
-DEFAULT_STARTS = ("normative", "normative_free_pelvis")
+#: Named initializations of :func:`predict` and their labels in ``Gait.solver["starts"]``: the
+#: dynamically consistent tracking solution (:func:`.track.track_reference`) of the normative
+#: (Bovi 2011) leg angles with the pelvis tilt, trunk and head upright (``"normative"``); the same
+#: with the upper body free (``"normative_free_trunk"``); of the leg angles alone
+#: (``"normative_free_pelvis"``).
+NORMATIVE_STARTS = {"normative": "normative tracking",
+                    "normative_free_trunk": "normative tracking, free trunk",
+                    "normative_free_pelvis": "normative tracking, free pelvis"}
+#: :func:`.track.track_reference` options of each normative start.
+NORMATIVE_START_OPTIONS = {"normative": {"pelvis_tilt": True, "upright": True},
+                           "normative_free_trunk": {"pelvis_tilt": True, "upright": False},
+                           "normative_free_pelvis": {"pelvis_tilt": False, "upright": False}}
+#: The starts :func:`predict_best` is given by the CLI, :func:`predict_speeds` and the study, and
+#: the ones solved only when none of those converges (docs/gait.md gives the measurements).
+DEFAULT_STARTS = ("normative", "normative_free_trunk")
+FALLBACK_STARTS = ("normative_free_pelvis",)
+#: IPOPT iteration limit of the tracking that makes a normative start: a tracking that needs more
+#: is dropped as a start (measured: the one tracking that needed more, 2610 iterations with the
+#: tilt at 0.8 m/s, led to an optimum with twice the free-pelvis start's positive work).
+TRACKING_START_MAX_ITERATIONS = 1000
 #: The speed at which a continuation starts (the paper's step-1 speed), m/s.
 CONTINUATION_START_M_S = 1.3
 
@@ -152,18 +166,25 @@ def regularization_terms(problem: HalfCycleProblem, settings: PredictSettings):
     return terms
 
 
-def upright_posture(problem: HalfCycleProblem):
-    """Mean squared ground angle of the trunk and the head, rad^2 (0 = upright, level gaze).
+def upright_posture(problem: HalfCycleProblem, *, trunk: bool = True, head: bool = True):
+    """Mean squared ground angle of the trunk and/or the head, rad^2 (0 = upright, level gaze).
 
     The positive-power objective hardly depends on the static posture of the upper body, so
     without this term trunk lean and head pitch are left undetermined (several optima).
+
+    Parameters
+    ----------
+    problem : HalfCycleProblem
+    trunk, head : bool
+        Which ground angles enter the mean (at least one).
     """
-    trunk = problem.model.body("trunk")
-    head = problem.model.body("head")
+    trunk_body = problem.model.body("trunk")
+    head_body = problem.model.body("head")
     tilt = problem.q[COORDINATE_NAMES.index("pelvis_tilt"), :]
-    trunk_angle = tilt + trunk.axis_sign * problem.q[trunk.coordinate, :]
-    head_angle = trunk_angle + head.axis_sign * problem.q[head.coordinate, :]
-    return problem.trapezoid_mean(trunk_angle**2 + head_angle**2)
+    trunk_angle = tilt + trunk_body.axis_sign * problem.q[trunk_body.coordinate, :]
+    head_angle = trunk_angle + head_body.axis_sign * problem.q[head_body.coordinate, :]
+    squares = [angle**2 for angle, keep in ((trunk_angle, trunk), (head_angle, head)) if keep]
+    return problem.trapezoid_mean(sum(squares))
 
 
 def resample(gait: Gait, nodes: int, speed: float) -> Trajectory:
@@ -199,9 +220,11 @@ def predict(model: HumanModel, speed: float, *, settings: PredictSettings | None
     initial_guess : Gait or str, optional
         A gait to start from (e.g. the solution at a nearby speed), or a key of
         :data:`NORMATIVE_STARTS`: ``"normative"`` (the default) starts from the dynamically
-        consistent tracking solution of the normative leg angles and pelvis tilt,
-        ``"normative_free_pelvis"`` from that of the leg angles alone. One solve from one start:
-        :func:`predict_best` solves from several and keeps the best.
+        consistent tracking solution of the normative leg angles and pelvis tilt with trunk and
+        head upright, ``"normative_free_trunk"`` from that with the upper body free,
+        ``"normative_free_pelvis"`` from that of the leg angles alone (tracking limited to
+        :data:`TRACKING_START_MAX_ITERATIONS`). One solve from one start: :func:`predict_best`
+        solves from several and keeps the best.
 
     Returns
     -------
@@ -231,8 +254,9 @@ def predict(model: HumanModel, speed: float, *, settings: PredictSettings | None
         # local optimum on coarse meshes; their dynamically consistent tracking solution does not.
         from .track import track_reference
 
-        initial_guess = track_reference(model, speed, collocation=settings.collocation,
-                                        pelvis_tilt=initial_guess == "normative")
+        limit = min(settings.collocation.max_iterations, TRACKING_START_MAX_ITERATIONS)
+        initial_guess = track_reference(model, speed, collocation=replace(settings.collocation, max_iterations=limit),
+                                        **NORMATIVE_START_OPTIONS[initial_guess])
     guess = resample(initial_guess, nodes, speed)
     problem, objective, regularization = _prediction_nlp(model, speed, settings)
     trajectory, info = problem.solve(objective, guess, f"gait prediction at {speed:g} m/s")
@@ -332,39 +356,51 @@ def predict_or_error(model, speed, settings, initial_guess):
         return error
 
 
-def predict_best(model: HumanModel, speed: float, starts, *, settings: PredictSettings | None = None,
+def predict_best(model: HumanModel, speed: float, starts, *, fallback=(), settings: PredictSettings | None = None,
                  processes: int = 2) -> Gait:
     """Solve from several starts and keep the optimum with the lowest objective ``J``.
 
     The problem has several local optima (docs/gait.md); which one IPOPT reaches depends on the
     start. Each start is what :func:`predict` takes as ``initial_guess``: a :class:`Gait`, a key
-    of :data:`NORMATIVE_STARTS` or None (``"normative"``); :data:`DEFAULT_STARTS` are both
-    normative starts. Starts run in parallel worker processes (fork) when ``processes > 1``.
+    of :data:`NORMATIVE_STARTS` or None (``"normative"``). The CLI, :func:`predict_speeds` and
+    the study use :data:`DEFAULT_STARTS` with :data:`FALLBACK_STARTS`. Starts run in parallel
+    worker processes (fork) when ``processes > 1``.
+
+    Parameters
+    ----------
+    fallback : sequence
+        Starts solved only if none of ``starts`` converges (same kinds as ``starts``).
 
     Returns
     -------
     Gait
-        The best solution; ``solver["starts"]`` lists every start's NLP objective (or failure).
+        The best solution; ``solver["starts"]`` lists every solved start's NLP objective (or
+        failure).
 
     Raises
     ------
     SolverError
         If no start converges (the first start's error).
     """
-    starts = list(starts)
+    starts, fallback = list(starts), list(fallback)
     if not starts:
         raise InputError("starts", starts, "at least one start (a Gait, a key of NORMATIVE_STARTS or None)")
-    for k, start in enumerate(starts):
-        if not (start is None or isinstance(start, Gait) or (isinstance(start, str) and start in NORMATIVE_STARTS)):
-            raise InputError(f"starts[{k}]", start, f"a walkassist.gait.Gait, None or one of {sorted(NORMATIVE_STARTS)}")
+    for name, group in (("starts", starts), ("fallback", fallback)):
+        for k, start in enumerate(group):
+            if not (start is None or isinstance(start, Gait) or (isinstance(start, str) and start in NORMATIVE_STARTS)):
+                raise InputError(f"{name}[{k}]", start,
+                                 f"a walkassist.gait.Gait, None or one of {sorted(NORMATIVE_STARTS)}")
     outcomes = _map_in_workers(predict_or_error, [(model, speed, settings, g) for g in starts], processes)
     labels = [start_label(g) for g in starts]
+    if fallback and not any(isinstance(o, Gait) for o in outcomes):
+        outcomes += _map_in_workers(predict_or_error, [(model, speed, settings, g) for g in fallback], processes)
+        labels += [start_label(g) for g in fallback]
     return select_best(outcomes, labels)
 
 
 def start_label(start: Gait | str | None) -> str:
-    """How a start is named in ``solver["starts"]``: ``"normative tracking"``, ``"normative
-    tracking, free pelvis"`` or ``"gait at 1.3 m/s"``."""
+    """How a start is named in ``solver["starts"]``: a value of :data:`NORMATIVE_STARTS` or
+    ``"gait at 1.3 m/s"``."""
     if isinstance(start, Gait):
         return f"gait at {start.speed:g} m/s"
     return NORMATIVE_STARTS["normative" if start is None else start]
@@ -405,10 +441,10 @@ def select_best(outcomes, labels) -> Gait:
 
 
 def _best_in_one_process(model, speed, starts, settings):
-    """:func:`predict_best` of ``starts`` one after the other (they share the prediction NLP),
-    returning the SolverError when none converges."""
+    """:func:`predict_best` of ``starts`` (and :data:`FALLBACK_STARTS`) one after the other (they
+    share the prediction NLP), returning the SolverError when none converges."""
     try:
-        return predict_best(model, speed, starts, settings=settings, processes=1)
+        return predict_best(model, speed, starts, fallback=FALLBACK_STARTS, settings=settings, processes=1)
     except SolverError as error:
         return error
 
@@ -463,7 +499,7 @@ def predict_speeds(model: HumanModel, speeds, *, settings: PredictSettings | Non
         return {v: solved[v] for v in speeds}
     for v, source in plan:
         starts = list(DEFAULT_STARTS) if source is None else [solved[source], *DEFAULT_STARTS]
-        solved[v] = predict_best(model, v, starts, settings=settings, processes=processes)
+        solved[v] = predict_best(model, v, starts, fallback=FALLBACK_STARTS, settings=settings, processes=processes)
         if progress is not None:
             progress(v, solved[v])
     return {v: solved[v] for v in speeds}

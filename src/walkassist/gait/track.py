@@ -5,11 +5,17 @@ Notes
 The collocation problem of :mod:`.collocation` with the stride time fixed to the data's and the
 objective
 
-    J = mean_k sum_j (q_kj - r_j(t_k))^2 + w_tau mean_k sum_j (tau_kj / (0.1 m g))^2
+    J = mean_k sum_j (q_kj - r_j(t_k))^2 + w_u mean_k (theta_trunk^2 + theta_head^2)
+        + w_tau mean_k sum_j (tau_kj / (0.1 m g))^2
         + w_a mean_k sum_j (a_kj / 50 s^-2)^2 + w_F (load rate term of :mod:`.predict`)
 
 over the tracked coordinates ``j`` (rad), with the same effort and acceleration terms as
-prediction. Data are one gait cycle starting at the right foot's initial contact; a leg given
+prediction. ``theta`` are the ground angles of trunk and head (upright posture, level gaze, as in
+prediction's prior); each enters only if the data leave it free (the trunk's without
+``lumbar_extension``, the head's without ``neck_flexion`` in the data). Without it the trunk of
+the normative tracking start leaned by up to 20 deg (measured: 1.50 m, 1.4 m/s), and the
+prediction from that start ended in a local optimum with 35 % more positive work (J 6.54 against
+4.12 W/kg from the upright start). Data are one gait cycle starting at the right foot's initial contact; a leg given
 only on the right is tracked on the left half a cycle later (the gait is symmetric). The initial
 guess puts the data's joint angles on the model with the pelvis at constant forward speed and
 at the height that sets the lowest contact point on the ground.
@@ -26,7 +32,7 @@ import numpy as np
 from ..errors import InputError
 from ..model import COORDINATE_NAMES, HumanModel
 from .collocation import CollocationSettings, HalfCycleProblem, Trajectory
-from .predict import SPEED_RANGE_M_S, PredictSettings, check_speed, regularization_terms
+from .predict import SPEED_RANGE_M_S, PredictSettings, check_speed, regularization_terms, upright_posture
 from .result import Gait
 
 LEG_JOINTS = ("hip_flexion", "knee_angle", "ankle_angle")
@@ -38,15 +44,21 @@ MIN_DATA_FRAMES = 11
 @dataclass(frozen=True)
 class TrackSettings:
     """Settings of tracking: the collocation problem and the regularization weights of
-    :class:`PredictSettings` (same meaning and units)."""
+    :class:`PredictSettings` (same meaning and units), and ``upright_weight``, the weight of the
+    mean squared ground angle (rad^2) of trunk and head where the data leave them free (module
+    Notes); 0 leaves the upper body free."""
 
     collocation: CollocationSettings = field(default_factory=CollocationSettings)
     effort_weight: float = 0.01
     acceleration_weight: float = 1e-3
     load_rate_weight: float = 0.1
+    upright_weight: float = 1.0
 
     def __post_init__(self):
         self.regularization()  # validates the weights
+        value = self.upright_weight
+        if isinstance(value, bool) or not (isinstance(value, (int, float)) and np.isfinite(value) and value >= 0):
+            raise InputError("settings.upright_weight", value, "a finite number >= 0")
 
     def regularization(self) -> PredictSettings:
         """The regularization terms as :class:`PredictSettings` (no prior: tracking is the prior;
@@ -197,6 +209,9 @@ def _solve_tracking(model: HumanModel, speed: float, data: AngleData, settings: 
     reference = np.array([targets[n] for n in targets])
     tracking = problem.trapezoid_mean(ca.sum1((problem.q[rows, :] - reference) ** 2))
     regularization = regularization_terms(problem, settings.regularization())
+    free = {"trunk": "lumbar_extension" not in targets, "head": "neck_flexion" not in targets}
+    if settings.upright_weight > 0 and any(free.values()):
+        regularization = regularization + settings.upright_weight * upright_posture(problem, **free)
     guess = kinematic_guess(model, speed, data, nodes)
     trajectory, info = problem.solve(tracking + regularization, guess, f"gait tracking at {speed:g} m/s")
     rms = np.sqrt(np.mean((trajectory.q[:, rows].T - reference) ** 2, axis=1))
@@ -207,6 +222,7 @@ def _solve_tracking(model: HumanModel, speed: float, data: AngleData, settings: 
         "settings": {"nodes": nodes, "effort_weight": settings.effort_weight,
                      "acceleration_weight": settings.acceleration_weight,
                      "load_rate_weight": settings.load_rate_weight,
+                     "upright_weight": settings.upright_weight, "upright": [k for k, v in free.items() if v],
                      "min_support_BW": settings.collocation.min_support},
     })
     return problem.full_cycle(trajectory, info)
@@ -251,7 +267,7 @@ def track(model: HumanModel, data, *, speed: float | None = None, settings: Trac
 
 
 def track_reference(model: HumanModel, speed: float, *, collocation: CollocationSettings | None = None,
-                    pelvis_tilt: bool = True) -> Gait:
+                    pelvis_tilt: bool = True, upright: bool = True) -> Gait:
     """Tracking solution of the normative angles at ``speed``: an initialization of prediction.
 
     Parameters
@@ -269,7 +285,9 @@ def track_reference(model: HumanModel, speed: float, *, collocation: Collocation
         target; at 1.1 and 1.3 m/s the prediction from the free-pelvis start ends in optima with
         56-68 % more positive work than from the tilt start), hence the two normative starts of
         :func:`walkassist.gait.predict_best`.
+    upright : bool
+        Keep trunk and head upright (``TrackSettings.upright_weight`` 1) or leave them free (0).
     """
-    settings = TrackSettings(collocation or CollocationSettings())
+    settings = TrackSettings(collocation or CollocationSettings(), upright_weight=1.0 if upright else 0.0)
     return _solve_tracking(model, check_speed(speed), reference_angles(model, speed, pelvis_tilt=pelvis_tilt),
                            settings)
