@@ -278,15 +278,13 @@ def track_reference(model: HumanModel, speed: float, *, collocation: Collocation
     collocation : CollocationSettings, optional
     pelvis_tilt : bool
         Track the normative pelvis tilt as well as the leg angles (True), or leave the pelvis
-        free (False). The two starts reach different optima of the prediction, neither always
-        the better one (measured 2026-12-13, 1.70 m, 50 nodes: with the tilt tracked the
-        tracking needed 2027 IPOPT iterations at 0.85 m/s and did not converge in 3000 at 0.8 m/s,
-        where the free-pelvis start converges in 327 and its prediction passes every validation
-        target; at 1.1 and 1.3 m/s the prediction from the free-pelvis start ends in optima with
-        56-68 % more positive work than from the tilt start), hence the two normative starts of
-        :func:`walkassist.gait.predict_best`.
+        free (False). With the tilt tracked the tracking does not converge at 0.8 m/s for the
+        1.70 m bodies (measured 2026-12-13, 50 nodes); the free-pelvis start is therefore the
+        fallback of :data:`walkassist.gait.predict.FALLBACK_STARTS`.
     upright : bool
         Keep trunk and head upright (``TrackSettings.upright_weight`` 1) or leave them free (0).
+        The starts with and without reach different optima of the prediction, neither always the
+        better one (docs/gait.md), hence both in :data:`walkassist.gait.predict.DEFAULT_STARTS`.
     """
     settings = TrackSettings(collocation or CollocationSettings(), upright_weight=1.0 if upright else 0.0)
     return _solve_tracking(model, check_speed(speed), reference_angles(model, speed, pelvis_tilt=pelvis_tilt),
