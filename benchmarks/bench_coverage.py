@@ -5,7 +5,8 @@ Run: ``python benchmarks/bench_coverage.py [--heights 1.5 1.7 1.9] [--masses 50 
 
 Without ``--continuation`` every case is what a user gets from ``walkassist gait --speed V
 --height H --mass M``: :func:`walkassist.gait.predict_best` from the two normative starts
-(pelvis tilt tracked, pelvis free) in two worker processes, the lower objective kept. With
+(pelvis tilt tracked with the trunk upright or free; the free-pelvis start if neither
+converges) in two worker processes, the lower objective kept. With
 ``--continuation`` each body's speeds are solved together by
 :func:`walkassist.gait.predict_speeds` (what a study with ``[gait] continuation = true`` does:
 each speed from its normative starts and from the nearest solved speed, the lowest objective

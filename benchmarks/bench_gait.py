@@ -4,7 +4,8 @@ Run: ``python benchmarks/bench_gait.py [--nodes 50] [--speeds 0.9 1.1 1.3 1.5] [
 [--processes 2] [--json FILE]``.
 
 The speeds are solved by :func:`walkassist.gait.predict_speeds`, as the study does: every speed
-from its two normative starts (pelvis tilt tracked, pelvis free), all (speed, start) solves in
+from its two normative starts (pelvis tilt tracked, trunk upright or free; the free-pelvis start if
+neither converges), all (speed, start) solves in
 ``--processes`` worker processes, the lower objective kept per speed; with ``--continuation``
 also from the nearest speed already solved (nearest to 1.3 m/s first, outwards), speed after
 speed. For each speed it prints the kept start and every start's NLP objective ``J``, IPOPT's

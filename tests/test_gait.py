@@ -123,10 +123,10 @@ def test_objective_is_exact_eq2_of_the_motion(gait):
 
 
 # ---------------------------------------------------------------------------- a real optimum
-@pytest.mark.xfail(strict=True, reason="measured 2026-12-13 (session 2 objective: pelvis tilt in the prior, "
-                                       "w_F = 1, w_S = 10) at 30 nodes: the seeded +-2 deg perturbation reaches "
-                                       "69.47 W against 77.05 W (-9.8 %, limit 1 %): other local optima remain. "
-                                       "At 50 nodes the same seed gives -0.5 % (J 2.721 vs 2.695), seed 4 +52 %")
+@pytest.mark.xfail(strict=True, reason="measured 2026-12-13 (session 3 start: tilt tracked, trunk upright) at 30 "
+                                       "nodes: the seeded +-2 deg perturbation ends in a neighbouring optimum, J -2.1 % "
+                                       "(2.637 vs 2.694), Eq. 2 +4.1 % (72.2 vs 69.4 W), toe-off one mesh interval "
+                                       "later; of seeds 3-10 five return within 0.1 % in J, three reach that optimum")
 def test_resolving_from_a_perturbed_start_reaches_the_same_objective(gait):
     rng = np.random.default_rng(3)
     q = gait.q.copy()
@@ -170,10 +170,11 @@ def _forward_simulation(gait: Gait, first: int, duration: float):
 
 
 FORWARD_FROM_INITIAL_CONTACT = (
-    "measured 2026-12-13 at 30 nodes (session 2 objective): 0.1 s after right initial contact a "
-    "contact point is 6.5 mm off the collocated motion (limit 5 mm) and an angle 3.3 deg (limit 3) "
-    "while the weight passes from the left to the right foot; the contact transient between nodes "
-    "(h = 18 ms) is not exactly the collocated one. From mid-stance: 1.6 mm, 0.28 deg")
+    "measured 2026-12-13 at 30 nodes (session 3): 0.09 s after right initial contact a contact point is "
+    "5.1 mm off the collocated motion (limit 5 mm) and an angle 3.9 deg (limit 3): the trailing foot leaves "
+    "the ground with an angular-velocity error that then grows linearly (the contact's lift-off transient "
+    "is not resolved between nodes; 50 and 80 nodes: 5.2 and 2.5 deg at 0.1 s, no convergence with the "
+    "mesh). From mid-stance: 0.36 mm, 0.09 deg")
 
 
 @pytest.mark.parametrize("first", [
