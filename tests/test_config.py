@@ -53,6 +53,7 @@ continuation = false
 tracking_weight = 1e3
 load_rate_weight = 1.0
 support_rate_weight = 10
+midpoint_weight = 1e2
 torque_rate_weight = 1e-2
 acceleration_weight = 0.001
 effort_weight = 1e-1

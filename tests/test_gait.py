@@ -7,6 +7,7 @@ One coarse-mesh prediction (NODES intervals per half cycle, 1.3 m/s) is solved o
 
 import functools
 
+import casadi as ca
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -15,6 +16,7 @@ from walkassist import HumanModel
 from walkassist.errors import InputError, SolverError
 from walkassist.gait import (CollocationSettings, Gait, PredictSettings, predict, predict_best, predict_speeds,
                              track_reference, validate)
+from walkassist.gait.collocation import HalfCycleProblem, Trajectory
 from walkassist.gait.result import CONTACT_THRESHOLD_N
 from walkassist.objective import positive_power
 
@@ -123,11 +125,10 @@ def test_objective_is_exact_eq2_of_the_motion(gait):
 
 
 # ---------------------------------------------------------------------------- a real optimum
-@pytest.mark.xfail(strict=True, reason="measured 2026-12-13 (session 3 start: tilt tracked, trunk upright) at 30 "
-                                       "nodes: the seeded +-2 deg perturbation ends in a neighbouring optimum, J -2.1 % "
-                                       "(2.637 vs 2.694), Eq. 2 +4.1 % (72.2 vs 69.4 W), toe-off one mesh interval "
-                                       "later; of seeds 3-10 five return within 0.1 % in J, three reach that optimum")
 def test_resolving_from_a_perturbed_start_reaches_the_same_objective(gait):
+    """Measured 2026-12-13 (session 3: between-node term w_m = 100) for this seed: Eq. 2 +0.98 %,
+    J -0.80 %, near the limit. Not every seed does: of seeds 3-10 six end within 1 % in Eq. 2,
+    seed 9 at +6.3 % (J -1.35 %), seed 10 at +55 % (J +67 %); docs/gait.md."""
     rng = np.random.default_rng(3)
     q = gait.q.copy()
     joints = [NAMES.index(n) for n in NAMES[3:]]
@@ -169,18 +170,12 @@ def _forward_simulation(gait: Gait, first: int, duration: float):
     return frames, sol.y[:nq].T
 
 
-FORWARD_FROM_INITIAL_CONTACT = (
-    "measured 2026-12-13 at 30 nodes (session 3): 0.09 s after right initial contact a contact point is "
-    "5.1 mm off the collocated motion (limit 5 mm) and an angle 3.9 deg (limit 3): the trailing foot leaves "
-    "the ground with an angular-velocity error that then grows linearly (the contact's lift-off transient "
-    "is not resolved between nodes; 50 and 80 nodes: 5.2 and 2.5 deg at 0.1 s, no convergence with the "
-    "mesh). From mid-stance: 0.36 mm, 0.09 deg")
-
-
 @pytest.mark.parametrize("first", [
-    pytest.param(0, id="initial_contact", marks=pytest.mark.xfail(strict=True, reason=FORWARD_FROM_INITIAL_CONTACT)),
-    pytest.param(NODES // 2, id="mid_stance")])
+    pytest.param(0, id="initial_contact"), pytest.param(NODES // 2, id="mid_stance")])
 def test_forward_simulation_follows_the_motion_for_a_tenth_of_a_second(gait, first):
+    """Measured 2026-12-13 (session 3): from initial contact 4.83 mm and 2.54 deg (the trailing foot
+    after its lift-off), from mid-stance 0.11 mm and 0.07 deg. Without the between-node term
+    (w_m = 0): 5.1 mm and 3.9 deg from initial contact."""
     frames, q = _forward_simulation(gait, first, 0.1)
     assert gait.time[frames[-1]] - gait.time[first] > 0.09
     found = gait.q[frames]
@@ -192,6 +187,30 @@ def test_forward_simulation_follows_the_motion_for_a_tenth_of_a_second(gait, fir
     assert pelvis < 5e-3, f"pelvis off by {pelvis * 1e3:.2f} mm"
     assert feet < 5e-3, f"contact points off by {feet * 1e3:.2f} mm"
     assert angles < 3.0, f"angles off by {angles:.2f} deg"
+
+
+def test_pelvis_residuals_between_the_nodes_are_small(gait):
+    """The spline between the nodes (acceleration linear, integrated exactly) evaluated by the NumPy
+    inverse dynamics at every interval midpoint: the between-node term keeps its pelvis residuals
+    small (measured 2026-12-13: median 2.0 N, max 64 N; without the term median 247 N, max 460 N,
+    alternating in sign), and the NLP's CasADi expression of them is the same quantity."""
+    model = gait.model
+    h = np.diff(gait.time)[:, None]
+    a0, a1 = gait.qdd[:-1], gait.qdd[1:]
+    q = gait.q[:-1] + 0.5 * h * gait.qd[:-1] + h * h / 48.0 * (5.0 * a0 + a1)
+    qd = gait.qd[:-1] + h / 8.0 * (3.0 * a0 + a1)
+    residual = model.inverse_dynamics(q, qd, 0.5 * (a0 + a1), ground_contact=True)[:, :3]
+    weight = model.mass * model.gravity
+    force = np.abs(residual[:, :2]).max(axis=1)
+    assert np.median(force) < 10.0 and force.max() < 0.15 * weight, (np.median(force), force.max())
+    assert np.abs(residual[:, 2]).max() < 0.15 * weight * model.height
+    # the NLP's expression, evaluated at the first half cycle, equals the NumPy value
+    problem = HalfCycleProblem(model, SPEED, CollocationSettings(nodes=NODES))
+    trajectory = Trajectory(gait.q[:NODES + 1], gait.qd[:NODES + 1], gait.qdd[:NODES + 1], gait.stride_time / 2)
+    expression = ca.Function("r", [problem.variables()], [problem.midpoint_pelvis_residuals()])
+    scaled = np.asarray(expression(problem.initial_point(trajectory)))
+    scale = np.array([weight, weight, weight * model.height])
+    np.testing.assert_allclose(scaled.T * scale, residual[:NODES], rtol=1e-7, atol=1e-6)
 
 
 # ---------------------------------------------------------------------------- explicit failure

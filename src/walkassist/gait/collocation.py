@@ -303,6 +303,25 @@ class HalfCycleProblem:
         return Trajectory(q.T.copy(), v.T.copy(), a.T.copy(), float(x[3 * block]))
 
     # ------------------------------------------------------------------ objectives
+    def midpoint_pelvis_residuals(self):
+        """Pelvis residuals of the spline at the interval midpoints, in body weights (forces) and
+        body weight times height (moment): a (3 x N) expression.
+
+        Notes
+        -----
+        With ``a`` linear between the nodes, the state at ``t_k + h/2`` is
+        ``q_m = q_k + h/2 v_k + h^2/48 (5 a_k + a_k+1)``, ``v_m = v_k + h/8 (3 a_k + a_k+1)``,
+        ``a_m = (a_k + a_k+1) / 2``.
+        """
+        h = self.half / self.settings.nodes
+        q, v, a = self.q, self.v, self.a
+        a0, a1 = a[:, :-1], a[:, 1:]
+        q_mid = q[:, :-1] + 0.5 * h * v[:, :-1] + h * h / 48.0 * (5.0 * a0 + a1)
+        v_mid = v[:, :-1] + h / 8.0 * (3.0 * a0 + a1)
+        tau, _ = self.model.casadi_dynamics().map(self.settings.nodes)(q_mid, v_mid, 0.5 * (a0 + a1))
+        scale = np.array([self.weight, self.weight, self.weight * self.model.height])
+        return tau[:3, :] / scale[:, None]
+
     def trapezoid_mean(self, per_node):
         """Mean over the half cycle of a (1 x nodes) expression, trapezoidal weights."""
         w = np.ones(self.n_nodes)

@@ -11,6 +11,8 @@ the objective (all terms per unit body mass, so the weights do not depend on bod
       + w_r   mean_k sum_j ((tau_k+1,j - tau_kj) / (h m g / s))^2  joint-moment rate
       + w_F   mean_k sum_c ((F_k+1,c - F_kc) / (h 10 m g / s))^2   vertical load rate per contact point
       + w_S   mean_k ((F_k+1 - F_k) / (h 10 m g / s))^2              rate of the total vertical GRF
+      + w_m   mean_k [ (R_x,k+1/2 / m g)^2 + (R_y,k+1/2 / m g)^2 + (R_z,k+1/2 / (m g H))^2 ]
+                                                                  pelvis residuals between nodes
       + w_q [ mean_k sum_j (q_kj - r_j(phi_k))^2 + mean_k (theta_trunk^2 + theta_head^2) ]
 
 with ``r_j`` the normative leg joint angles and pelvis tilt (Bovi et al. 2011, interpolated to
@@ -35,6 +37,17 @@ the optimizer otherwise compressed into the few per cent of the cycle after the 
 prior selects the human-like solution among the many local optima (other optima remain:
 re-solving the 1.3 m/s gait from a perturbed start ended 0.5 % lower in one test, 52 % higher in
 another; docs/gait.md).
+The between-node term penalizes the pelvis residuals ``R`` (the three unactuated rows of the
+inverse dynamics) of the collocated spline at every interval's midpoint,
+``q_m = q_k + h/2 v_k + h^2/48 (5 a_k + a_k+1)``, ``v_m = v_k + h/8 (3 a_k + a_k+1)``,
+``a_m = (a_k + a_k+1) / 2`` (``H`` the body height): the residuals vanish at the nodes by
+constraint, but without this term the accelerations rang from node to node and the stiff
+friction law balanced the alternating inertial forces with slip-velocity changes of a few mm/s
+at the nodes, leaving midpoint residuals of 250 N (median) at 30 nodes and 130 N at 50 nodes
+(``benchmarks/check_between_nodes.py``). With ``w_m = 100`` they are 2 N (median) at 30
+nodes, a forward simulation from initial contact follows the motion within the test's limits
+and re-solves from perturbed starts return to the same optimum (docs/gait.md). As a hard
+constraint at the midpoints the problem became much harder (``J`` 40 against 2.7 at 30 nodes).
 With ``w_q = 0`` the method is pure prediction. The reported objective is always the exact
 Eq. 2 of the final motion (:attr:`Gait.objective`); the regularization's share of ``J`` is in
 ``Gait.solver["regularization_share"]``. The default weights were chosen by a sweep at 1.3 m/s
@@ -115,6 +128,9 @@ class PredictSettings:
         ``w_S``: weight of the mean squared rate of change of the total vertical ground reaction
         force of both feet, in units of body weight per 0.1 s (the vertical jerk of the centre of
         mass; smooths the weight transfer between the legs).
+    midpoint_weight : float
+        ``w_m``: weight of the mean squared pelvis residuals at the interval midpoints of the
+        collocated spline, in body weights (forces) and body weight times height (moment).
     """
 
     collocation: CollocationSettings = field(default_factory=CollocationSettings)
@@ -124,12 +140,13 @@ class PredictSettings:
     tracking_weight: float = 1000.0
     load_rate_weight: float = 1.0
     support_rate_weight: float = 10.0
+    midpoint_weight: float = 100.0
 
     def __post_init__(self):
         if not isinstance(self.collocation, CollocationSettings):
             raise InputError("settings.collocation", self.collocation, "a walkassist.gait.CollocationSettings")
         for name in ("effort_weight", "acceleration_weight", "torque_rate_weight", "tracking_weight",
-                     "load_rate_weight", "support_rate_weight"):
+                     "load_rate_weight", "support_rate_weight", "midpoint_weight"):
             value = getattr(self, name)
             if isinstance(value, bool) or not (isinstance(value, (int, float)) and np.isfinite(value) and value >= 0):
                 raise InputError(f"settings.{name}", value, "a finite number >= 0")
@@ -144,7 +161,7 @@ def check_speed(speed) -> float:
 
 
 def regularization_terms(problem: HalfCycleProblem, settings: PredictSettings):
-    """The effort and acceleration regularization of the module Notes (dimensionless)."""
+    """The regularization terms of the module Notes other than the prior (dimensionless)."""
     model = problem.model
     effort = problem.trapezoid_mean(ca.sum1((problem.tau[3:, :] / (0.1 * model.mass * model.gravity)) ** 2))
     acceleration = problem.trapezoid_mean(ca.sum1((problem.a[3:, :] / 50.0) ** 2))
@@ -163,6 +180,9 @@ def regularization_terms(problem: HalfCycleProblem, settings: PredictSettings):
         support = ca.sum1(problem.grf[1::2, :])
         rate = (support[:, 1:] - support[:, :-1]) / (h * 10.0 * model.mass * model.gravity)
         terms = terms + settings.support_rate_weight * ca.sum2(rate**2) / problem.settings.nodes
+    if settings.midpoint_weight > 0:
+        residual = problem.midpoint_pelvis_residuals()
+        terms = terms + settings.midpoint_weight * ca.sum2(ca.sum1(residual**2)) / problem.settings.nodes
     return terms
 
 
@@ -272,6 +292,7 @@ def predict(model: HumanModel, speed: float, *, settings: PredictSettings | None
                      "tracking_weight": settings.tracking_weight,
                      "load_rate_weight": settings.load_rate_weight,
                      "support_rate_weight": settings.support_rate_weight,
+                     "midpoint_weight": settings.midpoint_weight,
                      "min_support_BW": settings.collocation.min_support,
                      "tolerance": settings.collocation.tolerance},
     })

@@ -62,11 +62,11 @@ class TrackSettings:
 
     def regularization(self) -> PredictSettings:
         """The regularization terms as :class:`PredictSettings` (no prior: tracking is the prior;
-        no moment-rate or support-rate term)."""
+        no moment-rate, support-rate or between-node term)."""
         return PredictSettings(self.collocation, effort_weight=self.effort_weight,
                                acceleration_weight=self.acceleration_weight, torque_rate_weight=0.0,
                                tracking_weight=0.0, load_rate_weight=self.load_rate_weight,
-                               support_rate_weight=0.0)
+                               support_rate_weight=0.0, midpoint_weight=0.0)
 
 
 @dataclass(frozen=True)

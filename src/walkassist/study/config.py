@@ -127,6 +127,8 @@ class GaitConfig(_Section):
     load_rate_weight: float = Field(ge=0.0, le=1e6, description="a number >= 0 (contact load-rate regularization)")
     support_rate_weight: float = Field(ge=0.0, le=1e6,
                                        description="a number >= 0 (total vertical GRF rate regularization)")
+    midpoint_weight: float = Field(ge=0.0, le=1e6,
+                                   description="a number >= 0 (pelvis residuals between the collocation nodes)")
     tracking_weight: float = Field(ge=0.0, le=1e6,
                                    description="a number >= 0 (normative-kinematics prior; 0 = pure prediction)")
 
