@@ -189,8 +189,13 @@ def test_summary_agrees_with_the_stage_files(study):
     for entry in general["per_speed"]:
         mine = summary["general"]["per_speed"][speed_key(entry["speed_m_s"])]
         assert (mine["objective_W"], mine["reduction_pct"]) == (entry["objective_W"], entry["reduction_pct"])
-        # the speed-specific design is optimal at its own speed, so it is never worse than the general one
-        assert summary["speed_specific"][speed_key(entry["speed_m_s"])]["objective_W"] <= entry["objective_W"] + 1e-9
+        # The speed-specific design is optimal at its own speed over its family (one d_s for both
+        # legs' free lengths relative to their initial lengths, paper Eq. 4); the general design has
+        # one physical free length for both legs, not always in that family, so it can be better by a
+        # little (measured 2026-12-13 on this coarse study: 67.0512 against 67.0570 W, 0.009 %). A
+        # failed speed-specific search would lose far more than 0.1 % of the unassisted objective.
+        specific = summary["speed_specific"][speed_key(entry["speed_m_s"])]
+        assert specific["objective_W"] <= entry["objective_W"] + 1e-3 * specific["objective_baseline_W"]
 
     assert list(summary["timing_s"]) == [s.name for s in build_stages(config)]
     for name, seconds in summary["timing_s"].items():
