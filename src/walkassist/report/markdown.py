@@ -325,6 +325,42 @@ def _cell(value) -> str:
     return str(value).replace("|", "\\|")
 
 
+def stiffness_at_bounds(stiffness: dict, relative: float = 1e-3) -> list[str]:
+    """Designs of a stiffness.json record whose stiffness lies on a bound of the search range.
+
+    Parameters
+    ----------
+    stiffness : dict
+        The record (``settings.stiffness_bounds_N_per_m``, ``speed_specific``, ``general``).
+    relative : float
+        Distance to a bound, as a fraction of the range, that counts as on it.
+
+    Returns
+    -------
+    list of str
+        One line per design on a bound, e.g. ``"speed-specific 0.9 m/s: 50.00 kN/m = upper bound"``.
+    """
+    low, high = stiffness["settings"]["stiffness_bounds_N_per_m"]
+    margin = relative * (high - low)
+    designs = [(f"speed-specific {d['speed_m_s']:g} m/s", d["stiffness_N_per_m"]) for d in stiffness["speed_specific"]]
+    designs.append(("general", stiffness["general"]["stiffness_N_per_m"]))
+    lines = []
+    for label, k in designs:
+        for bound, name in ((high, "upper"), (low, "lower")):
+            if abs(k - bound) <= margin:
+                lines.append(f"{label}: {k / 1000:.2f} kN/m = {name} bound")
+    return lines
+
+
+def _bound_notes(stiffness: dict) -> list[str]:
+    lines = stiffness_at_bounds(stiffness)
+    if not lines:
+        return []
+    low, high = stiffness["settings"]["stiffness_bounds_N_per_m"]
+    return [f"**On the search bound** ({low / 1000:g}-{high / 1000:g} kN/m): " + "; ".join(lines)
+            + ". The optimum may lie outside the range: widen `[stiffness].bounds_N_per_m` to find it.", ""]
+
+
 def _table(head, rows) -> str:
     lines = ["| " + " | ".join(map(_cell, head)) + " |", "|" + "|".join("---" for _ in head) + "|"]
     lines += ["| " + " | ".join(map(_cell, row)) + " |" for row in rows]
@@ -431,6 +467,7 @@ def render_report(results: StudyResults, findings: list[Finding], files: dict, v
                         f"{results.objective(v, 'general') / model.mass:.4f}",
                         f"{_p2(results.speed_design(v, 'general')['reduction_pct'])}"))]), "",
             f"General design (paper Eq. 5): mean Eq. 2 over the speeds {general['mean_objective_W']:.3f} W.", "",
+            *_bound_notes(results.stiffness),
             _figure(files, "fig5_hip_speeds", "Fig. 5: right hip moment (internal, extension positive) and power at "
                     "each speed, without device and with the speed-specific and general designs."), "",
             _figure(files, "fig6_energy", "Fig. 6: total positive joint power (paper Eq. 2, W; the positive joint "
