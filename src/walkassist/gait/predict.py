@@ -35,8 +35,8 @@ the centre of mass) smooths the transfer of weight from the trailing to the lead
 the optimizer otherwise compressed into the few per cent of the cycle after the trailing toe-off
 (first vertical GRF peak 1.52 BW at 1.5 m/s without it, 1.26 with ``w_S = 10``); the normative
 prior selects the human-like solution among the many local optima (other optima remain:
-re-solving the 1.3 m/s gait from a perturbed start ended 0.5 % lower in one test, 52 % higher in
-another; docs/gait.md).
+of eight seeded perturbed restarts of the 30-node 1.3 m/s gait, six return within 1 % of Eq. 2,
+one ends 6 % higher, one 55 % higher; docs/gait.md).
 The between-node term penalizes the pelvis residuals ``R`` (the three unactuated rows of the
 inverse dynamics) of the collocated spline at every interval's midpoint,
 ``q_m = q_k + h/2 v_k + h^2/48 (5 a_k + a_k+1)``, ``v_m = v_k + h/8 (3 a_k + a_k+1)``,
@@ -55,8 +55,8 @@ against the Bovi et al. (2011) data (see docs/gait.md), so realism at that speed
 calibrated; the other speeds and bodies are predictions.
 
 Initialization: a dynamically consistent tracking solution of the Bovi et al. (2011) normative
-joint angles at the requested speed, with or without the pelvis tilt
-(:func:`.track.track_reference`, :data:`NORMATIVE_STARTS`), or a given gait
+joint angles at the requested speed, with the pelvis tilt and the trunk upright or free, or
+without the pelvis tilt (:func:`.track.track_reference`, :data:`NORMATIVE_STARTS`), or a given gait
 (continuation from a nearby speed), resampled to the mesh.
 """
 
