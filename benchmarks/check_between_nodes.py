@@ -23,22 +23,12 @@ import numpy as np
 
 from walkassist import HumanModel
 from walkassist.gait import CollocationSettings, Gait, PredictSettings, predict
+from walkassist.gait.collocation import spline_midpoint
 
 
 def spline_midpoints(gait: Gait):
-    """(q, qd, qdd) at the interval midpoints of the spline the collocation integrates exactly.
-
-    Notes
-    -----
-    With ``h`` the interval and ``a`` linear between the nodes:
-    ``q_m = q_k + h/2 v_k + h^2/48 (5 a_k + a_k+1)``, ``v_m = v_k + h/8 (3 a_k + a_k+1)``,
-    ``a_m = (a_k + a_k+1) / 2``.
-    """
-    h = np.diff(gait.time)[:, None]
-    a0, a1 = gait.qdd[:-1], gait.qdd[1:]
-    q = gait.q[:-1] + 0.5 * h * gait.qd[:-1] + h * h / 48.0 * (5.0 * a0 + a1)
-    qd = gait.qd[:-1] + h / 8.0 * (3.0 * a0 + a1)
-    return q, qd, 0.5 * (a0 + a1)
+    """(q, qd, qdd) at the interval midpoints of the spline the collocation integrates exactly."""
+    return spline_midpoint(gait.q[:-1], gait.qd[:-1], gait.qdd[:-1], gait.qdd[1:], np.diff(gait.time)[:, None])
 
 
 def main():

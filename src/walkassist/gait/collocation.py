@@ -62,6 +62,31 @@ VELOCITY_LIMIT = 20.0
 ACCELERATION_LIMIT = 400.0
 
 
+def spline_midpoint(q, v, a_start, a_end, h):
+    """State ``(q, v, a)`` halfway through an interval of the collocated spline.
+
+    Works on NumPy arrays and CasADi expressions alike (elementwise arithmetic).
+
+    Parameters
+    ----------
+    q, v, a_start : array or expression
+        Coordinates (m, rad), velocities and accelerations at the interval's start.
+    a_end : array or expression
+        Accelerations at its end.
+    h : float, array or expression
+        Interval length, s.
+
+    Notes
+    -----
+    The acceleration is linear over the interval and integrated exactly, so at ``h/2``
+    ``q_m = q + h/2 v + h^2/48 (5 a_start + a_end)``, ``v_m = v + h/8 (3 a_start + a_end)``,
+    ``a_m = (a_start + a_end) / 2``.
+    """
+    q_mid = q + 0.5 * h * v + h * h / 48.0 * (5.0 * a_start + a_end)
+    v_mid = v + h / 8.0 * (3.0 * a_start + a_end)
+    return q_mid, v_mid, 0.5 * (a_start + a_end)
+
+
 def swap_legs(names=COORDINATE_NAMES) -> np.ndarray:
     """Permutation that exchanges right and left leg coordinates (index array)."""
     index = {n: i for i, n in enumerate(names)}
@@ -189,8 +214,8 @@ class HalfCycleProblem:
         self.v = self.V * self.scale_v[:, None]
         self.a = self.A * self.scale_a[:, None]
         self.S = None  # slack of the positive power, created by positive_power()
-        dyn = model.casadi_dynamics()
-        tau, grf = dyn.map(n_nodes)(self.q, self.v, self.a)
+        self._dynamics = model.casadi_dynamics()
+        tau, grf = self._dynamics.map(n_nodes)(self.q, self.v, self.a)
         self.tau = tau
         self.grf = grf
         self.joint_power = tau[3:, :] * self.v[3:, :]
@@ -307,18 +332,11 @@ class HalfCycleProblem:
         """Pelvis residuals of the spline at the interval midpoints, in body weights (forces) and
         body weight times height (moment): a (3 x N) expression.
 
-        Notes
-        -----
-        With ``a`` linear between the nodes, the state at ``t_k + h/2`` is
-        ``q_m = q_k + h/2 v_k + h^2/48 (5 a_k + a_k+1)``, ``v_m = v_k + h/8 (3 a_k + a_k+1)``,
-        ``a_m = (a_k + a_k+1) / 2``.
+        The midpoint states are those of :func:`spline_midpoint`.
         """
-        h = self.half / self.settings.nodes
-        q, v, a = self.q, self.v, self.a
-        a0, a1 = a[:, :-1], a[:, 1:]
-        q_mid = q[:, :-1] + 0.5 * h * v[:, :-1] + h * h / 48.0 * (5.0 * a0 + a1)
-        v_mid = v[:, :-1] + h / 8.0 * (3.0 * a0 + a1)
-        tau, _ = self.model.casadi_dynamics().map(self.settings.nodes)(q_mid, v_mid, 0.5 * (a0 + a1))
+        a = self.a
+        midpoint = spline_midpoint(self.q[:, :-1], self.v[:, :-1], a[:, :-1], a[:, 1:], self.half / self.settings.nodes)
+        tau, _ = self._dynamics.map(self.settings.nodes)(*midpoint)
         scale = np.array([self.weight, self.weight, self.weight * self.model.height])
         return tau[:3, :] / scale[:, None]
 

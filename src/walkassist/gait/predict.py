@@ -46,7 +46,7 @@ friction law balanced the alternating inertial forces with slip-velocity changes
 at the nodes, leaving midpoint residuals of 250 N (median) at 30 nodes and 130 N at 50 nodes
 (``benchmarks/check_between_nodes.py``). With ``w_m = 100`` they are 2 N (median) at 30
 nodes, a forward simulation from initial contact follows the motion within the test's limits
-and re-solves from perturbed starts return to the same optimum (docs/gait.md). As a hard
+and six of eight seeded perturbed restarts return within 1 % of Eq. 2 (docs/gait.md). As a hard
 constraint at the midpoints the problem became much harder (``J`` 40 against 2.7 at 30 nodes).
 With ``w_q = 0`` the method is pure prediction. The reported objective is always the exact
 Eq. 2 of the final motion (:attr:`Gait.objective`); the regularization's share of ``J`` is in
@@ -308,8 +308,8 @@ def _prediction_nlp(model: HumanModel, speed: float, settings: PredictSettings):
     speed and settings in a process.
 
     Several starts of one speed solve the same NLP; building it, and IPOPT's derivative
-    functions with it (``nlpsol``, cached by the problem), costs about 4 s at 50 nodes, as much
-    as a solve. Only the last NLP is kept.
+    functions with it (``nlpsol``, cached by the problem), costs about 11.6 s at 50 nodes with
+    the between-node term (about 4 s without), as much as a solve. Only the last NLP is kept.
     """
     key = (json.dumps(model.to_dict(), sort_keys=True), speed, settings)
     if key not in _LAST_NLP:
