@@ -147,9 +147,13 @@ class PredictSettings:
             raise InputError("settings.collocation", self.collocation, "a walkassist.gait.CollocationSettings")
         for name in ("effort_weight", "acceleration_weight", "torque_rate_weight", "tracking_weight",
                      "load_rate_weight", "support_rate_weight", "midpoint_weight"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not (isinstance(value, (int, float)) and np.isfinite(value) and value >= 0):
-                raise InputError(f"settings.{name}", value, "a finite number >= 0")
+            check_weight(name, getattr(self, name))
+
+
+def check_weight(name: str, value) -> None:
+    """Validate an objective weight (a finite number >= 0) named ``settings.<name>`` in errors."""
+    if isinstance(value, bool) or not (isinstance(value, (int, float)) and np.isfinite(value) and value >= 0):
+        raise InputError(f"settings.{name}", value, "a finite number >= 0")
 
 
 def check_speed(speed) -> float:

@@ -15,8 +15,8 @@ prediction's prior); each enters only if the data leave it free (the trunk's wit
 ``lumbar_extension``, the head's without ``neck_flexion`` in the data). Without it the trunk of
 the normative tracking start leaned by up to 20 deg (measured: 1.50 m, 1.4 m/s), and the
 prediction from that start ended in a local optimum with 35 % more positive work (J 6.54 against
-4.12 W/kg from the upright start). Data are one gait cycle starting at the right foot's initial contact; a leg given
-only on the right is tracked on the left half a cycle later (the gait is symmetric). The initial
+4.12 W/kg from the upright start). Data are one gait cycle starting at the right foot's initial
+contact; a leg given only on the right is tracked on the left half a cycle later (the gait is symmetric). The initial
 guess puts the data's joint angles on the model with the pelvis at constant forward speed and
 at the height that sets the lowest contact point on the ground.
 """
@@ -32,7 +32,8 @@ import numpy as np
 from ..errors import InputError
 from ..model import COORDINATE_NAMES, HumanModel
 from .collocation import CollocationSettings, HalfCycleProblem, Trajectory
-from .predict import SPEED_RANGE_M_S, PredictSettings, check_speed, regularization_terms, upright_posture
+from .predict import (SPEED_RANGE_M_S, PredictSettings, check_speed, check_weight, regularization_terms,
+                      upright_posture)
 from .result import Gait
 
 LEG_JOINTS = ("hip_flexion", "knee_angle", "ankle_angle")
@@ -56,9 +57,7 @@ class TrackSettings:
 
     def __post_init__(self):
         self.regularization()  # validates the weights
-        value = self.upright_weight
-        if isinstance(value, bool) or not (isinstance(value, (int, float)) and np.isfinite(value) and value >= 0):
-            raise InputError("settings.upright_weight", value, "a finite number >= 0")
+        check_weight("upright_weight", self.upright_weight)
 
     def regularization(self) -> PredictSettings:
         """The regularization terms as :class:`PredictSettings` (no prior: tracking is the prior;

@@ -10,8 +10,9 @@ Notes
 **Gaits.** Every speed is predicted from the two normative starts of
 :data:`walkassist.gait.predict.DEFAULT_STARTS` (the tracking solution of the Bovi 2011 angles
 and pelvis tilt with trunk and head upright, and with the upper body free; the free-pelvis
-start if neither converges) in its stage ``gait_<v>``, which keeps the lower NLP objective (the problem has several local optima and neither start always
-reaches the better one, docs/gait.md). The starts of a speed run one after the other in the
+start if neither converges) in its stage ``gait_<v>``, which keeps the lower NLP objective
+(the problem has several local optima and neither start always reaches the better one,
+docs/gait.md). The starts of a speed run one after the other in the
 stage's process, sharing the prediction NLP (its construction costs about as much as a solve);
 the speeds are independent and run in parallel when the study has several jobs. By default
 (``[gait] continuation = false``) ``gait_<v>`` equals ``walkassist gait --speed V`` for the
