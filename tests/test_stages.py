@@ -275,3 +275,34 @@ def test_real_interruption_resumes_to_the_uninterrupted_result(tmp_path, signum,
     subprocess.run([sys.executable, str(script), str(reference)], capture_output=True, text=True, check=True)
     assert _contents(out) == _contents(reference)
     assert json.loads((out / "third" / "total.json").read_text()) == 2.5 * sum(i * i for i in range(7))
+
+
+WORKER_INTERRUPTED_AT_FORK = textwrap.dedent('''
+    import os, signal
+    from walkassist._workers import fork_pool
+    from walkassist.study.stages import terminate_as_exception
+
+    real_fork, forks = os.fork, [0]
+
+    def fork_then_terminate():
+        forks[0] += 1
+        pid = real_fork()
+        if pid == 0 and forks[0] <= 2:
+            os.kill(os.getpid(), signal.SIGTERM)  # arrives before the worker's initializer runs
+        return pid
+
+    os.fork = fork_then_terminate
+    with terminate_as_exception(), fork_pool(2) as pool:
+        print(sorted(pool.map(abs, [-1, -2, -3, -4])))
+''')
+
+
+def test_a_worker_terminated_before_its_initializer_dies_quietly(tmp_path):
+    """The parent's SIGTERM handler must never run in a freshly forked worker: there it would
+    unwind the parent's code in the child (a child once printed pytest's own summary)."""
+    script = tmp_path / "fork.py"
+    script.write_text(WORKER_INTERRUPTED_AT_FORK)
+    result = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.splitlines() == ["[1, 2, 3, 4]"]
+    assert "Terminated" not in result.stderr and "Traceback" not in result.stderr, result.stderr

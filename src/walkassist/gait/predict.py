@@ -63,13 +63,12 @@ without the pelvis tilt (:func:`.track.track_reference`, :data:`NORMATIVE_STARTS
 from __future__ import annotations
 
 import json
-import multiprocessing
 from dataclasses import dataclass, field, replace
 
 import casadi as ca
 import numpy as np
 
-from .._workers import quiet_worker
+from .._workers import fork_pool
 from ..errors import InputError, SolverError
 from ..model import COORDINATE_NAMES, HumanModel
 from .collocation import CollocationSettings, HalfCycleProblem, Trajectory
@@ -368,7 +367,7 @@ def _map_in_workers(function, jobs, processes: int) -> list:
     at once)."""
     jobs = list(jobs)
     if processes > 1 and len(jobs) > 1:
-        with multiprocessing.get_context("fork").Pool(min(processes, len(jobs)), quiet_worker) as pool:
+        with fork_pool(min(processes, len(jobs))) as pool:
             return pool.starmap(function, jobs)
     return [function(*job) for job in jobs]
 

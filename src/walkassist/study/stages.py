@@ -32,7 +32,7 @@ from pathlib import Path
 from typing import Any, Callable, Iterator, Literal, Mapping, Sequence, TextIO
 
 from .._guards import check_output_files
-from .._workers import quiet_worker
+from .._workers import fork_pool
 from ..errors import InputError
 
 #: Completion marker inside each finished stage directory.
@@ -416,7 +416,6 @@ class _Run:
                                          self.version), "ran")
 
     def parallel(self, jobs: int) -> None:
-        import multiprocessing
         import queue
 
         pending = list(self.stages)
@@ -424,7 +423,7 @@ class _Run:
         failure: BaseException | None = None
         finished: queue.Queue = queue.Queue()
         try:
-            with multiprocessing.get_context("fork").Pool(jobs, quiet_worker) as pool:
+            with fork_pool(jobs) as pool:
                 while pending or running:
                     while failure is None and len(running) < jobs:
                         stage = next((s for s in pending if all(u in self.records for u in s.upstream)), None)
