@@ -48,6 +48,7 @@ def no_solver(monkeypatch):
         raise SolverReached("an input reached the solver")
 
     monkeypatch.setattr(collocation.HalfCycleProblem, "__init__", tripwire)
+    monkeypatch.setattr(collocation.HalfCycleProblem, "solve", tripwire)  # NLPs built earlier are reused
     monkeypatch.setattr(walkassist.optimize.placement, "BatchObjective", tripwire)
     monkeypatch.setattr(walkassist.optimize.stiffness, "BatchObjective", tripwire)
 

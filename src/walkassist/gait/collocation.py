@@ -35,6 +35,7 @@ mean, ``f = (1/N) sum_k w_k sum_j s_kj`` with trapezoidal weights ``w``.
 
 from __future__ import annotations
 
+import json
 import os
 import time as _time
 from dataclasses import dataclass
@@ -180,12 +181,27 @@ class Trajectory:
 class HalfCycleProblem:
     """The NLP over half a gait cycle; objectives are added by the caller.
 
+    One problem serves every walking speed: the speed is an NLP parameter (it sets the step of
+    the symmetry condition and the scale of ``pelvis_tx``), so a problem built once, with its
+    IPOPT solver, is solved at another speed by setting :attr:`speed`. Objectives may declare
+    further parameters (:meth:`parameter`), e.g. reference curves, given at :meth:`solve`.
+
     Parameters
     ----------
     model : HumanModel
     speed : float
-        Average forward speed, m/s.
+        Average forward speed of the next solve, m/s.
     settings : CollocationSettings
+    stride_time : float, optional
+        Fixes the stride time of the next solve, s (tracking); None leaves it free within
+        ``settings.stride_time_bounds``.
+
+    Attributes
+    ----------
+    speed : float
+        Average forward speed of the next solve (and of :meth:`full_cycle`), m/s.
+    stride_time : float or None
+        Fixed stride time of the next solve, s, or None.
     """
 
     def __init__(self, model: HumanModel, speed: float, settings: CollocationSettings,
@@ -195,22 +211,25 @@ class HalfCycleProblem:
         self.speed = float(speed)
         self.settings = settings
         self._solver = None  # (objective, constraint count, nlpsol) of the last solve
+        self._parameters: dict[str, ca.SX] = {}
         n_nodes = settings.nodes + 1
         n_q = len(COORDINATE_NAMES)
         self.n_q = n_q
         self.n_nodes = n_nodes
-        self.scale_q = np.ones(n_q)
-        self.scale_q[COORDINATE_NAMES.index("pelvis_tx")] = max(1.0, speed)
         self.scale_v = np.full(n_q, 5.0)
         self.scale_a = np.full(n_q, 50.0)
         self.scale_s = model.mass * 1.0  # slack (joint power), W; ~1 W/kg
         self.weight = model.mass * model.gravity
+        self.speed_parameter = self.parameter("speed")
+        tx = COORDINATE_NAMES.index("pelvis_tx")
+        # pelvis_tx travels about speed x T/2: scaled by max(1, speed) m, as self.scale_q
+        self._scale_q = ca.vertcat(*[ca.fmax(1.0, self.speed_parameter) if i == tx else 1.0 for i in range(n_q)])
         # Decision variables, scaled to O(1).
         self.Q = ca.SX.sym("q", n_q, n_nodes)
         self.V = ca.SX.sym("v", n_q, n_nodes)
         self.A = ca.SX.sym("a", n_q, n_nodes)
         self.half = ca.SX.sym("half_period")
-        self.q = self.Q * self.scale_q[:, None]
+        self.q = self.Q * ca.repmat(self._scale_q, 1, n_nodes)
         self.v = self.V * self.scale_v[:, None]
         self.a = self.A * self.scale_a[:, None]
         self.S = None  # slack of the positive power, created by positive_power()
@@ -223,6 +242,44 @@ class HalfCycleProblem:
         self._lbg: list = []
         self._ubg: list = []
         self._constraints()
+
+    @property
+    def scale_q(self) -> np.ndarray:
+        """Scale of the coordinates at :attr:`speed` (m or rad per unit decision variable)."""
+        scale = np.ones(self.n_q)
+        scale[COORDINATE_NAMES.index("pelvis_tx")] = max(1.0, self.speed)
+        return scale
+
+    def parameter(self, name: str, rows: int = 1, cols: int = 1) -> ca.SX:
+        """Declare an NLP parameter (a symbol whose value is given to each :meth:`solve`)."""
+        if name in self._parameters:
+            raise ValueError(f"parameter {name!r} is already declared")
+        self._parameters[name] = ca.SX.sym(name, rows, cols)
+        return self._parameters[name]
+
+    def parameter_values(self, values: Mapping | None = None) -> np.ndarray:
+        """The parameter vector: ``speed`` from :attr:`speed`, every other declared parameter from
+        ``values`` (name -> array of the declared shape)."""
+        values = dict(values or {})
+        values["speed"] = self.speed
+        if set(values) != set(self._parameters):
+            raise ValueError(f"parameter values for {sorted(values)}; declared are {sorted(self._parameters)}")
+        parts = []
+        for name, symbol in self._parameters.items():
+            value = np.asarray(values[name], dtype=float)
+            if value.size != symbol.numel() or (value.ndim == 2 and value.shape != symbol.shape):
+                raise ValueError(f"parameter {name!r}: shape {value.shape}, declared {symbol.shape}")
+            parts.append(np.reshape(value, symbol.shape).ravel(order="F"))
+        return np.concatenate(parts)
+
+    def _parameter_vector(self) -> ca.SX:
+        return ca.vertcat(*[ca.vec(symbol) for symbol in self._parameters.values()])
+
+    def evaluate(self, expression, trajectory: Trajectory, parameters: Mapping | None = None) -> np.ndarray:
+        """Value of an expression of the decision variables and parameters at ``trajectory``
+        (slacks at ``max(0, power)``) and the current :attr:`speed`."""
+        function = ca.Function("evaluate", [self.variables(), self._parameter_vector()], [expression])
+        return function(self.initial_point(trajectory), self.parameter_values(parameters)).full()
 
     # ------------------------------------------------------------------ constraints
     def add_constraint(self, expr, lower, upper) -> None:
@@ -237,7 +294,7 @@ class HalfCycleProblem:
         q, v, a = self.q, self.v, self.a
         dq = q[:, 1:] - q[:, :-1] - h * v[:, :-1] - h * h / 6.0 * (2.0 * a[:, :-1] + a[:, 1:])
         dv = v[:, 1:] - v[:, :-1] - 0.5 * h * (a[:, 1:] + a[:, :-1])
-        self.add_constraint(dq / self.scale_q[:, None], 0.0, 0.0)
+        self.add_constraint(dq / ca.repmat(self._scale_q, 1, self.n_nodes - 1), 0.0, 0.0)
         self.add_constraint(dv / self.scale_v[:, None], 0.0, 0.0)
         # Dynamic consistency: no residual actuator on the pelvis. The last node is the mirror of
         # the first (symmetry below), so its residuals are implied; repeating them would make the
@@ -248,8 +305,8 @@ class HalfCycleProblem:
         perm = swap_legs()
         step = np.zeros(self.n_q)
         step[COORDINATE_NAMES.index("pelvis_tx")] = 1.0
-        end_q = q[perm, 0] + step * self.speed * self.half
-        self.add_constraint((q[:, -1] - end_q) / self.scale_q, 0.0, 0.0)
+        end_q = q[perm, 0] + step * self.speed_parameter * self.half
+        self.add_constraint((q[:, -1] - end_q) / self._scale_q, 0.0, 0.0)
         self.add_constraint((v[:, -1] - v[perm, 0]) / self.scale_v, 0.0, 0.0)
         self.add_constraint((a[:, -1] - a[perm, 0]) / self.scale_a, 0.0, 0.0)
         # Start at the pelvis origin: removes the translational degeneracy.
@@ -354,8 +411,9 @@ class HalfCycleProblem:
         return self.trapezoid_mean(ca.sum1(s))
 
     # ------------------------------------------------------------------ solve
-    def solve(self, objective, guess: Trajectory, what: str):
-        """Solve ``min objective`` from ``guess``; returns (Trajectory, info dict).
+    def solve(self, objective, guess: Trajectory, what: str, parameters: Mapping | None = None):
+        """Solve ``min objective`` from ``guess`` at :attr:`speed`, with the values of the
+        declared parameters other than the speed in ``parameters``; returns (Trajectory, info dict).
 
         Raises
         ------
@@ -376,15 +434,18 @@ class HalfCycleProblem:
         options.update({f"ipopt.{k}": v for k, v in st.extra_ipopt})
         load_ipopt_single_threaded()
         # Building the solver (IPOPT's derivative functions) costs about as much as a solve: a
-        # second solve of the same objective from another guess reuses it.
+        # second solve of the same objective, from another guess or at other parameter values
+        # (speed, reference curves), reuses it.
         if self._solver is None or self._solver[0] is not objective or self._solver[1] != len(self._g):
-            nlp = {"x": self.variables(), "f": objective, "g": ca.vertcat(*self._g)}
+            nlp = {"x": self.variables(), "f": objective, "g": ca.vertcat(*self._g),
+                   "p": self._parameter_vector()}
             self._solver = (objective, len(self._g), ca.nlpsol("gait", "ipopt", nlp, options))
         solver = self._solver[2]
         lbx, ubx = self.bounds()
         x0 = np.clip(self.initial_point(guess), lbx, ubx)
         start = _time.perf_counter()
-        sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=np.concatenate(self._lbg), ubg=np.concatenate(self._ubg))
+        sol = solver(x0=x0, p=self.parameter_values(parameters), lbx=lbx, ubx=ubx,
+                     lbg=np.concatenate(self._lbg), ubg=np.concatenate(self._ubg))
         elapsed = _time.perf_counter() - start
         stats = solver.stats()
         status = stats.get("return_status", "unknown")
@@ -407,6 +468,28 @@ class HalfCycleProblem:
         qdd = np.vstack([traj.qdd, traj.qdd[1:, perm]])
         time = np.arange(2 * n + 1) * h
         return Gait.from_motion(self.model, self.speed, time, q, qd, qdd, solver)
+
+
+class LastBuilt:
+    """The value last built for a key, kept per process: one large NLP (and its IPOPT solver) of
+    a kind at a time, rebuilt only when the key changes."""
+
+    def __init__(self):
+        self._key = None
+        self._value = None
+
+    def get(self, key, build):
+        """The value for ``key``, from ``build()`` if the last key differs."""
+        if self._value is None or key != self._key:
+            self._key = self._value = None  # free the old NLP before building the next
+            self._value = build()
+            self._key = key
+        return self._value
+
+
+def body_key(model: HumanModel) -> str:
+    """A key identifying the body (all model parameters) for caches of built NLPs."""
+    return json.dumps(model.to_dict(), sort_keys=True)
 
 
 _IPOPT_LOADED = False

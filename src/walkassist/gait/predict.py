@@ -62,7 +62,6 @@ without the pelvis tilt (:func:`.track.track_reference`, :data:`NORMATIVE_STARTS
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field, replace
 
 import casadi as ca
@@ -71,7 +70,7 @@ import numpy as np
 from .._workers import fork_pool
 from ..errors import InputError, SolverError
 from ..model import COORDINATE_NAMES, HumanModel
-from .collocation import CollocationSettings, HalfCycleProblem, Trajectory
+from .collocation import CollocationSettings, HalfCycleProblem, LastBuilt, Trajectory, body_key
 from .result import Gait
 
 #: Speeds users may ask for, m/s.
@@ -96,6 +95,10 @@ FALLBACK_STARTS = ("normative_free_pelvis",)
 #: is dropped as a start (measured: the one tracking that needed more, 2610 iterations with the
 #: tilt at 0.8 m/s, led to an optimum with twice the free-pelvis start's positive work).
 TRACKING_START_MAX_ITERATIONS = 1000
+#: Mesh intervals (at most) of the tracking that makes a normative start; it is resampled to the
+#: prediction's mesh. The start need not be fine: on 50 intervals its tracking cost as much as
+#: the prediction itself (measured 2026-12-13).
+TRACKING_START_NODES = 25
 #: The speed at which a continuation starts (the paper's step-1 speed), m/s.
 CONTINUATION_START_M_S = 1.3
 
@@ -277,14 +280,16 @@ def predict(model: HumanModel, speed: float, *, settings: PredictSettings | None
         # local optimum on coarse meshes; their dynamically consistent tracking solution does not.
         from .track import track_reference
 
-        limit = min(settings.collocation.max_iterations, TRACKING_START_MAX_ITERATIONS)
-        initial_guess = track_reference(model, speed, collocation=replace(settings.collocation, max_iterations=limit),
-                                        **NORMATIVE_START_OPTIONS[initial_guess])
+        collocation = replace(settings.collocation, nodes=min(nodes, TRACKING_START_NODES),
+                              max_iterations=min(settings.collocation.max_iterations, TRACKING_START_MAX_ITERATIONS))
+        initial_guess = track_reference(model, speed, collocation=collocation, **NORMATIVE_START_OPTIONS[initial_guess])
     guess = resample(initial_guess, nodes, speed)
-    problem, objective, regularization = _prediction_nlp(model, speed, settings)
-    trajectory, info = problem.solve(objective, guess, f"gait prediction at {speed:g} m/s")
-    x = problem.initial_point(trajectory)
-    share = float(ca.Function("r", [problem.variables()], [regularization])(x)) / info["objective_nlp"]
+    targets = prior_targets(model, speed, nodes) if settings.tracking_weight > 0 else {}
+    problem, objective, regularization = _prediction_nlp(model, speed, settings, tuple(targets))
+    problem.speed = speed
+    parameters = {"prior": np.array(list(targets.values()))} if targets else {}
+    trajectory, info = problem.solve(objective, guess, f"gait prediction at {speed:g} m/s", parameters)
+    share = problem.evaluate(regularization, trajectory, parameters).item() / info["objective_nlp"]
     info.update({
         "method": "predict",
         "initial_guess": start,
@@ -302,34 +307,39 @@ def predict(model: HumanModel, speed: float, *, settings: PredictSettings | None
     return problem.full_cycle(trajectory, info)
 
 
-#: The prediction NLP last built in this process, by (body, speed, settings): see _prediction_nlp.
-_LAST_NLP: dict = {}
+#: The prediction NLP last built in this process: see _prediction_nlp.
+_PREDICTION_NLP = LastBuilt()
 
 
-def _prediction_nlp(model: HumanModel, speed: float, settings: PredictSettings):
-    """``(problem, objective, regularization)`` of the prediction at ``speed``, built once per body,
-    speed and settings in a process.
+def prior_targets(model: HumanModel, speed: float, nodes: int) -> dict[str, np.ndarray]:
+    """The normative-kinematics prior at ``speed``: coordinate name -> target angle at the
+    half-cycle nodes, rad (leg angles and pelvis tilt of Bovi et al. 2011)."""
+    from .track import reference_angles, tracked_curves
 
-    Several starts of one speed solve the same NLP; building it, and IPOPT's derivative
-    functions with it (``nlpsol``, cached by the problem), costs about 11.6 s at 50 nodes with
-    the between-node term (about 4 s without), as much as a solve. Only the last NLP is kept.
+    return tracked_curves(reference_angles(model, speed), nodes)
+
+
+def _prediction_nlp(model: HumanModel, speed: float, settings: PredictSettings, prior: tuple[str, ...]):
+    """``(problem, objective, regularization)`` of the prediction, built once per body, settings
+    and prior coordinates in a process.
+
+    Every start and every speed solves the same NLP (speed and prior curves are its
+    parameters, ``"speed"`` and ``"prior"``); building it, and IPOPT's derivative functions with
+    it (``nlpsol``, cached by the problem), costs about 11.6 s at 50 nodes with the between-node
+    term (about 4 s without), as much as a solve. Only the last NLP is kept.
     """
-    key = (json.dumps(model.to_dict(), sort_keys=True), speed, settings)
-    if key not in _LAST_NLP:
-        _LAST_NLP.clear()
+    def build():
         problem = HalfCycleProblem(model, speed, settings.collocation)
         power = problem.positive_power() / model.mass
         regularization = regularization_terms(problem, settings)
         if settings.tracking_weight > 0:
-            from .track import reference_angles, tracked_curves
-
-            targets = tracked_curves(reference_angles(model, speed), settings.collocation.nodes)
-            rows = [COORDINATE_NAMES.index(n) for n in targets]
-            reference = np.array([targets[n] for n in targets])
+            rows = [COORDINATE_NAMES.index(n) for n in prior]
+            reference = problem.parameter("prior", len(rows), problem.n_nodes)
             deviation = problem.trapezoid_mean(ca.sum1((problem.q[rows, :] - reference) ** 2))
             regularization = regularization + settings.tracking_weight * (deviation + upright_posture(problem))
-        _LAST_NLP[key] = (problem, power + regularization, regularization)
-    return _LAST_NLP[key]
+        return problem, power + regularization, regularization
+
+    return _PREDICTION_NLP.get((body_key(model), settings, prior), build)
 
 
 def continuation_plan(speeds, continuation: bool = True) -> list[tuple[float, float | None]]:

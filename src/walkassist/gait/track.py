@@ -23,7 +23,7 @@ at the height that sets the lowest contact point on the ground.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import casadi as ca
@@ -31,7 +31,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..model import COORDINATE_NAMES, HumanModel
-from .collocation import CollocationSettings, HalfCycleProblem, Trajectory
+from .collocation import CollocationSettings, HalfCycleProblem, LastBuilt, Trajectory, body_key
 from .predict import (SPEED_RANGE_M_S, PredictSettings, check_speed, check_weight, regularization_terms,
                       upright_posture)
 from .result import Gait
@@ -200,19 +200,46 @@ def kinematic_guess(model: HumanModel, speed: float, data: AngleData, nodes: int
     return Trajectory(q, qd, qdd, half)
 
 
+#: The tracking NLP last built in this process: see _tracking_nlp.
+_TRACKING_NLP = LastBuilt()
+
+
+def _tracking_nlp(model: HumanModel, speed: float, settings: TrackSettings, tracked: tuple[str, ...],
+                  upright: tuple[bool, bool]):
+    """``(problem, objective)`` of tracking the coordinates ``tracked`` with the (trunk, head)
+    ``upright`` terms, built once per body, settings (but the upright weight), tracked names and
+    upright terms in a process: speed, stride time (a bound), reference curves (parameter
+    ``"reference"``) and upright weight (parameter ``"upright_weight"``) change from solve to
+    solve. The two normative starts of every speed (:data:`.predict.DEFAULT_STARTS`) share it.
+    """
+    def build():
+        problem = HalfCycleProblem(model, speed, settings.collocation)
+        rows = [COORDINATE_NAMES.index(n) for n in tracked]
+        reference = problem.parameter("reference", len(rows), problem.n_nodes)
+        objective = problem.trapezoid_mean(ca.sum1((problem.q[rows, :] - reference) ** 2))
+        objective = objective + regularization_terms(problem, settings.regularization())
+        if any(upright):
+            weight = problem.parameter("upright_weight")
+            objective = objective + weight * upright_posture(problem, trunk=upright[0], head=upright[1])
+        return problem, objective
+
+    key = (body_key(model), replace(settings, upright_weight=0.0), tracked, upright)
+    return _TRACKING_NLP.get(key, build)
+
+
 def _solve_tracking(model: HumanModel, speed: float, data: AngleData, settings: TrackSettings) -> Gait:
     nodes = settings.collocation.nodes
-    problem = HalfCycleProblem(model, speed, settings.collocation, stride_time=data.stride_time)
     targets = tracked_curves(data, nodes)
     rows = [COORDINATE_NAMES.index(n) for n in targets]
-    reference = np.array([targets[n] for n in targets])
-    tracking = problem.trapezoid_mean(ca.sum1((problem.q[rows, :] - reference) ** 2))
-    regularization = regularization_terms(problem, settings.regularization())
+    reference = np.array(list(targets.values()))
     free = {"trunk": "lumbar_extension" not in targets, "head": "neck_flexion" not in targets}
-    if settings.upright_weight > 0 and any(free.values()):
-        regularization = regularization + settings.upright_weight * upright_posture(problem, **free)
+    problem, objective = _tracking_nlp(model, speed, settings, tuple(targets), (free["trunk"], free["head"]))
+    problem.speed, problem.stride_time = speed, data.stride_time
+    parameters = {"reference": reference}
+    if any(free.values()):
+        parameters["upright_weight"] = settings.upright_weight
     guess = kinematic_guess(model, speed, data, nodes)
-    trajectory, info = problem.solve(tracking + regularization, guess, f"gait tracking at {speed:g} m/s")
+    trajectory, info = problem.solve(objective, guess, f"gait tracking at {speed:g} m/s", parameters)
     rms = np.sqrt(np.mean((trajectory.q[:, rows].T - reference) ** 2, axis=1))
     info.update({
         "method": "track",
