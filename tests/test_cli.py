@@ -18,6 +18,7 @@ import walkassist.study
 from walkassist import HumanModel
 from walkassist.cli import cli
 from walkassist.errors import SolverError
+from walkassist.optimize.stiffness import designs_at_bounds
 from walkassist.study import default_config, default_config_text, parse_config
 
 
@@ -235,6 +236,9 @@ def test_optimize_placement_then_stiffness_on_a_saved_gait(tmp_path):
     # Step 2 frees stiffness and free length at the step-1 placement, so at 1.3 m/s it can only do
     # as well or better than step 1 (0.5 % slack for its grid + simplex search).
     assert at_13["objective_W"] <= placement["objective_assisted_W"] * 1.005
+    on_bounds = designs_at_bounds(designs)
+    assert ("stiffness on its search bound" in result.stderr) == bool(on_bounds)
+    assert all(line in result.stderr for line in on_bounds)
 
     (tmp_path / "bad.json").write_text('{"u1": 0.5}')
     result = invoke("optimize-stiffness", "--gait", str(tmp_path / "gait1.3"), "--placement",

@@ -198,21 +198,34 @@ def test_forward_simulation_follows_the_motion_for_a_tenth_of_a_second(gait, fir
     assert angles < 3.0, f"angles off by {angles:.2f} deg"
 
 
-def test_pelvis_residuals_between_the_nodes_are_small(gait):
-    """The spline between the nodes (acceleration linear, integrated exactly) evaluated by the NumPy
-    inverse dynamics at every interval midpoint: the between-node term keeps its pelvis residuals
-    small (measured 2026-12-13: median 2.0 N, max 64 N; without the term median 247 N, max 460 N,
-    alternating in sign), and the NLP's CasADi expression of them is the same quantity."""
-    model = gait.model
+def midpoint_pelvis_residuals(gait: Gait) -> np.ndarray:
+    """Pelvis residuals (N, N, N m) of the spline between the frames (acceleration linear,
+    integrated exactly) at every interval midpoint, by the NumPy inverse dynamics: an
+    implementation independent of the NLP's."""
     h = np.diff(gait.time)[:, None]
     a0, a1 = gait.qdd[:-1], gait.qdd[1:]
     q = gait.q[:-1] + 0.5 * h * gait.qd[:-1] + h * h / 48.0 * (5.0 * a0 + a1)
     qd = gait.qd[:-1] + h / 8.0 * (3.0 * a0 + a1)
-    residual = model.inverse_dynamics(q, qd, 0.5 * (a0 + a1), ground_contact=True)[:, :3]
-    weight = model.mass * model.gravity
+    return gait.model.inverse_dynamics(q, qd, 0.5 * (a0 + a1), ground_contact=True)[:, :3]
+
+
+def assert_small_between_the_nodes(gait: Gait) -> None:
+    """Midpoint pelvis forces below 10 N (median) and 0.15 BW (max), moment below 0.15 BW x height."""
+    residual = midpoint_pelvis_residuals(gait)
+    weight = gait.model.mass * gait.model.gravity
     force = np.abs(residual[:, :2]).max(axis=1)
     assert np.median(force) < 10.0 and force.max() < 0.15 * weight, (np.median(force), force.max())
-    assert np.abs(residual[:, 2]).max() < 0.15 * weight * model.height
+    assert np.abs(residual[:, 2]).max() < 0.15 * weight * gait.model.height
+
+
+def test_pelvis_residuals_between_the_nodes_are_small(gait):
+    """The between-node term keeps the pelvis residuals at the interval midpoints small (measured
+    2026-12-13: median 2.0 N, max 64 N; without the term median 247 N, max 460 N, alternating in
+    sign), and the NLP's CasADi expression of them is the same quantity."""
+    model = gait.model
+    assert_small_between_the_nodes(gait)
+    residual = midpoint_pelvis_residuals(gait)
+    weight = model.mass * model.gravity
     # the NLP's expression, evaluated at the first half cycle, equals the NumPy value
     problem = HalfCycleProblem(model, SPEED, CollocationSettings(nodes=NODES))
     trajectory = Trajectory(gait.q[:NODES + 1], gait.qd[:NODES + 1], gait.qdd[:NODES + 1], gait.stride_time / 2)

@@ -127,21 +127,21 @@ def test_inconsistent_results_are_rejected(results):
 def test_a_stiffness_on_its_search_bound_is_flagged_in_the_report(results):
     """A step-2 stiffness within 0.1 % of the range of a bound is listed, per design, and the report
     says so next to the step-2 table; designs inside the range are not."""
-    from walkassist.report.markdown import stiffness_at_bounds
+    from walkassist.optimize.stiffness import designs_at_bounds
 
     record = json.loads(json.dumps(results.stiffness))
     low, high = record["settings"]["stiffness_bounds_N_per_m"]
     inside = [d["stiffness_N_per_m"] for d in record["speed_specific"]] + [record["general"]["stiffness_N_per_m"]]
     expected = [k for k in inside if min(abs(k - low), abs(k - high)) <= 1e-3 * (high - low)]
-    assert len(stiffness_at_bounds(record)) == len(expected)
+    assert len(designs_at_bounds(record)) == len(expected)
     record["speed_specific"][0]["stiffness_N_per_m"] = high
     record["general"]["stiffness_N_per_m"] = low + 0.5e-3 * (high - low)
-    lines = stiffness_at_bounds(record)
+    lines = designs_at_bounds(record)
     speed = record["speed_specific"][0]["speed_m_s"]
     assert f"speed-specific {speed:g} m/s: {high / 1000:.2f} kN/m = upper bound" in lines
     assert any(line.startswith("general:") and line.endswith("= lower bound") for line in lines)
     record["general"]["stiffness_N_per_m"] = low + 2e-3 * (high - low)
-    assert not any(line.startswith("general:") for line in stiffness_at_bounds(record))
+    assert not any(line.startswith("general:") for line in designs_at_bounds(record))
     from collections import defaultdict
 
     from walkassist.report.markdown import render_report

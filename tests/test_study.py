@@ -18,6 +18,7 @@ from walkassist.errors import InputError
 from walkassist.formats import read_table
 from walkassist.model import JOINT_NAMES
 from walkassist.objective import positive_power
+from walkassist.optimize.stiffness import designs_at_bounds
 from walkassist.report import PAPER_FINDINGS
 from walkassist.study import (build_stages, continuation_plan, default_config, gait_stage_name, load_config,
                               predict_settings, run, speed_key, validate_config)
@@ -183,6 +184,7 @@ def test_summary_agrees_with_the_stage_files(study):
         entry = summary["speed_specific"][speed_key(design["speed_m_s"])]
         for name in ("stiffness_N_per_m", "free_length_m", "objective_W", "reduction_pct"):
             assert entry[name] == design[name]
+    assert summary["stiffness_on_search_bound"] == designs_at_bounds(stiffness)
     general = stiffness["general"]
     assert summary["general"]["stiffness_N_per_m"] == general["stiffness_N_per_m"]
     assert summary["general"]["free_length_m"] == general["free_length_m"]

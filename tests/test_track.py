@@ -10,7 +10,7 @@ from walkassist.formats import write_mot
 from walkassist.gait import CollocationSettings, TrackSettings, track
 from walkassist.gait.track import TRACKABLE
 
-from test_gait import NODES, SPEED, solved
+from test_gait import NODES, SPEED, assert_small_between_the_nodes, solved
 
 NAMES = list(HumanModel().coordinate_names)
 
@@ -68,6 +68,14 @@ def test_tracked_gait_is_dynamically_consistent_and_symmetric(tracked):
     n = NODES
     np.testing.assert_allclose(tracked.foot_force("l")[n:], tracked.foot_force("r")[:n + 1], atol=1e-6)
     assert tracked.stride_length == pytest.approx(tracked.speed * tracked.stride_time, rel=1e-12)
+
+
+@pytest.mark.slow
+def test_tracked_gait_is_dynamically_consistent_between_the_nodes(tracked):
+    """User tracking has prediction's between-node term (w_m = 100): the pelvis residuals of the
+    spline at the interval midpoints are small, not only those at the nodes."""
+    assert tracked.solver["settings"]["midpoint_weight"] == 100.0
+    assert_small_between_the_nodes(tracked)
 
 
 # ---------------------------------------------------------------------------- bad data

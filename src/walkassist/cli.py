@@ -272,6 +272,7 @@ def optimize_stiffness_command(gait_dirs: tuple[Path, ...], placement_file: Path
     """Step 2 (paper Eq. 5): speed-specific and general stiffness and free length for a fixed placement."""
     from .gait import Gait
     from .optimize import load_placement, optimize_stiffness
+    from .optimize.stiffness import designs_at_bounds
     from .study import default_config
 
     _check_out(out, "stiffness.json", "stiffness folder")
@@ -280,6 +281,14 @@ def optimize_stiffness_command(gait_dirs: tuple[Path, ...], placement_file: Path
                                 stiffness_bounds=tuple(default_config().stiffness.bounds_N_per_m))
     result.save(out)
     click.echo(f"stiffness designs written to {out / 'stiffness.json'}")
+    _echo_bound_note(designs_at_bounds(result.as_dict()))
+
+
+def _echo_bound_note(designs_on_bounds: list[str]) -> None:
+    """One line on stderr when a step-2 stiffness lies on its search bound."""
+    if designs_on_bounds:
+        click.echo("note: stiffness on its search bound (the optimum may lie beyond it; widen "
+                   f"[stiffness].bounds_N_per_m): {'; '.join(designs_on_bounds)}", err=True)
 
 
 @cli.command("reproduce")
@@ -296,9 +305,10 @@ def reproduce_command(config_file: str | None, out: Path, force: bool, quiet: bo
     from .study import load_config, run
 
     config = load_config(config_file) if config_file is not None else None
-    run(config, out, force=force, quiet=quiet, jobs=jobs)
+    summary = run(config, out, force=force, quiet=quiet, jobs=jobs)
     if not quiet:
         click.echo(f"study written to {out} (summary.json)")
+        _echo_bound_note(summary.get("stiffness_on_search_bound", []))
 
 
 def main(argv: list[str] | None = None) -> int:

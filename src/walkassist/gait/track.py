@@ -8,9 +8,12 @@ objective
     J = mean_k sum_j (q_kj - r_j(t_k))^2 + w_u mean_k (theta_trunk^2 + theta_head^2)
         + w_tau mean_k sum_j (tau_kj / (0.1 m g))^2
         + w_a mean_k sum_j (a_kj / 50 s^-2)^2 + w_F (load rate term of :mod:`.predict`)
+        + w_m (between-node term of :mod:`.predict`)
 
-over the tracked coordinates ``j`` (rad), with the same effort and acceleration terms as
-prediction. ``theta`` are the ground angles of trunk and head (upright posture, level gaze, as in
+over the tracked coordinates ``j`` (rad), with the same effort, acceleration and between-node
+terms as prediction (the last keeps the tracked motion dynamically consistent between the nodes,
+not only at them; the normative starts of prediction leave it out, ``w_m = 0``: they are only
+starts, and it would triple their cost). ``theta`` are the ground angles of trunk and head (upright posture, level gaze, as in
 prediction's prior); each enters only if the data leave it free (the trunk's without
 ``lumbar_extension``, the head's without ``neck_flexion`` in the data). Without it the trunk of
 the normative tracking start leaned by up to 20 deg (measured: 1.50 m, 1.4 m/s), and the
@@ -47,13 +50,16 @@ class TrackSettings:
     """Settings of tracking: the collocation problem and the regularization weights of
     :class:`PredictSettings` (same meaning and units), and ``upright_weight``, the weight of the
     mean squared ground angle (rad^2) of trunk and head where the data leave them free (module
-    Notes); 0 leaves the upper body free."""
+    Notes); 0 leaves the upper body free. ``midpoint_weight`` is prediction's between-node
+    term (pelvis residuals at the interval midpoints); the normative starts of prediction are
+    tracked without it (:func:`track_reference`)."""
 
     collocation: CollocationSettings = field(default_factory=CollocationSettings)
     effort_weight: float = 0.01
     acceleration_weight: float = 1e-3
     load_rate_weight: float = 0.1
     upright_weight: float = 1.0
+    midpoint_weight: float = 100.0
 
     def __post_init__(self):
         self.regularization()  # validates the weights
@@ -61,11 +67,11 @@ class TrackSettings:
 
     def regularization(self) -> PredictSettings:
         """The regularization terms as :class:`PredictSettings` (no prior: tracking is the prior;
-        no moment-rate, support-rate or between-node term)."""
+        no moment-rate or support-rate term)."""
         return PredictSettings(self.collocation, effort_weight=self.effort_weight,
                                acceleration_weight=self.acceleration_weight, torque_rate_weight=0.0,
                                tracking_weight=0.0, load_rate_weight=self.load_rate_weight,
-                               support_rate_weight=0.0, midpoint_weight=0.0)
+                               support_rate_weight=0.0, midpoint_weight=self.midpoint_weight)
 
 
 @dataclass(frozen=True)
@@ -249,6 +255,7 @@ def _solve_tracking(model: HumanModel, speed: float, data: AngleData, settings: 
                      "acceleration_weight": settings.acceleration_weight,
                      "load_rate_weight": settings.load_rate_weight,
                      "upright_weight": settings.upright_weight, "upright": [k for k, v in free.items() if v],
+                     "midpoint_weight": settings.midpoint_weight,
                      "min_support_BW": settings.collocation.min_support},
     })
     return problem.full_cycle(trajectory, info)
@@ -311,7 +318,13 @@ def track_reference(model: HumanModel, speed: float, *, collocation: Collocation
         Keep trunk and head upright (``TrackSettings.upright_weight`` 1) or leave them free (0).
         The starts with and without reach different optima of the prediction, neither always the
         better one (docs/gait.md), hence both in :data:`walkassist.gait.predict.DEFAULT_STARTS`.
+
+    Notes
+    -----
+    Without the between-node term (``TrackSettings.midpoint_weight`` 0): the solution is a
+    start, and prediction adds the term.
     """
-    settings = TrackSettings(collocation or CollocationSettings(), upright_weight=1.0 if upright else 0.0)
+    settings = TrackSettings(collocation or CollocationSettings(), upright_weight=1.0 if upright else 0.0,
+                             midpoint_weight=0.0)
     return _solve_tracking(model, check_speed(speed), reference_angles(model, speed, pelvis_tilt=pelvis_tilt),
                            settings)

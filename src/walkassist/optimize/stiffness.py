@@ -32,6 +32,34 @@ from .files import check_model
 STIFFNESS_BOUNDS_N_PER_M = (0.0, 50_000.0)
 
 
+def designs_at_bounds(record: dict, relative: float = 1e-3) -> list[str]:
+    """Designs of a ``stiffness.json`` record whose stiffness lies on a bound of the search range
+    (there the optimum may lie outside the range).
+
+    Parameters
+    ----------
+    record : dict
+        The record (``settings.stiffness_bounds_N_per_m``, ``speed_specific``, ``general``).
+    relative : float
+        Distance to a bound, as a fraction of the range, that counts as on it.
+
+    Returns
+    -------
+    list of str
+        One line per design on a bound, e.g. ``"speed-specific 0.9 m/s: 50.00 kN/m = upper bound"``.
+    """
+    low, high = record["settings"]["stiffness_bounds_N_per_m"]
+    margin = relative * (high - low)
+    designs = [(f"speed-specific {d['speed_m_s']:g} m/s", d["stiffness_N_per_m"]) for d in record["speed_specific"]]
+    designs.append(("general", record["general"]["stiffness_N_per_m"]))
+    lines = []
+    for label, k in designs:
+        for bound, name in ((high, "upper"), (low, "lower")):
+            if abs(k - bound) <= margin:
+                lines.append(f"{label}: {k / 1000:.2f} kN/m = {name} bound")
+    return lines
+
+
 @dataclass
 class SpeedDesign:
     """One gait's result: a speed-specific design, or the general design evaluated at that speed.

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from ..device.design_space import JOINTS_BETWEEN_BANDS, band_of
+from ..optimize.stiffness import designs_at_bounds
 from .figures import joint_moment, joint_power, make_figures
 from .results import StudyResults, cycle_percent, window_integral
 
@@ -325,35 +326,8 @@ def _cell(value) -> str:
     return str(value).replace("|", "\\|")
 
 
-def stiffness_at_bounds(stiffness: dict, relative: float = 1e-3) -> list[str]:
-    """Designs of a stiffness.json record whose stiffness lies on a bound of the search range.
-
-    Parameters
-    ----------
-    stiffness : dict
-        The record (``settings.stiffness_bounds_N_per_m``, ``speed_specific``, ``general``).
-    relative : float
-        Distance to a bound, as a fraction of the range, that counts as on it.
-
-    Returns
-    -------
-    list of str
-        One line per design on a bound, e.g. ``"speed-specific 0.9 m/s: 50.00 kN/m = upper bound"``.
-    """
-    low, high = stiffness["settings"]["stiffness_bounds_N_per_m"]
-    margin = relative * (high - low)
-    designs = [(f"speed-specific {d['speed_m_s']:g} m/s", d["stiffness_N_per_m"]) for d in stiffness["speed_specific"]]
-    designs.append(("general", stiffness["general"]["stiffness_N_per_m"]))
-    lines = []
-    for label, k in designs:
-        for bound, name in ((high, "upper"), (low, "lower")):
-            if abs(k - bound) <= margin:
-                lines.append(f"{label}: {k / 1000:.2f} kN/m = {name} bound")
-    return lines
-
-
 def _bound_notes(stiffness: dict) -> list[str]:
-    lines = stiffness_at_bounds(stiffness)
+    lines = designs_at_bounds(stiffness)
     if not lines:
         return []
     low, high = stiffness["settings"]["stiffness_bounds_N_per_m"]

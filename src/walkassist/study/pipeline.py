@@ -317,13 +317,16 @@ def _stiffness_stage(context: StageContext) -> None:
 
 
 def _stiffness_summary(directory: Path) -> dict:
+    from ..optimize.stiffness import designs_at_bounds
+
     data = _read_json(directory / "stiffness.json")
     specific = {speed_key(d["speed_m_s"]): {k: d[k] for k in ("stiffness_N_per_m", "free_length_m",
                                                               "free_length_left_m", "d_s", "objective_baseline_W",
                                                               "objective_W", "objective_W_per_kg", "reduction_pct")}
                 for d in data["speed_specific"]}
     general = data["general"]
-    return {"speed_specific": specific,
+    return {"stiffness_on_search_bound": designs_at_bounds(data),
+            "speed_specific": specific,
             "general": {"stiffness_N_per_m": general["stiffness_N_per_m"], "free_length_m": general["free_length_m"],
                         "mean_objective_W": general["mean_objective_W"],
                         "per_speed": {speed_key(d["speed_m_s"]): {k: d[k] for k in (
