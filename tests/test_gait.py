@@ -352,6 +352,10 @@ def test_predict_speeds_keeps_the_best_start_of_every_speed(monkeypatch):
     assert gaits[1.3].solver["start"] == "normative tracking"
     assert sorted(calls) == sorted((v, module.NORMATIVE_STARTS[s]) for v in (1.1, 1.3) for s in module.DEFAULT_STARTS)
     calls.clear()
+    # one speed, two processes: its two starts run in the workers (the parent records no call)
+    one = predict_speeds(model, [1.1], processes=2)
+    assert one[1.1].solver["starts"] == {"normative tracking": 2.0, "normative tracking, free trunk": 1.0}
+    assert one[1.1].solver["start"] == "normative tracking, free trunk" and not calls
     gaits = predict_speeds(model, [1.1, 1.3], continuation=True, processes=1)
     assert calls[:2] == [(1.3, "normative tracking"), (1.3, "normative tracking, free trunk")]
     assert calls[2] == (1.1, "gait at 1.3 m/s") and len(calls) == 5

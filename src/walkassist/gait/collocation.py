@@ -221,9 +221,7 @@ class HalfCycleProblem:
         self.scale_s = model.mass * 1.0  # slack (joint power), W; ~1 W/kg
         self.weight = model.mass * model.gravity
         self.speed_parameter = self.parameter("speed")
-        tx = COORDINATE_NAMES.index("pelvis_tx")
-        # pelvis_tx travels about speed x T/2: scaled by max(1, speed) m, as self.scale_q
-        self._scale_q = ca.vertcat(*[ca.fmax(1.0, self.speed_parameter) if i == tx else 1.0 for i in range(n_q)])
+        self._scale_q = ca.vertcat(*self._coordinate_scale(self.speed_parameter))
         # Decision variables, scaled to O(1).
         self.Q = ca.SX.sym("q", n_q, n_nodes)
         self.V = ca.SX.sym("v", n_q, n_nodes)
@@ -243,12 +241,16 @@ class HalfCycleProblem:
         self._ubg: list = []
         self._constraints()
 
+    @staticmethod
+    def _coordinate_scale(speed) -> list:
+        """Scale of each coordinate (m or rad per unit decision variable), symbolic or numeric in
+        ``speed``: ``pelvis_tx`` travels about ``speed T/2``, hence ``max(1 m, speed x 1 s)``."""
+        return [ca.fmax(1.0, speed) if name == "pelvis_tx" else 1.0 for name in COORDINATE_NAMES]
+
     @property
     def scale_q(self) -> np.ndarray:
         """Scale of the coordinates at :attr:`speed` (m or rad per unit decision variable)."""
-        scale = np.ones(self.n_q)
-        scale[COORDINATE_NAMES.index("pelvis_tx")] = max(1.0, self.speed)
-        return scale
+        return np.array(self._coordinate_scale(self.speed), dtype=float)
 
     def parameter(self, name: str, rows: int = 1, cols: int = 1) -> ca.SX:
         """Declare an NLP parameter (a symbol whose value is given to each :meth:`solve`)."""

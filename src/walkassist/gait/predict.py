@@ -36,7 +36,8 @@ the optimizer otherwise compressed into the few per cent of the cycle after the 
 (first vertical GRF peak 1.52 BW at 1.5 m/s without it, 1.26 with ``w_S = 10``); the normative
 prior selects the human-like solution among the many local optima (other optima remain:
 of eight seeded perturbed restarts of the 30-node 1.3 m/s gait, six return within 1 % of Eq. 2,
-one ends 6 % higher, one 55 % higher; docs/gait.md).
+one ends 1.7 % lower, one 68 % higher; which optimum is reached depends even on floating-point
+rounding; docs/gait.md).
 The between-node term penalizes the pelvis residuals ``R`` (the three unactuated rows of the
 inverse dynamics) of the collocated spline at every interval's midpoint,
 ``q_m = q_k + h/2 v_k + h^2/48 (5 a_k + a_k+1)``, ``v_m = v_k + h/8 (3 a_k + a_k+1)``,
@@ -325,7 +326,7 @@ def _prediction_nlp(model: HumanModel, speed: float, settings: PredictSettings, 
 
     Every start and every speed solves the same NLP (speed and prior curves are its
     parameters, ``"speed"`` and ``"prior"``); building it, and IPOPT's derivative functions with
-    it (``nlpsol``, cached by the problem), costs about 11.6 s at 50 nodes with the between-node
+    it (``nlpsol``, cached by the problem), costs 12-15 s at 50 nodes with the between-node
     term (about 4 s without), as much as a solve. Only the last NLP is kept.
     """
     def build():
@@ -474,11 +475,12 @@ def select_best(outcomes, labels) -> Gait:
     return best
 
 
-def _best_in_one_process(model, speed, starts, settings):
-    """:func:`predict_best` of ``starts`` (and :data:`FALLBACK_STARTS`) one after the other (they
-    share the prediction NLP), returning the SolverError when none converges."""
+def _best_or_error(model, speed, starts, settings, processes=1):
+    """:func:`predict_best` of ``starts`` (and :data:`FALLBACK_STARTS`), by default one after the
+    other in this process (they share the prediction NLP), returning the SolverError when none
+    converges."""
     try:
-        return predict_best(model, speed, starts, fallback=FALLBACK_STARTS, settings=settings, processes=1)
+        return predict_best(model, speed, starts, fallback=FALLBACK_STARTS, settings=settings, processes=processes)
     except SolverError as error:
         return error
 
@@ -489,7 +491,8 @@ def predict_speeds(model: HumanModel, speeds, *, settings: PredictSettings | Non
 
     Without continuation (the default, as in a study) every speed is solved from its two
     normative starts (:data:`DEFAULT_STARTS`), one after the other (sharing the NLP), the speeds
-    in ``processes`` worker processes. With ``continuation=True`` the speeds are solved in the
+    in ``processes`` worker processes (with fewer speeds than processes, the starts of each speed
+    in parallel instead, as :func:`predict_best`). With ``continuation=True`` the speeds are solved in the
     order of :func:`continuation_plan` (nearest 1.3 m/s first): each from the solution at the
     nearest speed already solved and from its own normative starts, keeping the best optimum
     (:func:`predict_best`). A study solves the same plan (:mod:`walkassist.study.pipeline`).
@@ -522,8 +525,11 @@ def predict_speeds(model: HumanModel, speeds, *, settings: PredictSettings | Non
     plan = continuation_plan(speeds, continuation)
     solved: dict[float, Gait] = {}
     if not continuation:
-        outcomes = _map_in_workers(_best_in_one_process, [(model, v, DEFAULT_STARTS, settings) for v, _ in plan],
-                                   processes)
+        if len(plan) >= processes:
+            outcomes = _map_in_workers(_best_or_error, [(model, v, DEFAULT_STARTS, settings) for v, _ in plan],
+                                       processes)
+        else:  # fewer speeds than workers: the starts of each speed in parallel instead
+            outcomes = [_best_or_error(model, v, DEFAULT_STARTS, settings, processes) for v, _ in plan]
         for (v, _), outcome in zip(plan, outcomes):
             if isinstance(outcome, SolverError):
                 raise outcome
