@@ -6,6 +6,7 @@ One coarse-mesh prediction (NODES intervals per half cycle, 1.3 m/s) is solved o
 """
 
 import functools
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -346,6 +347,7 @@ def test_predict_speeds_keeps_the_best_start_of_every_speed(monkeypatch):
         return gait
 
     monkeypatch.setattr(module, "predict", stand_in)
+    monkeypatch.setattr(module, "validate", lambda gait: SimpleNamespace(passed=True))  # no fallback
     gaits = predict_speeds(model, [1.1, 1.3], processes=1)
     assert list(gaits) == [1.1, 1.3]
     assert gaits[1.1].solver["start"] == "normative tracking, free trunk"
@@ -368,7 +370,8 @@ def test_predict_speeds_keeps_the_best_start_of_every_speed(monkeypatch):
 
 
 def test_fallback_starts_are_solved_only_when_no_start_converges(monkeypatch):
-    """predict_best solves FALLBACK_STARTS only if every start fails; their outcome is kept and
+    """predict_best solves FALLBACK_STARTS only if every start fails or the best converged one
+    fails validation; their outcome is kept and
     every solved start is listed; if they fail too, the first start's error is raised."""
     import importlib
 
@@ -388,8 +391,18 @@ def test_fallback_starts_are_solved_only_when_no_start_converges(monkeypatch):
         return gait
 
     monkeypatch.setattr(module, "predict", stand_in)
+    realistic = [True]
+    monkeypatch.setattr(module, "validate", lambda gait: SimpleNamespace(passed=realistic[0]))
     best = predict_best(model, SPEED, module.DEFAULT_STARTS, fallback=module.FALLBACK_STARTS, processes=1)
     assert calls == list(module.DEFAULT_STARTS) and best.solver["start"] == "normative tracking"
+    calls.clear()
+    # converged but unrealistic: the fallback is solved too, the lowest J of all kept
+    realistic[0] = False
+    best = predict_best(model, SPEED, module.DEFAULT_STARTS, fallback=module.FALLBACK_STARTS, processes=1)
+    assert calls == [*module.DEFAULT_STARTS, *module.FALLBACK_STARTS]
+    assert set(best.solver["starts"]) == {module.NORMATIVE_STARTS[s] for s in calls}
+    assert best.solver["start"] == "normative tracking"  # equal J: the first start
+    realistic[0] = True
     calls.clear()
     failing.update(module.DEFAULT_STARTS)
     best = predict_best(model, SPEED, module.DEFAULT_STARTS, fallback=module.FALLBACK_STARTS, processes=1)

@@ -73,6 +73,7 @@ from ..errors import InputError, SolverError
 from ..model import COORDINATE_NAMES, HumanModel
 from .collocation import CollocationSettings, HalfCycleProblem, LastBuilt, Trajectory, body_key
 from .result import Gait
+from .validation import validate
 
 #: Speeds users may ask for, m/s.
 SPEED_RANGE_M_S = (0.7, 1.8)
@@ -89,7 +90,8 @@ NORMATIVE_START_OPTIONS = {"normative": {"pelvis_tilt": True, "upright": True},
                            "normative_free_trunk": {"pelvis_tilt": True, "upright": False},
                            "normative_free_pelvis": {"pelvis_tilt": False, "upright": False}}
 #: The starts :func:`predict_best` is given by the CLI, :func:`predict_speeds` and the study, and
-#: the ones solved only when none of those converges (docs/gait.md gives the measurements).
+#: the ones solved only when none of those gives a converged gait that passes :func:`validate`
+#: (docs/gait.md gives the measurements).
 DEFAULT_STARTS = ("normative", "normative_free_trunk")
 FALLBACK_STARTS = ("normative_free_pelvis",)
 #: IPOPT iteration limit of the tracking that makes a normative start: a tracking that needs more
@@ -404,7 +406,9 @@ def predict_best(model: HumanModel, speed: float, starts, *, fallback=(), settin
     Parameters
     ----------
     fallback : sequence
-        Starts solved only if none of ``starts`` converges (same kinds as ``starts``).
+        Starts solved only if none of ``starts`` converges, or if the converged one with the
+        lowest ``J`` fails :func:`~walkassist.gait.validate` (realism against Bovi et al. 2011);
+        the lowest ``J`` of all is then kept. Same kinds as ``starts``.
 
     Returns
     -------
@@ -427,10 +431,30 @@ def predict_best(model: HumanModel, speed: float, starts, *, fallback=(), settin
                                  f"a walkassist.gait.Gait, None or one of {sorted(NORMATIVE_STARTS)}")
     outcomes = _map_in_workers(predict_or_error, [(model, speed, settings, g) for g in starts], processes)
     labels = [start_label(g) for g in starts]
-    if fallback and not any(isinstance(o, Gait) for o in outcomes):
+    if fallback and _needs_fallback(outcomes):
         outcomes += _map_in_workers(predict_or_error, [(model, speed, settings, g) for g in fallback], processes)
         labels += [start_label(g) for g in fallback]
     return select_best(outcomes, labels)
+
+
+def _needs_fallback(outcomes) -> bool:
+    """No outcome converged, or the one :func:`select_best` would keep fails :func:`validate`
+    (a gait outside the reference's range of speed and height counts as passing: there is no
+    judgement to act on)."""
+    best = _best_index(outcomes)
+    if best is None:
+        return True
+    try:
+        return not validate(outcomes[best]).passed
+    except InputError:
+        return False
+
+
+def _best_index(outcomes) -> int | None:
+    """Index of the converged outcome with the lowest NLP objective ``J`` (the first of equals),
+    None if none converged."""
+    solved = [(o.solver["objective_nlp"], k) for k, o in enumerate(outcomes) if isinstance(o, Gait)]
+    return min(solved)[1] if solved else None
 
 
 def start_label(start: Gait | str | None) -> str:
@@ -465,13 +489,13 @@ def select_best(outcomes, labels) -> Gait:
     outcomes, labels = list(outcomes), list(labels)
     if len(outcomes) != len(labels) or not outcomes:
         raise InputError("labels", labels, f"one label per outcome ({len(outcomes)} outcomes, at least one)")
-    solved = [(o.solver["objective_nlp"], k) for k, o in enumerate(outcomes) if isinstance(o, Gait)]
-    if not solved:
+    index = _best_index(outcomes)
+    if index is None:
         raise outcomes[0]
-    best = outcomes[min(solved)[1]]
+    best = outcomes[index]
     best.solver["starts"] = {label: (o.solver["objective_nlp"] if isinstance(o, Gait) else f"failed: {o.status}")
                              for label, o in zip(labels, outcomes)}
-    best.solver["start"] = labels[min(solved)[1]]
+    best.solver["start"] = labels[index]
     return best
 
 
