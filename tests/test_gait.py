@@ -369,6 +369,41 @@ def test_predict_speeds_keeps_the_best_start_of_every_speed(monkeypatch):
     assert [c[0] for c in calls[:2]] == [1.2, 1.2] and calls[2] == (1.4, "gait at 1.2 m/s")
 
 
+def test_a_normative_start_is_tracked_coarse_then_on_the_full_mesh_if_that_fails(monkeypatch):
+    """The tracking of a normative start runs on TRACKING_START_NODES intervals; only if it does not
+    converge is it repeated on the prediction's mesh, and that failure is raised."""
+    import importlib
+
+    from walkassist.device.synthetic import synthetic_gait
+
+    module = importlib.import_module("walkassist.gait.predict")
+    track_module = importlib.import_module("walkassist.gait.track")
+    meshes, failing = [], set()
+
+    def stand_in(model, speed, *, collocation=None, pelvis_tilt=True, upright=True):
+        meshes.append(collocation.nodes)
+        assert collocation.max_iterations == module.TRACKING_START_MAX_ITERATIONS
+        if collocation.nodes in failing:
+            raise SolverError("tracking", "Maximum_Iterations_Exceeded", "hint")
+        return synthetic_gait(model, speed=speed, seed=1)
+
+    monkeypatch.setattr(track_module, "track_reference", stand_in)
+    model, fine = HumanModel(), CollocationSettings(nodes=50)
+    module._normative_start(model, SPEED, fine, "normative")
+    assert meshes == [module.TRACKING_START_NODES]
+    failing.add(module.TRACKING_START_NODES)
+    meshes.clear()
+    module._normative_start(model, SPEED, fine, "normative")
+    assert meshes == [module.TRACKING_START_NODES, 50]
+    failing.add(50)
+    with pytest.raises(SolverError):
+        module._normative_start(model, SPEED, fine, "normative")
+    meshes.clear()
+    with pytest.raises(SolverError):
+        module._normative_start(model, SPEED, CollocationSettings(nodes=module.TRACKING_START_NODES), "normative")
+    assert meshes == [module.TRACKING_START_NODES]
+
+
 def test_fallback_starts_are_solved_only_when_no_start_converges(monkeypatch):
     """predict_best solves FALLBACK_STARTS only if every start fails or the best converged one
     fails validation; their outcome is kept and

@@ -281,11 +281,7 @@ def predict(model: HumanModel, speed: float, *, settings: PredictSettings | None
     if not isinstance(initial_guess, Gait):
         # Starting straight from the normative angles (feet sliding, impacts) can end in a poor
         # local optimum on coarse meshes; their dynamically consistent tracking solution does not.
-        from .track import track_reference
-
-        collocation = replace(settings.collocation, nodes=min(nodes, TRACKING_START_NODES),
-                              max_iterations=min(settings.collocation.max_iterations, TRACKING_START_MAX_ITERATIONS))
-        initial_guess = track_reference(model, speed, collocation=collocation, **NORMATIVE_START_OPTIONS[initial_guess])
+        initial_guess = _normative_start(model, speed, settings.collocation, initial_guess)
     guess = resample(initial_guess, nodes, speed)
     targets = prior_targets(model, speed, nodes) if settings.tracking_weight > 0 else {}
     problem, objective, regularization = _prediction_nlp(model, speed, settings, tuple(targets))
@@ -308,6 +304,35 @@ def predict(model: HumanModel, speed: float, *, settings: PredictSettings | None
                      "tolerance": settings.collocation.tolerance},
     })
     return problem.full_cycle(trajectory, info)
+
+
+def _normative_start(model: HumanModel, speed: float, collocation: CollocationSettings, start: str) -> Gait:
+    """The tracking solution that makes the normative start ``start``: on at most
+    :data:`TRACKING_START_NODES` intervals, or, if that tracking does not converge, on the
+    prediction's own mesh (measured: at 0.8 m/s the coarse tracking failed for four of nine
+    bodies where the fine one had converged for all but the 1.70 m ones); each limited to
+    :data:`TRACKING_START_MAX_ITERATIONS`.
+
+    Raises
+    ------
+    SolverError
+        If the tracking on the prediction's mesh does not converge either.
+    """
+    from .track import track_reference
+
+    limit = min(collocation.max_iterations, TRACKING_START_MAX_ITERATIONS)
+
+    def tracking(nodes: int) -> Gait:
+        return track_reference(model, speed, collocation=replace(collocation, nodes=nodes, max_iterations=limit),
+                               **NORMATIVE_START_OPTIONS[start])
+
+    coarse = min(collocation.nodes, TRACKING_START_NODES)
+    try:
+        return tracking(coarse)
+    except SolverError:
+        if coarse == collocation.nodes:
+            raise
+        return tracking(collocation.nodes)
 
 
 #: The prediction NLP last built in this process: see _prediction_nlp.
