@@ -72,9 +72,10 @@ def test_tracked_gait_is_dynamically_consistent_and_symmetric(tracked):
 
 @pytest.mark.slow
 def test_tracked_gait_is_dynamically_consistent_between_the_nodes(tracked):
-    """User tracking has prediction's between-node term (w_m = 100): the pelvis residuals of the
-    spline at the interval midpoints are small, not only those at the nodes."""
-    assert tracked.solver["settings"]["midpoint_weight"] == 100.0
+    """User tracking has prediction's between-node term (w_m = 10): the pelvis residuals of the
+    spline at the interval midpoints are small, not only those at the nodes (measured 2026-12-13:
+    median 1.9 N, max 24 N; without the term 174 N and 460 N)."""
+    assert tracked.solver["settings"]["midpoint_weight"] == 10.0
     assert_small_between_the_nodes(tracked)
 
 

@@ -50,16 +50,23 @@ class TrackSettings:
     """Settings of tracking: the collocation problem and the regularization weights of
     :class:`PredictSettings` (same meaning and units), and ``upright_weight``, the weight of the
     mean squared ground angle (rad^2) of trunk and head where the data leave them free (module
-    Notes); 0 leaves the upper body free. ``midpoint_weight`` is prediction's between-node
-    term (pelvis residuals at the interval midpoints); the normative starts of prediction are
-    tracked without it (:func:`track_reference`)."""
+    Notes); 0 leaves the upper body free. ``midpoint_weight`` is the weight of prediction's
+    between-node term (pelvis residuals at the interval midpoints); the normative starts of
+    prediction are tracked without it (:func:`track_reference`).
+
+    Notes
+    -----
+    ``midpoint_weight`` 10, not prediction's 100, by measurement (tracking the 30-node 1.3 m/s
+    test gait's own angles, 2026-12-13): w_m 0 / 1 / 10 / 100 gave the largest tracking error
+    2.48 / 2.12 / 2.28 / 4.48 deg RMS and midpoint pelvis force residuals of median 174 / 2.9 /
+    1.9 / 2.5 N, max 460 / 86 / 24 / 8 N: at 100 the term outweighs the tracking itself."""
 
     collocation: CollocationSettings = field(default_factory=CollocationSettings)
     effort_weight: float = 0.01
     acceleration_weight: float = 1e-3
     load_rate_weight: float = 0.1
     upright_weight: float = 1.0
-    midpoint_weight: float = 100.0
+    midpoint_weight: float = 10.0
 
     def __post_init__(self):
         self.regularization()  # validates the weights
