@@ -183,9 +183,9 @@ def _forward_simulation(gait: Gait, first: int, duration: float):
 @pytest.mark.parametrize("first", [
     pytest.param(0, id="initial_contact"), pytest.param(NODES // 2, id="mid_stance")])
 def test_forward_simulation_follows_the_motion_for_a_tenth_of_a_second(gait, first):
-    """Measured 2026-12-13 (session 3): from initial contact 4.83 mm and 2.54 deg (the trailing foot
-    after its lift-off), from mid-stance 0.11 mm and 0.07 deg. Without the between-node term
-    (w_m = 0): 5.1 mm and 3.9 deg from initial contact."""
+    """Measured 2026-12-13 (session 4): from initial contact 4.03 mm and 1.54 deg (the trailing foot
+    after its lift-off), from mid-stance 0.11 mm and 0.06 deg (session 3: 4.83 mm, 2.54 deg).
+    Without the between-node term (w_m = 0): 5.1 mm and 3.9 deg from initial contact."""
     frames, q = _forward_simulation(gait, first, 0.1)
     assert gait.time[frames[-1]] - gait.time[first] > 0.09
     found = gait.q[frames]
@@ -221,7 +221,7 @@ def assert_small_between_the_nodes(gait: Gait) -> None:
 
 def test_pelvis_residuals_between_the_nodes_are_small(gait):
     """The between-node term keeps the pelvis residuals at the interval midpoints small (measured
-    2026-12-13: median 2.0 N, max 64 N; without the term median 247 N, max 460 N, alternating in
+    2026-12-13: median 1.7 N, max 46 N; without the term median 247 N, max 460 N, alternating in
     sign), and the NLP's CasADi expression of them is the same quantity."""
     model = gait.model
     assert_small_between_the_nodes(gait)
