@@ -13,8 +13,8 @@ objective
 over the tracked coordinates ``j`` (rad), with the same effort, acceleration and between-node
 terms as prediction (the last keeps the tracked motion dynamically consistent between the nodes,
 not only at them; the normative starts of prediction leave it out, ``w_m = 0``: they are only
-starts, and it would triple their cost). ``theta`` are the ground angles of trunk and head (upright posture, level gaze, as in
-prediction's prior); each enters only if the data leave it free (the trunk's without
+starts, and it would triple their cost). ``theta`` are the ground angles of trunk and head
+(upright posture, level gaze, as in prediction's prior); each enters only if the data leave it free (the trunk's without
 ``lumbar_extension``, the head's without ``neck_flexion`` in the data). Without it the trunk of
 the normative tracking start leaned by up to 20 deg (measured: 1.50 m, 1.4 m/s), and the
 prediction from that start ended in a local optimum with 35 % more positive work (J 6.54 against
