@@ -79,6 +79,28 @@ def test_tracked_gait_is_dynamically_consistent_between_the_nodes(tracked):
     assert_small_between_the_nodes(tracked)
 
 
+def test_an_nlp_built_at_another_speed_gives_the_same_solution_bit_for_bit(model, monkeypatch):
+    """Speed, reference curves and stride time are NLP parameters, so one tracking NLP serves every
+    speed (and likewise one prediction NLP): solving at 1.1 m/s with the NLP built for 1.3 m/s
+    gives exactly the solution of an NLP built for 1.1 m/s (the result does not depend on the
+    order of the solves). 20 intervals: the cheapest mesh on which both converge."""
+    import importlib
+
+    from walkassist.gait.collocation import LastBuilt
+    from walkassist.gait.track import track_reference
+
+    module = importlib.import_module("walkassist.gait.track")
+    collocation = CollocationSettings(nodes=20)
+    monkeypatch.setattr(module, "_TRACKING_NLP", LastBuilt())
+    track_reference(model, 1.3, collocation=collocation)
+    reused = track_reference(model, 1.1, collocation=collocation)
+    monkeypatch.setattr(module, "_TRACKING_NLP", LastBuilt())
+    fresh = track_reference(model, 1.1, collocation=collocation)
+    assert fresh.solver["iterations"] == reused.solver["iterations"]
+    np.testing.assert_array_equal(fresh.q, reused.q)
+    assert fresh.stride_time == reused.stride_time
+
+
 # ---------------------------------------------------------------------------- bad data
 def _cycle(frames=51, stride_time=1.05):
     """One synthetic cycle of plausible angles (rad): enough to be read, not solved."""
