@@ -309,9 +309,9 @@ def predict(model: HumanModel, speed: float, *, settings: PredictSettings | None
 def _normative_start(model: HumanModel, speed: float, collocation: CollocationSettings, start: str) -> Gait:
     """The tracking solution that makes the normative start ``start``: on at most
     :data:`TRACKING_START_NODES` intervals, or, if that tracking does not converge, on the
-    prediction's own mesh (measured: at 0.8 m/s the coarse tracking failed for four of nine
-    bodies where the fine one had converged for all but the 1.70 m ones); each limited to
-    :data:`TRACKING_START_MAX_ITERATIONS`.
+    prediction's own mesh (measured in the coverage benchmark, 2026-12-13: at 0.8 m/s the coarse
+    tracking failed for four of the nine bodies, and for three of them the one on the full mesh
+    converged); each limited to :data:`TRACKING_START_MAX_ITERATIONS`.
 
     Raises
     ------
