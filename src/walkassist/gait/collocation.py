@@ -399,6 +399,14 @@ class HalfCycleProblem:
         scale = np.array([self.weight, self.weight, self.weight * self.model.height])
         return tau[:3, :] / scale[:, None]
 
+    def reference_deviation(self, names, parameter: str):
+        """Mean over the half cycle of the summed squared deviation (rad^2) of the coordinates
+        ``names`` from reference curves, declared as the NLP parameter ``parameter``
+        (``len(names)`` x nodes, values given to :meth:`solve`)."""
+        rows = [COORDINATE_NAMES.index(n) for n in names]
+        reference = self.parameter(parameter, len(rows), self.n_nodes)
+        return self.trapezoid_mean(ca.sum1((self.q[rows, :] - reference) ** 2))
+
     def trapezoid_mean(self, per_node):
         """Mean over the half cycle of a (1 x nodes) expression, trapezoidal weights."""
         w = np.ones(self.n_nodes)

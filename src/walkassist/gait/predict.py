@@ -361,9 +361,7 @@ def _prediction_nlp(model: HumanModel, speed: float, settings: PredictSettings, 
         power = problem.positive_power() / model.mass
         regularization = regularization_terms(problem, settings)
         if settings.tracking_weight > 0:
-            rows = [COORDINATE_NAMES.index(n) for n in prior]
-            reference = problem.parameter("prior", len(rows), problem.n_nodes)
-            deviation = problem.trapezoid_mean(ca.sum1((problem.q[rows, :] - reference) ** 2))
+            deviation = problem.reference_deviation(prior, "prior")
             regularization = regularization + settings.tracking_weight * (deviation + upright_posture(problem))
         return problem, power + regularization, regularization
 

@@ -29,7 +29,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-import casadi as ca
 import numpy as np
 
 from ..errors import InputError
@@ -227,9 +226,7 @@ def _tracking_nlp(model: HumanModel, speed: float, settings: TrackSettings, trac
     """
     def build():
         problem = HalfCycleProblem(model, speed, settings.collocation)
-        rows = [COORDINATE_NAMES.index(n) for n in tracked]
-        reference = problem.parameter("reference", len(rows), problem.n_nodes)
-        objective = problem.trapezoid_mean(ca.sum1((problem.q[rows, :] - reference) ** 2))
+        objective = problem.reference_deviation(tracked, "reference")
         objective = objective + regularization_terms(problem, settings.regularization())
         if any(upright):
             weight = problem.parameter("upright_weight")
