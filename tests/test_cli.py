@@ -126,7 +126,9 @@ def test_solver_failure_is_one_line_exit_1_and_writes_nothing(tmp_path, monkeypa
     def failing_predict(model, speed, **kwargs):
         raise SolverError("gait prediction at 1.3 m/s", "Maximum_Iterations_Exceeded", "raise gait.max_iterations")
 
-    monkeypatch.setattr(importlib.import_module("walkassist.gait.predict"), "predict", failing_predict)
+    module = importlib.import_module("walkassist.gait.predict")
+    monkeypatch.setattr(module, "predict", failing_predict)
+    monkeypatch.setattr(module, "_warm_up", lambda *args: None)  # nothing to build or track ahead
     result = invoke("gait", "--speed", "1.3", "--out", str(tmp_path / "g"))
     assert_one_line_error(result, 1, "Maximum_Iterations_Exceeded", "raise gait.max_iterations")
     assert not (tmp_path / "g").exists() or not any((tmp_path / "g").iterdir())

@@ -310,12 +310,16 @@ def test_realistic_against_bovi_2011(gait):
 def test_predict_best_keeps_the_lowest_objective_of_parallel_starts(gait):
     """Two starts solved in worker processes: the solution itself (already optimal) and the
     normative tracking start. The kept gait is the one with the lower NLP objective, and every
-    start's objective is reported; failures of single starts would be listed, not raised."""
+    start's objective is reported; failures of single starts would be listed, not raised. The
+    normative start, tracked ahead in a worker while this process built the solver the solving
+    workers inherited, gives the objective of the same start solved here, bit for bit."""
     settings = PredictSettings(collocation=CollocationSettings(nodes=NODES))
     best = predict_best(gait.model, SPEED, [gait, None], settings=settings, processes=2)
     starts = best.solver["starts"]
     assert set(starts) == {f"gait at {SPEED:g} m/s", "normative tracking"}
     assert best.solver["objective_nlp"] == min(starts.values())
+    here = predict(gait.model, SPEED, settings=settings, initial_guess="normative")
+    assert starts["normative tracking"] == here.solver["objective_nlp"]
     assert best.solver["start"] in starts
     assert best.max_pelvis_residual < 1e-6
     with pytest.raises(InputError):
@@ -348,16 +352,20 @@ def test_predict_speeds_keeps_the_best_start_of_every_speed(monkeypatch):
 
     monkeypatch.setattr(module, "predict", stand_in)
     monkeypatch.setattr(module, "validate", lambda gait: SimpleNamespace(passed=True))  # no fallback
+    warmed = []
+    monkeypatch.setattr(module, "_warm_up", lambda *args: warmed.append(args[1]))  # nothing to build or track
     gaits = predict_speeds(model, [1.1, 1.3], processes=1)
     assert list(gaits) == [1.1, 1.3]
     assert gaits[1.1].solver["start"] == "normative tracking, free trunk"
     assert gaits[1.3].solver["start"] == "normative tracking"
     assert sorted(calls) == sorted((v, module.NORMATIVE_STARTS[s]) for v in (1.1, 1.3) for s in module.DEFAULT_STARTS)
     calls.clear()
+    assert not warmed  # serial solves build the NLP where they run
     # one speed, two processes: its two starts run in the workers (the parent records no call)
+    # after the parent's warm-up (tracking ahead, building the solver the workers inherit)
     one = predict_speeds(model, [1.1], processes=2)
     assert one[1.1].solver["starts"] == {"normative tracking": 2.0, "normative tracking, free trunk": 1.0}
-    assert one[1.1].solver["start"] == "normative tracking, free trunk" and not calls
+    assert one[1.1].solver["start"] == "normative tracking, free trunk" and not calls and warmed == [1.1]
     gaits = predict_speeds(model, [1.1, 1.3], continuation=True, processes=1)
     assert calls[:2] == [(1.3, "normative tracking"), (1.3, "normative tracking, free trunk")]
     assert calls[2] == (1.1, "gait at 1.3 m/s") and len(calls) == 5

@@ -210,7 +210,7 @@ class HalfCycleProblem:
         self.stride_time = stride_time
         self.speed = float(speed)
         self.settings = settings
-        self._solver = None  # (objective, constraint count, nlpsol) of the last solve
+        self._solver = None  # (objective, constraint count, nlpsol) of the last prepare()
         self._parameters: dict[str, ca.SX] = {}
         n_nodes = settings.nodes + 1
         n_q = len(COORDINATE_NAMES)
@@ -421,6 +421,36 @@ class HalfCycleProblem:
         return self.trapezoid_mean(ca.sum1(s))
 
     # ------------------------------------------------------------------ solve
+    def prepared(self, objective) -> bool:
+        """Whether IPOPT's solver of ``min objective`` is built (:meth:`prepare`)."""
+        return self._solver is not None and self._solver[0] is objective and self._solver[1] == len(self._g)
+
+    def prepare(self, objective) -> ca.Function:
+        """IPOPT's solver of ``min objective`` subject to the constraints, built once and kept.
+
+        Building it (IPOPT's derivative functions; the symbolic Hessian of the Lagrangian is most
+        of it) costs about as much as a solve: every later :meth:`solve` of the same objective,
+        from another guess or at other parameter values (speed, reference curves), reuses it, also
+        in processes forked after it was built.
+        """
+        if not self.prepared(objective):
+            st = self.settings
+            options = {
+                "ipopt.max_iter": st.max_iterations,
+                "ipopt.tol": st.tolerance,
+                "ipopt.constr_viol_tol": st.constraint_tolerance,
+                "ipopt.mu_strategy": "monotone",
+                "ipopt.print_level": st.print_level,
+                "ipopt.linear_solver": "mumps",
+                "ipopt.sb": "yes",  # no banner on stdout
+                "print_time": False, "record_time": True,
+            }
+            options.update({f"ipopt.{k}": v for k, v in st.extra_ipopt})
+            load_ipopt_single_threaded()
+            nlp = {"x": self.variables(), "f": objective, "g": ca.vertcat(*self._g), "p": self._parameter_vector()}
+            self._solver = (objective, len(self._g), ca.nlpsol("gait", "ipopt", nlp, options))
+        return self._solver[2]
+
     def solve(self, objective, guess: Trajectory, what: str, parameters: Mapping | None = None):
         """Solve ``min objective`` from ``guess`` at :attr:`speed`, with the values of the
         declared parameters other than the speed in ``parameters``; returns (Trajectory, info dict).
@@ -430,27 +460,7 @@ class HalfCycleProblem:
         SolverError
             If IPOPT does not report ``Solve_Succeeded``.
         """
-        st = self.settings
-        options = {
-            "ipopt.max_iter": st.max_iterations,
-            "ipopt.tol": st.tolerance,
-            "ipopt.constr_viol_tol": st.constraint_tolerance,
-            "ipopt.mu_strategy": "monotone",
-            "ipopt.print_level": st.print_level,
-            "ipopt.linear_solver": "mumps",
-            "ipopt.sb": "yes",  # no banner on stdout
-            "print_time": False, "record_time": True,
-        }
-        options.update({f"ipopt.{k}": v for k, v in st.extra_ipopt})
-        load_ipopt_single_threaded()
-        # Building the solver (IPOPT's derivative functions) costs about as much as a solve: a
-        # second solve of the same objective, from another guess or at other parameter values
-        # (speed, reference curves), reuses it.
-        if self._solver is None or self._solver[0] is not objective or self._solver[1] != len(self._g):
-            nlp = {"x": self.variables(), "f": objective, "g": ca.vertcat(*self._g),
-                   "p": self._parameter_vector()}
-            self._solver = (objective, len(self._g), ca.nlpsol("gait", "ipopt", nlp, options))
-        solver = self._solver[2]
+        solver = self.prepare(objective)
         lbx, ubx = self.bounds()
         x0 = np.clip(self.initial_point(guess), lbx, ubx)
         start = _time.perf_counter()

@@ -266,12 +266,7 @@ def predict(model: HumanModel, speed: float, *, settings: PredictSettings | None
     SolverError
         If IPOPT does not converge (nothing is returned or written).
     """
-    if not isinstance(model, HumanModel):
-        raise InputError("model", model, "a walkassist.HumanModel")
-    speed = check_speed(speed)
-    settings = settings or PredictSettings()
-    if not isinstance(settings, PredictSettings):
-        raise InputError("settings", settings, "a walkassist.gait.PredictSettings")
+    speed, settings = _checked(model, speed, settings)
     nodes = settings.collocation.nodes
     if initial_guess is None:
         initial_guess = "normative"
@@ -283,10 +278,7 @@ def predict(model: HumanModel, speed: float, *, settings: PredictSettings | None
         # local optimum on coarse meshes; their dynamically consistent tracking solution does not.
         initial_guess = _normative_start(model, speed, settings.collocation, initial_guess)
     guess = resample(initial_guess, nodes, speed)
-    targets = prior_targets(model, speed, nodes) if settings.tracking_weight > 0 else {}
-    problem, objective, regularization = _prediction_nlp(model, speed, settings, tuple(targets))
-    problem.speed = speed
-    parameters = {"prior": np.array(list(targets.values()))} if targets else {}
+    problem, objective, regularization, parameters = _prediction(model, speed, settings)
     trajectory, info = problem.solve(objective, guess, f"gait prediction at {speed:g} m/s", parameters)
     share = problem.evaluate(regularization, trajectory, parameters).item() / info["objective_nlp"]
     info.update({
@@ -306,18 +298,55 @@ def predict(model: HumanModel, speed: float, *, settings: PredictSettings | None
     return problem.full_cycle(trajectory, info)
 
 
+def _checked(model, speed, settings) -> tuple[float, PredictSettings]:
+    """The checked speed (m/s) and settings (defaults for None) of a prediction."""
+    if not isinstance(model, HumanModel):
+        raise InputError("model", model, "a walkassist.HumanModel")
+    speed = check_speed(speed)
+    settings = settings or PredictSettings()
+    if not isinstance(settings, PredictSettings):
+        raise InputError("settings", settings, "a walkassist.gait.PredictSettings")
+    return speed, settings
+
+
+def _prediction(model: HumanModel, speed: float, settings: PredictSettings):
+    """``(problem, objective, regularization, parameter values)`` of the prediction at ``speed``
+    (the problem's :attr:`~.HalfCycleProblem.speed` set to it)."""
+    targets = prior_targets(model, speed, settings.collocation.nodes) if settings.tracking_weight > 0 else {}
+    problem, objective, regularization = _prediction_nlp(model, speed, settings, tuple(targets))
+    problem.speed = speed
+    return problem, objective, regularization, ({"prior": np.array(list(targets.values()))} if targets else {})
+
+
+#: Normative starts tracked ahead of their solves by :func:`_warm_up`, by (body, speed,
+#: collocation settings, start): the tracking's outcome (Gait or SolverError), for
+#: :func:`_normative_start` in the processes forked after it.
+_TRACKED_AHEAD: dict = {}
+
+
 def _normative_start(model: HumanModel, speed: float, collocation: CollocationSettings, start: str) -> Gait:
     """The tracking solution that makes the normative start ``start``: on at most
     :data:`TRACKING_START_NODES` intervals, or, if that tracking does not converge, on the
     prediction's own mesh (measured in the coverage benchmark, 2026-12-13: at 0.8 m/s the coarse
     tracking failed for four of the nine bodies, and for three of them the one on the full mesh
-    converged); each limited to :data:`TRACKING_START_MAX_ITERATIONS`.
+    converged); each limited to :data:`TRACKING_START_MAX_ITERATIONS`. A tracking done ahead by
+    :func:`_warm_up` is taken from there.
 
     Raises
     ------
     SolverError
         If the tracking on the prediction's mesh does not converge either.
     """
+    ahead = _TRACKED_AHEAD.get((body_key(model), speed, collocation, start))
+    if isinstance(ahead, SolverError):
+        raise ahead
+    if ahead is not None:
+        return ahead
+    return _track_start(model, speed, collocation, start)
+
+
+def _track_start(model: HumanModel, speed: float, collocation: CollocationSettings, start: str) -> Gait:
+    """The tracking of :func:`_normative_start`, always computed."""
     from .track import track_reference
 
     limit = min(collocation.max_iterations, TRACKING_START_MAX_ITERATIONS)
@@ -408,6 +437,40 @@ def _map_in_workers(function, jobs, processes: int) -> list:
     return [function(*job) for job in jobs]
 
 
+def _tracked_or_error(model, speed, collocation, start):
+    """:func:`_track_start`, returning the :class:`SolverError` of a failed tracking instead of
+    raising it."""
+    try:
+        return _track_start(model, speed, collocation, start)
+    except SolverError as error:
+        return error
+
+
+def _warm_up(model: HumanModel, speed: float, settings: PredictSettings | None, starts, processes: int) -> None:
+    """Prepare the parallel solves of ``starts``: track their normative starts in worker
+    processes and meanwhile build the prediction's IPOPT solver here, so the workers forked for
+    the solves inherit both instead of each building the solver again.
+
+    Building the solver (12-15 s at 50 nodes) and tracking the two normative starts (about as
+    long) overlap on two cores; without this every solve's worker spent them one after the
+    other. The trackings are kept in :data:`_TRACKED_AHEAD` until :func:`predict_best` returns.
+    """
+    speed, settings = _checked(model, speed, settings)
+    names = list(dict.fromkeys("normative" if s is None else s for s in starts if not isinstance(s, Gait)))
+    problem, objective, _, _ = _prediction(model, speed, settings)
+    building = not problem.prepared(objective)
+    trackers = min(len(names), max(1, processes - 1) if building else processes)
+    if not names:
+        problem.prepare(objective)
+        return
+    with fork_pool(trackers) as pool:
+        pending = pool.starmap_async(_tracked_or_error, [(model, speed, settings.collocation, n) for n in names])
+        problem.prepare(objective)
+        tracked = pending.get()
+    for name, outcome in zip(names, tracked):
+        _TRACKED_AHEAD[(body_key(model), speed, settings.collocation, name)] = outcome
+
+
 def predict_or_error(model, speed, settings, initial_guess):
     """:func:`predict`, returning the :class:`SolverError` of a failed solve instead of raising it."""
     try:
@@ -452,11 +515,16 @@ def predict_best(model: HumanModel, speed: float, starts, *, fallback=(), settin
             if not (start is None or isinstance(start, Gait) or (isinstance(start, str) and start in NORMATIVE_STARTS)):
                 raise InputError(f"{name}[{k}]", start,
                                  f"a walkassist.gait.Gait, None or one of {sorted(NORMATIVE_STARTS)}")
-    outcomes = _map_in_workers(predict_or_error, [(model, speed, settings, g) for g in starts], processes)
-    labels = [start_label(g) for g in starts]
-    if fallback and _needs_fallback(outcomes):
-        outcomes += _map_in_workers(predict_or_error, [(model, speed, settings, g) for g in fallback], processes)
-        labels += [start_label(g) for g in fallback]
+    try:
+        if processes > 1 and len(starts) > 1:
+            _warm_up(model, speed, settings, starts, processes)
+        outcomes = _map_in_workers(predict_or_error, [(model, speed, settings, g) for g in starts], processes)
+        labels = [start_label(g) for g in starts]
+        if fallback and _needs_fallback(outcomes):
+            outcomes += _map_in_workers(predict_or_error, [(model, speed, settings, g) for g in fallback], processes)
+            labels += [start_label(g) for g in fallback]
+    finally:
+        _TRACKED_AHEAD.clear()
     return select_best(outcomes, labels)
 
 
