@@ -118,6 +118,11 @@ def test_config_check_valid_and_missing_file(tmp_path):
     assert_one_line_error(invoke("config", "--check", str(tmp_path / "absent.toml")), 2, "absent.toml", "cannot read")
 
 
+def no_tracking(*args):
+    """Stand-in for the normative tracking of a start (module level: it is sent to a worker)."""
+    return None
+
+
 def test_solver_failure_is_one_line_exit_1_and_writes_nothing(tmp_path, monkeypatch):
     """Every start fails (the solver is replaced inside the module, so predict_best's workers
     inherit the failure): the first start's error is reported."""
@@ -128,7 +133,8 @@ def test_solver_failure_is_one_line_exit_1_and_writes_nothing(tmp_path, monkeypa
 
     module = importlib.import_module("walkassist.gait.predict")
     monkeypatch.setattr(module, "predict", failing_predict)
-    monkeypatch.setattr(module, "_warm_up", lambda *args: None)  # nothing to build or track ahead
+    monkeypatch.setattr(module, "_prepare_solver", lambda *args: None)  # nothing to build or track ahead
+    monkeypatch.setattr(module, "_tracked_or_error", no_tracking)
     result = invoke("gait", "--speed", "1.3", "--out", str(tmp_path / "g"))
     assert_one_line_error(result, 1, "Maximum_Iterations_Exceeded", "raise gait.max_iterations")
     assert not (tmp_path / "g").exists() or not any((tmp_path / "g").iterdir())

@@ -328,6 +328,11 @@ def test_predict_best_keeps_the_lowest_objective_of_parallel_starts(gait):
         predict_best(gait.model, SPEED, [None, "standing"], settings=settings)
 
 
+def no_tracking(*args):
+    """Stand-in for the normative tracking of a start (module level: it is sent to a worker)."""
+    return None
+
+
 def test_predict_speeds_keeps_the_best_start_of_every_speed(monkeypatch):
     """The bookkeeping of predict_speeds without solving: a stand-in for predict returns a
     synthetic gait whose NLP objective depends on (speed, start); each speed keeps its lowest,
@@ -352,8 +357,9 @@ def test_predict_speeds_keeps_the_best_start_of_every_speed(monkeypatch):
 
     monkeypatch.setattr(module, "predict", stand_in)
     monkeypatch.setattr(module, "validate", lambda gait: SimpleNamespace(passed=True))  # no fallback
-    warmed = []
-    monkeypatch.setattr(module, "_warm_up", lambda *args: warmed.append(args[1]))  # nothing to build or track
+    warmed = []  # nothing to build or track ahead for the stand-in
+    monkeypatch.setattr(module, "_prepare_solver", lambda model, speed, settings: warmed.append(speed))
+    monkeypatch.setattr(module, "_tracked_or_error", no_tracking)
     gaits = predict_speeds(model, [1.1, 1.3], processes=1)
     assert list(gaits) == [1.1, 1.3]
     assert gaits[1.1].solver["start"] == "normative tracking, free trunk"
@@ -361,8 +367,8 @@ def test_predict_speeds_keeps_the_best_start_of_every_speed(monkeypatch):
     assert sorted(calls) == sorted((v, module.NORMATIVE_STARTS[s]) for v in (1.1, 1.3) for s in module.DEFAULT_STARTS)
     calls.clear()
     assert not warmed  # serial solves build the NLP where they run
-    # one speed, two processes: its two starts run in the workers (the parent records no call)
-    # after the parent's warm-up (tracking ahead, building the solver the workers inherit)
+    # one speed, two processes: its two starts run in the workers (the parent records no call),
+    # forked after the parent built the solver they inherit
     one = predict_speeds(model, [1.1], processes=2)
     assert one[1.1].solver["starts"] == {"normative tracking": 2.0, "normative tracking, free trunk": 1.0}
     assert one[1.1].solver["start"] == "normative tracking, free trunk" and not calls and warmed == [1.1]

@@ -63,6 +63,7 @@ without the pelvis tilt (:func:`.track.track_reference`, :data:`NORMATIVE_STARTS
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass, field, replace
 
 import casadi as ca
@@ -318,9 +319,9 @@ def _prediction(model: HumanModel, speed: float, settings: PredictSettings):
     return problem, objective, regularization, ({"prior": np.array(list(targets.values()))} if targets else {})
 
 
-#: Normative starts tracked ahead of their solves by :func:`_warm_up`, by (body, speed,
+#: Normative starts tracked in another process (:func:`_solve_starts`), by (body, speed,
 #: collocation settings, start): the tracking's outcome (Gait or SolverError), for
-#: :func:`_normative_start` in the processes forked after it.
+#: :func:`_normative_start` in a solving worker.
 _TRACKED_AHEAD: dict = {}
 
 
@@ -329,8 +330,8 @@ def _normative_start(model: HumanModel, speed: float, collocation: CollocationSe
     :data:`TRACKING_START_NODES` intervals, or, if that tracking does not converge, on the
     prediction's own mesh (measured in the coverage benchmark, 2026-12-13: at 0.8 m/s the coarse
     tracking failed for four of the nine bodies, and for three of them the one on the full mesh
-    converged); each limited to :data:`TRACKING_START_MAX_ITERATIONS`. A tracking done ahead by
-    :func:`_warm_up` is taken from there.
+    converged); each limited to :data:`TRACKING_START_MAX_ITERATIONS`. A tracking done in another
+    process (:data:`_TRACKED_AHEAD`) is taken from there.
 
     Raises
     ------
@@ -446,29 +447,54 @@ def _tracked_or_error(model, speed, collocation, start):
         return error
 
 
-def _warm_up(model: HumanModel, speed: float, settings: PredictSettings | None, starts, processes: int) -> None:
-    """Prepare the parallel solves of ``starts``: track their normative starts in worker
-    processes and meanwhile build the prediction's IPOPT solver here, so the workers forked for
-    the solves inherit both instead of each building the solver again.
-
-    Building the solver (12-15 s at 50 nodes) and tracking the two normative starts (about as
-    long) overlap on two cores; without this every solve's worker spent them one after the
-    other. The trackings are kept in :data:`_TRACKED_AHEAD` until :func:`predict_best` returns.
-    """
-    speed, settings = _checked(model, speed, settings)
-    names = list(dict.fromkeys("normative" if s is None else s for s in starts if not isinstance(s, Gait)))
+def _prepare_solver(model: HumanModel, speed: float, settings: PredictSettings) -> None:
+    """Build the prediction's IPOPT solver in this process (:meth:`~.HalfCycleProblem.prepare`)."""
     problem, objective, _, _ = _prediction(model, speed, settings)
-    building = not problem.prepared(objective)
-    trackers = min(len(names), max(1, processes - 1) if building else processes)
-    if not names:
-        problem.prepare(objective)
-        return
-    with fork_pool(trackers) as pool:
-        pending = pool.starmap_async(_tracked_or_error, [(model, speed, settings.collocation, n) for n in names])
-        problem.prepare(objective)
-        tracked = pending.get()
-    for name, outcome in zip(names, tracked):
-        _TRACKED_AHEAD[(body_key(model), speed, settings.collocation, name)] = outcome
+    problem.prepare(objective)
+
+
+def _predict_tracked(model, speed, settings, start, tracked):
+    """:func:`predict_or_error` from ``start`` with its normative tracking ``tracked`` (done in
+    another process) put in :data:`_TRACKED_AHEAD` first; ``tracked`` None: none."""
+    if tracked is not None:
+        _TRACKED_AHEAD[(body_key(model), speed, settings.collocation, start)] = tracked
+    return predict_or_error(model, speed, settings, start)
+
+
+def _solve_starts(model, speed: float, settings: PredictSettings | None, starts, processes: int) -> list:
+    """:func:`predict_or_error` of every start (Gait or SolverError, in start order).
+
+    With one process or one start, one after the other in this process. Otherwise pipelined
+    over the processes: a worker tracks the normative starts while this process builds the
+    prediction's IPOPT solver; the solving workers, forked after that, inherit the solver, and
+    each start is solved as soon as its tracking is done.
+
+    Notes
+    -----
+    Building the solver (12-15 s at 50 nodes) and tracking a normative start (4-12 s) no longer
+    follow one another in every solving worker; the results are those of solving each start in
+    its own process (the same computations).
+    """
+    if processes <= 1 or len(starts) <= 1:
+        return [predict_or_error(model, speed, settings, g) for g in starts]
+    speed, settings = _checked(model, speed, settings)
+    names = list(dict.fromkeys("normative" if g is None else g for g in starts if not isinstance(g, Gait)))
+    with contextlib.ExitStack() as stack:
+        tracked = {}
+        if names:
+            # one tracker while the solver is built here: a third process would only slow the build
+            tracking = stack.enter_context(fork_pool(1))
+            tracked = {n: tracking.apply_async(_tracked_or_error, (model, speed, settings.collocation, n))
+                       for n in names}
+        _prepare_solver(model, speed, settings)
+        solving = stack.enter_context(fork_pool(min(processes, len(starts))))
+        jobs = []
+        for g in starts:
+            name = None if isinstance(g, Gait) else "normative" if g is None else g
+            outcome = None if name is None else tracked[name].get()
+            jobs.append(solving.apply_async(_predict_tracked, (model, speed, settings, g if name is None else name,
+                                                               outcome)))
+        return [job.get() for job in jobs]
 
 
 def predict_or_error(model, speed, settings, initial_guess):
@@ -486,8 +512,9 @@ def predict_best(model: HumanModel, speed: float, starts, *, fallback=(), settin
     The problem has several local optima (docs/gait.md); which one IPOPT reaches depends on the
     start. Each start is what :func:`predict` takes as ``initial_guess``: a :class:`Gait`, a key
     of :data:`NORMATIVE_STARTS` or None (``"normative"``). The CLI, :func:`predict_speeds` and
-    the study use :data:`DEFAULT_STARTS` with :data:`FALLBACK_STARTS`. Starts run in parallel
-    worker processes (fork) when ``processes > 1``.
+    the study use :data:`DEFAULT_STARTS` with :data:`FALLBACK_STARTS`. With ``processes > 1``
+    the starts run in parallel worker processes (fork), the solver built once, in this process,
+    while a worker tracks the normative starts (:func:`_solve_starts`).
 
     Parameters
     ----------
@@ -515,16 +542,11 @@ def predict_best(model: HumanModel, speed: float, starts, *, fallback=(), settin
             if not (start is None or isinstance(start, Gait) or (isinstance(start, str) and start in NORMATIVE_STARTS)):
                 raise InputError(f"{name}[{k}]", start,
                                  f"a walkassist.gait.Gait, None or one of {sorted(NORMATIVE_STARTS)}")
-    try:
-        if processes > 1 and len(starts) > 1:
-            _warm_up(model, speed, settings, starts, processes)
-        outcomes = _map_in_workers(predict_or_error, [(model, speed, settings, g) for g in starts], processes)
-        labels = [start_label(g) for g in starts]
-        if fallback and _needs_fallback(outcomes):
-            outcomes += _map_in_workers(predict_or_error, [(model, speed, settings, g) for g in fallback], processes)
-            labels += [start_label(g) for g in fallback]
-    finally:
-        _TRACKED_AHEAD.clear()
+    outcomes = _solve_starts(model, speed, settings, starts, processes)
+    labels = [start_label(g) for g in starts]
+    if fallback and _needs_fallback(outcomes):
+        outcomes += _solve_starts(model, speed, settings, fallback, processes)
+        labels += [start_label(g) for g in fallback]
     return select_best(outcomes, labels)
 
 
