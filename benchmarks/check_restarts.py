@@ -1,13 +1,16 @@
 """Is the predicted gait a real optimum at full resolution? Perturbed restarts at each speed.
 
 Run: ``python benchmarks/check_restarts.py [--nodes 50] [--speeds 0.9 1.1 1.3 1.5]
-[--seeds 3 4 5 6 7 8 9 10] [--degrees 2] [--processes 2] [--json FILE]``.
+[--seeds 3 4 5 6 7 8 9 10] [--degrees 2] [--smooth] [--tolerance 1e-6] [--processes 2]
+[--json FILE]``.
 
 For each speed the gait is predicted as the CLI and the study do (:func:`walkassist.gait.predict_best`
 from the two normative starts, the lower NLP objective ``J`` kept). Then, for every seed, every
 joint angle of that gait at every node is moved by a seeded uniform ``+-degrees`` (velocities
 and accelerations left as they are, so the start is not even kinematically consistent) and the
-prediction is solved again from there. Printed per restart: IPOPT's status and iterations, the
+prediction is solved again from there; with ``--smooth`` the angles are moved by smooth curves
+instead, velocities and accelerations with them (:func:`walkassist.gait.predict.perturbed_start`).
+Printed per restart: IPOPT's status and iterations, the
 change of paper Eq. 2 (the objective the issue asks to be reproduced within 1 %) and of ``J``.
 The test suite runs the same check on a 30-interval mesh (``tests/test_gait.py``); this script is
 the full-resolution figure. The restarts of a speed run in ``--processes`` workers forked after
@@ -40,26 +43,6 @@ def perturbed(gait: Gait, seed: int, degrees: float) -> Gait:
     return Gait.from_motion(gait.model, gait.speed, gait.time, q, gait.qd, gait.qdd)
 
 
-def smoothly_perturbed(gait: Gait, seed: int, degrees: float, harmonics: int = 3) -> Gait:
-    """``gait`` with every joint angle moved by a seeded smooth curve of the first ``harmonics``
-    harmonics of the stride, scaled to a largest change of ``degrees``; velocities and
-    accelerations moved by its exact derivatives (the start stays a smooth, consistent motion)."""
-    rng = np.random.default_rng(seed)
-    names = list(gait.model.coordinate_names)
-    q, qd, qdd = gait.q.copy(), gait.qd.copy(), gait.qdd.copy()
-    omega = 2 * np.pi * np.arange(1, harmonics + 1) / gait.stride_time
-    for name in JOINTS:
-        amplitude, phase = rng.normal(size=harmonics), rng.uniform(0, 2 * np.pi, size=harmonics)
-        angle = np.outer(gait.time, omega) + phase
-        curve = np.sin(angle) @ amplitude
-        scale = np.radians(degrees) / np.abs(curve).max()
-        column = names.index(name)
-        q[:, column] += scale * curve
-        qd[:, column] += scale * (np.cos(angle) * omega) @ amplitude
-        qdd[:, column] -= scale * (np.sin(angle) * omega**2) @ amplitude
-    return Gait.from_motion(gait.model, gait.speed, gait.time, q, qd, qdd)
-
-
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--nodes", type=int, default=50, help="mesh intervals per half cycle")
@@ -67,7 +50,8 @@ def main():
     parser.add_argument("--seeds", type=int, nargs="+", default=list(range(3, 11)), help="perturbation seeds")
     parser.add_argument("--degrees", type=float, default=2.0, help="largest perturbation of a joint angle, deg")
     parser.add_argument("--smooth", action="store_true",
-                        help="perturb by smooth curves (3 harmonics of the stride, exact derivatives) instead")
+                        help="perturb by smooth curves instead (walkassist.gait.predict.perturbed_start: 3 harmonics of "
+                             "the stride, exact derivatives; what predict_best(restarts=N) uses)")
     parser.add_argument("--tolerance", type=float, default=CollocationSettings().tolerance, help="IPOPT tol")
     parser.add_argument("--processes", type=int, default=2, help="worker processes")
     parser.add_argument("--json", help="also write the figures to this JSON file")
@@ -82,7 +66,7 @@ def main():
         start = time.perf_counter()
         gait = predict_best(model, speed, predict_module.DEFAULT_STARTS, fallback=predict_module.FALLBACK_STARTS,
                             settings=settings, processes=args.processes)
-        perturb = smoothly_perturbed if args.smooth else perturbed
+        perturb = predict_module.perturbed_start if args.smooth else perturbed
         jobs = [(model, speed, settings, perturb(gait, seed, args.degrees)) for seed in args.seeds]
         outcomes = predict_module._map_in_workers(predict_module.predict_or_error, jobs, args.processes)
         rows = []

@@ -532,6 +532,8 @@ def _busy_folder(tmp_path):
     (["gait", "--speed", "1.3"], ["Missing option '--out'"]),
     (["gait", "--out", "{tmp}/o"], ["Missing option '--speed'"]),
     (["gait", "--speed", "1.3", "--sped", "1.3", "--out", "{tmp}/o"], ["No such option '--sped'"]),
+    (["gait", "--speed", "1.3", "--restarts", "-1", "--out", "{tmp}/o"], ["'--restarts'", "-1", "0<=x<=100"]),
+    (["gait", "--speed", "1.3", "--restarts", "many", "--out", "{tmp}/o"], ["'--restarts'", "'many'"]),
     (["model", "--out", ""], ["an empty path"]),
     (["model", "--height", "1.7", "--height", "tall", "--out", "{tmp}/o"], ["'tall'"]),
     (["optimize-placement", "--gait", "{tmp}/none", "--out", "{tmp}/o"], ["'--gait'", "does not exist"]),

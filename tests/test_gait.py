@@ -418,6 +418,68 @@ def test_a_normative_start_is_tracked_coarse_then_on_the_full_mesh_if_that_fails
     assert meshes == [module.TRACKING_START_NODES]
 
 
+def test_a_perturbed_start_is_a_smooth_seeded_consistent_motion():
+    """perturbed_start moves each joint angle by a curve whose largest change is exactly the
+    asked degrees, moves velocity and acceleration by the curve's derivatives (checked against
+    central differences on a fine grid), leaves the pelvis alone and repeats for a seed."""
+    import importlib
+
+    from walkassist.device.synthetic import synthetic_gait
+
+    module = importlib.import_module("walkassist.gait.predict")
+    base = synthetic_gait(HumanModel(), speed=SPEED, frames=2001, seed=2)
+    moved = module.perturbed_start(base, 7, degrees=1.5)
+    dq, dqd, dqdd = moved.q - base.q, moved.qd - base.qd, moved.qdd - base.qdd
+    joints = [NAMES.index(n) for n in NAMES[3:]]
+    assert np.allclose(np.degrees(np.abs(dq[:, joints]).max(axis=0)), 1.5, rtol=1e-12)
+    assert np.array_equal(dq[:, :3], np.zeros((len(dq), 3)))
+    step = base.time[1] - base.time[0]
+    # central differences: error h^2/6 of the third derivative, < 1e-4 of the derivative here
+    for change, rate in ((dq, dqd), (dqd, dqdd)):
+        central = (change[2:] - change[:-2]) / (2 * step)
+        assert np.abs(central - rate[1:-1]).max() < 1e-4 * np.abs(rate).max()
+    assert np.array_equal(module.perturbed_start(base, 7, degrees=1.5).q, moved.q)
+    assert not np.allclose(module.perturbed_start(base, 8, degrees=1.5).q, moved.q)
+    for kwargs, field_name in (({"seed": -1}, "seed"), ({"seed": 1, "degrees": 0.0}, "degrees"),
+                               ({"seed": 1, "harmonics": 0}, "harmonics"), ({"seed": True}, "seed")):
+        with pytest.raises(InputError, match=field_name):
+            module.perturbed_start(base, **kwargs)
+
+
+def test_restarts_keep_the_lowest_objective_of_the_best_and_its_perturbations(monkeypatch):
+    """predict_best(restarts=2) solves two perturbations of the best start's solution after the
+    starts, labels them by seed and start, keeps the lowest J and lists every start's J and
+    Eq. 2; restarts must be an integer in 0-100."""
+    import importlib
+
+    from walkassist.device.synthetic import synthetic_gait
+
+    module = importlib.import_module("walkassist.gait.predict")
+    model = HumanModel()
+    guesses = []
+
+    def stand_in(model, speed, *, settings=None, initial_guess=None):
+        guesses.append(initial_guess)
+        gait = synthetic_gait(model, speed=speed, seed=1)
+        j = {"normative": 2.0, "normative_free_trunk": 1.0}.get(initial_guess) if isinstance(initial_guess, str) else \
+            1.0 - 0.1 * len(guesses)
+        gait.solver.update({"objective_nlp": j, "status": "Solve_Succeeded"})
+        return gait
+
+    monkeypatch.setattr(module, "predict", stand_in)
+    monkeypatch.setattr(module, "validate", lambda gait: SimpleNamespace(passed=True))
+    best = predict_best(model, SPEED, module.DEFAULT_STARTS, fallback=module.FALLBACK_STARTS, processes=1, restarts=2)
+    assert guesses[:2] == list(module.DEFAULT_STARTS) and all(isinstance(g, Gait) for g in guesses[2:])
+    assert len(guesses) == 4
+    labels = ["restart 1 from normative tracking, free trunk", "restart 2 from normative tracking, free trunk"]
+    assert list(best.solver["starts"]) == [*(module.NORMATIVE_STARTS[s] for s in module.DEFAULT_STARTS), *labels]
+    assert best.solver["start"] == labels[1] and best.solver["objective_nlp"] == pytest.approx(0.6)
+    assert set(best.solver["start_objectives_W_per_kg"]) == set(best.solver["starts"])
+    for bad in (-1, 101, 1.5, True):
+        with pytest.raises(InputError, match="restarts"):
+            predict_best(model, SPEED, module.DEFAULT_STARTS, processes=1, restarts=bad)
+
+
 def test_fallback_starts_are_solved_only_when_no_start_converges(monkeypatch):
     """predict_best solves FALLBACK_STARTS only if every start fails or the best converged one
     fails validation; their outcome is kept and

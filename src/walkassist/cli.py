@@ -190,18 +190,21 @@ def config_command(show: bool, check: str | None) -> None:
 @click.option("--speed", type=float, required=True, help="Average walking speed, m/s (0.7-1.8).")
 @_HEIGHT
 @_MASS
+@click.option("--restarts", type=click.IntRange(0, 100), default=0, show_default=True,
+              help="Also solve from this many smooth perturbations of the best solution and keep the "
+                   "lowest objective (about one solve each).")
 @_out("Directory for the gait files (gait.json, kinematics.mot, moments.csv, ...).")
-def gait_command(speed: float, height: float, mass: float, out: Path) -> None:
+def gait_command(speed: float, height: float, mass: float, restarts: int, out: Path) -> None:
     """Predict a gait by minimizing total positive joint power (paper Eq. 2) and save it.
 
     Solved from two normative starts in parallel (a third if neither converges); the better
-    optimum is kept."""
+    optimum is kept, or the best of it and its RESTARTS perturbed restarts."""
     from . import HumanModel
     from .gait import predict_best
     from .gait.predict import DEFAULT_STARTS, FALLBACK_STARTS
 
     _check_out(out, "gait.json", "gait folder")
-    gait = predict_best(HumanModel(height, mass), speed, DEFAULT_STARTS, fallback=FALLBACK_STARTS)
+    gait = predict_best(HumanModel(height, mass), speed, DEFAULT_STARTS, fallback=FALLBACK_STARTS, restarts=restarts)
     gait.save(out)
     click.echo(_gait_line(gait, out))
 

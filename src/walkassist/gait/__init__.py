@@ -1,11 +1,11 @@
 """Gait: predictive gait generation, tracking of users' data, the Gait result and its validation."""
 
 from .collocation import CollocationSettings
-from .predict import PredictSettings, predict, predict_best, predict_speeds
+from .predict import PredictSettings, perturbed_start, predict, predict_best, predict_speeds
 from .reference import reference_at
 from .result import Gait
 from .track import TrackSettings, track, track_reference
 from .validation import validate
 
-__all__ = ["CollocationSettings", "Gait", "PredictSettings", "TrackSettings", "predict", "predict_best", "predict_speeds",
-           "reference_at", "track", "track_reference", "validate"]
+__all__ = ["CollocationSettings", "Gait", "PredictSettings", "TrackSettings", "perturbed_start", "predict", "predict_best",
+           "predict_speeds", "reference_at", "track", "track_reference", "validate"]

@@ -36,8 +36,10 @@ the optimizer otherwise compressed into the few per cent of the cycle after the 
 (first vertical GRF peak 1.52 BW at 1.5 m/s without it, 1.26 with ``w_S = 10``); the normative
 prior selects the human-like solution among the many local optima (other optima remain:
 of eight seeded perturbed restarts of the 30-node 1.3 m/s gait, six return within 1 % of Eq. 2,
-one ends 1.7 % lower, one 68 % higher; which optimum is reached depends even on floating-point
-rounding; docs/gait.md).
+one ends 1.7 % lower, one 68 % higher; at 50 nodes as few as none of eight, many in better
+optima, ``benchmarks/check_restarts.py``; which optimum is reached depends even on
+floating-point rounding; docs/gait.md). :func:`predict_best` with ``restarts`` searches the
+neighbouring optima.
 The between-node term penalizes the pelvis residuals ``R`` (the three unactuated rows of the
 inverse dynamics) of the collocated spline at every interval's midpoint,
 ``q_m = q_k + h/2 v_k + h^2/48 (5 a_k + a_k+1)``, ``v_m = v_k + h/8 (3 a_k + a_k+1)``,
@@ -71,7 +73,7 @@ import numpy as np
 
 from .._workers import fork_pool
 from ..errors import InputError, SolverError
-from ..model import COORDINATE_NAMES, HumanModel
+from ..model import COORDINATE_NAMES, JOINT_NAMES, HumanModel
 from .collocation import CollocationSettings, HalfCycleProblem, LastBuilt, Trajectory, body_key
 from .result import Gait
 from .validation import validate
@@ -103,6 +105,8 @@ TRACKING_START_MAX_ITERATIONS = 1000
 #: prediction's mesh. The start need not be fine: on 50 intervals its tracking cost as much as
 #: the prediction itself (measured 2026-12-13).
 TRACKING_START_NODES = 25
+#: Largest change of a joint angle in the start of a restart (:func:`perturbed_start`), deg.
+RESTART_DEGREES = 2.0
 #: The speed at which a continuation starts (the paper's step-1 speed), m/s.
 CONTINUATION_START_M_S = 1.3
 
@@ -505,8 +509,56 @@ def predict_or_error(model, speed, settings, initial_guess):
         return error
 
 
+def perturbed_start(gait: Gait, seed: int, degrees: float = RESTART_DEGREES, harmonics: int = 3) -> Gait:
+    """``gait`` with every joint angle moved by a smooth seeded curve: a start for a restart.
+
+    Parameters
+    ----------
+    gait : Gait
+    seed : int
+        Seed of the curves' random amplitudes and phases (NumPy ``default_rng``), >= 0.
+    degrees : float
+        Largest change of each joint angle over the cycle, deg (> 0).
+    harmonics : int
+        The curves are sums of the first ``harmonics`` harmonics of the stride (>= 1).
+
+    Returns
+    -------
+    Gait
+        The moved motion, its velocities and accelerations moved by the curves' exact derivatives
+        (the start is a smooth, kinematically consistent motion, not node-wise noise).
+
+    Notes
+    -----
+    For each joint ``j``: ``d_j(t) = c_j sum_k A_jk sin(k w t + phi_jk)``, ``w = 2 pi / T``,
+    ``A_jk`` standard normal, ``phi_jk`` uniform in [0, 2 pi), ``c_j`` such that
+    ``max_t |d_j| = degrees``.
+    """
+    if not isinstance(gait, Gait):
+        raise InputError("gait", gait, "a walkassist.gait.Gait")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise InputError("seed", seed, "an integer >= 0")
+    if isinstance(degrees, bool) or not isinstance(degrees, (int, float)) or not (0 < degrees <= 30):
+        raise InputError("degrees", degrees, "a number in (0, 30] deg")
+    if isinstance(harmonics, bool) or not isinstance(harmonics, (int, np.integer)) or not (1 <= harmonics <= 10):
+        raise InputError("harmonics", harmonics, "an integer in 1-10")
+    rng = np.random.default_rng(seed)
+    q, qd, qdd = gait.q.copy(), gait.qd.copy(), gait.qdd.copy()
+    omega = 2.0 * np.pi * np.arange(1, harmonics + 1) / gait.stride_time
+    for name in JOINT_NAMES:
+        amplitude, phase = rng.normal(size=harmonics), rng.uniform(0.0, 2.0 * np.pi, size=harmonics)
+        angle = np.outer(gait.time, omega) + phase
+        curve = np.sin(angle) @ amplitude
+        scale = np.radians(degrees) / np.abs(curve).max()
+        column = COORDINATE_NAMES.index(name)
+        q[:, column] += scale * curve
+        qd[:, column] += scale * (np.cos(angle) * omega) @ amplitude
+        qdd[:, column] -= scale * (np.sin(angle) * omega**2) @ amplitude
+    return Gait.from_motion(gait.model, gait.speed, gait.time, q, qd, qdd)
+
+
 def predict_best(model: HumanModel, speed: float, starts, *, fallback=(), settings: PredictSettings | None = None,
-                 processes: int = 2) -> Gait:
+                 processes: int = 2, restarts: int = 0) -> Gait:
     """Solve from several starts and keep the optimum with the lowest objective ``J``.
 
     The problem has several local optima (docs/gait.md); which one IPOPT reaches depends on the
@@ -522,12 +574,18 @@ def predict_best(model: HumanModel, speed: float, starts, *, fallback=(), settin
         Starts solved only if none of ``starts`` converges, or if the converged one with the
         lowest ``J`` fails :func:`~walkassist.gait.validate` (realism against Bovi et al. 2011);
         the lowest ``J`` of all is then kept. Same kinds as ``starts``.
+    restarts : int
+        After the starts (and any fallback), solve again from this many smooth perturbations of
+        the best solution (:func:`perturbed_start`, seeds 1, 2, ...) and keep the lowest ``J`` of
+        all: a local search among the neighbouring optima (docs/gait.md, "How many optima").
+        0-100; each costs about one solve.
 
     Returns
     -------
     Gait
         The best solution; ``solver["starts"]`` lists every solved start's NLP objective (or
-        failure).
+        failure), ``solver["start_objectives_W_per_kg"]`` the paper Eq. 2 objective of each
+        converged one.
 
     Raises
     ------
@@ -542,11 +600,19 @@ def predict_best(model: HumanModel, speed: float, starts, *, fallback=(), settin
             if not (start is None or isinstance(start, Gait) or (isinstance(start, str) and start in NORMATIVE_STARTS)):
                 raise InputError(f"{name}[{k}]", start,
                                  f"a walkassist.gait.Gait, None or one of {sorted(NORMATIVE_STARTS)}")
+    if isinstance(restarts, bool) or not isinstance(restarts, (int, np.integer)) or not (0 <= restarts <= 100):
+        raise InputError("restarts", restarts, "an integer in 0-100")
     outcomes = _solve_starts(model, speed, settings, starts, processes)
     labels = [start_label(g) for g in starts]
     if fallback and _needs_fallback(outcomes):
         outcomes += _solve_starts(model, speed, settings, fallback, processes)
         labels += [start_label(g) for g in fallback]
+    best = _best_index(outcomes)
+    if restarts and best is not None:
+        seeds = range(1, restarts + 1)
+        outcomes += _solve_starts(model, speed, settings, [perturbed_start(outcomes[best], k) for k in seeds],
+                                  processes)
+        labels += [f"restart {k} from {labels[best]}" for k in seeds]
     return select_best(outcomes, labels)
 
 
@@ -608,6 +674,8 @@ def select_best(outcomes, labels) -> Gait:
     best = outcomes[index]
     best.solver["starts"] = {label: (o.solver["objective_nlp"] if isinstance(o, Gait) else f"failed: {o.status}")
                              for label, o in zip(labels, outcomes)}
+    best.solver["start_objectives_W_per_kg"] = {label: o.objective_per_kg for label, o in zip(labels, outcomes)
+                                                if isinstance(o, Gait)}
     best.solver["start"] = labels[index]
     return best
 
