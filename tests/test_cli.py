@@ -9,6 +9,7 @@ import textwrap
 import time
 import xml.etree.ElementTree as ET
 from importlib.metadata import version
+from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
@@ -219,6 +220,42 @@ def test_real_signal_gives_interrupted_and_exit_status(tmp_path, signum, code, i
     _, stderr = process.communicate(timeout=30)
     assert process.returncode == code
     assert stderr == "interrupted\n"
+
+
+def _processes_mentioning(text: str) -> list[int]:
+    """PIDs of the running processes whose command line contains ``text`` (Linux /proc)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        try:
+            if entry.name.isdigit() and text in (entry / "cmdline").read_bytes().decode(errors="replace"):
+                found.append(int(entry.name))
+        except OSError:
+            continue
+    return found
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc to find the worker processes")
+@pytest.mark.parametrize("signum,code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["SIGINT", "SIGTERM"])
+def test_interrupted_gait_prediction_stops_its_workers_and_writes_nothing(tmp_path, signum, code, interruptible):
+    """A real ``walkassist gait`` interrupted 5 s in (a worker tracking the starts while the
+    command builds the solver; the command acts on the signal when CasADi's build returns, up
+    to about 15 s later): one word, the signal's exit status, no gait folder, and no worker
+    left running."""
+    out = tmp_path / "interrupted_gait"
+    process = subprocess.Popen([sys.executable, "-m", "walkassist.cli", "gait", "--speed", "1.3", "--out", str(out)],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=interruptible)
+    time.sleep(5.0)
+    assert process.poll() is None, process.communicate()
+    assert len(_processes_mentioning(str(out))) >= 2  # the command and its tracking worker
+    process.send_signal(signum)
+    _, stderr = process.communicate(timeout=60)
+    assert process.returncode == code
+    assert stderr == "interrupted\n"
+    assert not out.exists() or not any(out.iterdir())
+    deadline = time.monotonic() + 10
+    while _processes_mentioning(str(out)):
+        assert time.monotonic() < deadline, "workers still running after the interrupt"
+        time.sleep(0.1)
 
 
 def test_optimize_placement_then_stiffness_on_a_saved_gait(tmp_path):
