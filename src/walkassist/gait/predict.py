@@ -482,7 +482,9 @@ def _solve_starts(model, speed: float, settings: PredictSettings | None, starts,
     if processes <= 1 or len(starts) <= 1:
         return [predict_or_error(model, speed, settings, g) for g in starts]
     speed, settings = _checked(model, speed, settings)
-    names = list(dict.fromkeys("normative" if g is None else g for g in starts if not isinstance(g, Gait)))
+    # a Gait start as it is, a normative one by its key (None is "normative")
+    starts = [g if isinstance(g, Gait) else "normative" if g is None else g for g in starts]
+    names = list(dict.fromkeys(g for g in starts if not isinstance(g, Gait)))
     with contextlib.ExitStack() as stack:
         tracked = {}
         if names:
@@ -492,12 +494,9 @@ def _solve_starts(model, speed: float, settings: PredictSettings | None, starts,
                        for n in names}
         _prepare_solver(model, speed, settings)
         solving = stack.enter_context(fork_pool(min(processes, len(starts))))
-        jobs = []
-        for g in starts:
-            name = None if isinstance(g, Gait) else "normative" if g is None else g
-            outcome = None if name is None else tracked[name].get()
-            jobs.append(solving.apply_async(_predict_tracked, (model, speed, settings, g if name is None else name,
-                                                               outcome)))
+        jobs = [solving.apply_async(_predict_tracked,
+                                    (model, speed, settings, g, None if isinstance(g, Gait) else tracked[g].get()))
+                for g in starts]
         return [job.get() for job in jobs]
 
 
