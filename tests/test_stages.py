@@ -293,7 +293,8 @@ WORKER_INTERRUPTED_AT_FORK = textwrap.dedent('''
 
     os.fork = fork_then_terminate
     with terminate_as_exception(), fork_pool(2) as pool:
-        print(sorted(pool.map(abs, [-1, -2, -3, -4])))
+        # chunksize given: a computed one divides by the live workers, none for a moment here
+        print(sorted(pool.map(abs, [-1, -2, -3, -4], chunksize=1)))
 ''')
 
 

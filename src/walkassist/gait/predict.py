@@ -438,7 +438,9 @@ def _map_in_workers(function, jobs, processes: int) -> list:
     jobs = list(jobs)
     if processes > 1 and len(jobs) > 1:
         with fork_pool(min(processes, len(jobs))) as pool:
-            return pool.starmap(function, jobs)
+            # chunksize 1: one long solve per task (a computed chunk size divides by the number of
+            # live workers, zero for a moment if a signal killed them all)
+            return pool.starmap(function, jobs, chunksize=1)
     return [function(*job) for job in jobs]
 
 
