@@ -136,9 +136,9 @@ class CollocationSettings:
     extra_ipopt: Mapping | tuple = ()
 
     def __post_init__(self):
-        _check_int("nodes", self.nodes, 10, 400)
-        _check_int("max_iterations", self.max_iterations, 1, 100000)
-        _check_int("print_level", self.print_level, 0, 12)
+        check_integer("settings.nodes", self.nodes, 10, 400)
+        check_integer("settings.max_iterations", self.max_iterations, 1, 100000)
+        check_integer("settings.print_level", self.print_level, 0, 12)
         _check_float("min_support", self.min_support, 0.0, 1.0)
         _check_float("tolerance", self.tolerance, 1e-12, 1e-2)
         _check_float("constraint_tolerance", self.constraint_tolerance, 1e-14, 1e-4)
@@ -157,9 +157,12 @@ class CollocationSettings:
         object.__setattr__(self, "extra_ipopt", tuple(sorted(extra.items())))
 
 
-def _check_int(name, value, low, high):
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not (low <= value <= high):
-        raise InputError(f"settings.{name}", value, f"an integer in {low}-{high}")
+def check_integer(field: str, value, low: int, high: int | None = None) -> None:
+    """Raise :class:`InputError` naming ``field`` unless ``value`` is an integer (not a bool) in
+    ``low``-``high`` (``high`` None: no upper bound)."""
+    if (isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low
+            or (high is not None and value > high)):
+        raise InputError(field, value, f"an integer >= {low}" if high is None else f"an integer in {low}-{high}")
 
 
 def _check_float(name, value, low, high):

@@ -74,7 +74,7 @@ import numpy as np
 from .._workers import fork_pool
 from ..errors import InputError, SolverError
 from ..model import COORDINATE_NAMES, JOINT_NAMES, HumanModel
-from .collocation import CollocationSettings, HalfCycleProblem, LastBuilt, Trajectory, body_key
+from .collocation import CollocationSettings, HalfCycleProblem, LastBuilt, Trajectory, body_key, check_integer
 from .result import Gait
 from .validation import validate
 
@@ -537,12 +537,10 @@ def perturbed_start(gait: Gait, seed: int, degrees: float = RESTART_DEGREES, har
     """
     if not isinstance(gait, Gait):
         raise InputError("gait", gait, "a walkassist.gait.Gait")
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise InputError("seed", seed, "an integer >= 0")
+    check_integer("seed", seed, 0)
     if isinstance(degrees, bool) or not isinstance(degrees, (int, float)) or not (0 < degrees <= 30):
         raise InputError("degrees", degrees, "a number in (0, 30] deg")
-    if isinstance(harmonics, bool) or not isinstance(harmonics, (int, np.integer)) or not (1 <= harmonics <= 10):
-        raise InputError("harmonics", harmonics, "an integer in 1-10")
+    check_integer("harmonics", harmonics, 1, 10)
     rng = np.random.default_rng(seed)
     q, qd, qdd = gait.q.copy(), gait.qd.copy(), gait.qdd.copy()
     omega = 2.0 * np.pi * np.arange(1, harmonics + 1) / gait.stride_time
@@ -601,8 +599,7 @@ def predict_best(model: HumanModel, speed: float, starts, *, fallback=(), settin
             if not (start is None or isinstance(start, Gait) or (isinstance(start, str) and start in NORMATIVE_STARTS)):
                 raise InputError(f"{name}[{k}]", start,
                                  f"a walkassist.gait.Gait, None or one of {sorted(NORMATIVE_STARTS)}")
-    if isinstance(restarts, bool) or not isinstance(restarts, (int, np.integer)) or not (0 <= restarts <= 100):
-        raise InputError("restarts", restarts, "an integer in 0-100")
+    check_integer("restarts", restarts, 0, 100)
     outcomes = _solve_starts(model, speed, settings, starts, processes)
     labels = [start_label(g) for g in starts]
     if fallback and _needs_fallback(outcomes):
