@@ -1,8 +1,8 @@
 """Is the predicted gait a real optimum at full resolution? Perturbed restarts at each speed.
 
 Run: ``python benchmarks/check_restarts.py [--nodes 50] [--speeds 0.9 1.1 1.3 1.5]
-[--seeds 3 4 5 6 7 8 9 10] [--degrees 2] [--smooth] [--tolerance 1e-6] [--processes 2]
-[--json FILE]``.
+[--seeds 3 4 5 6 7 8 9 10] [--degrees 2] [--smooth] [--second-order] [--tolerance 1e-6]
+[--processes 2] [--json FILE]``.
 
 For each speed the gait is predicted as the CLI and the study do (:func:`walkassist.gait.predict_best`
 from the two normative starts, the lower NLP objective ``J`` kept). Then, for every seed, every
@@ -11,7 +11,10 @@ and accelerations left as they are, so the start is not even kinematically consi
 prediction is solved again from there; with ``--smooth`` the angles are moved by smooth curves
 instead, velocities and accelerations with them (:func:`walkassist.gait.predict.perturbed_start`).
 Printed per restart: IPOPT's status and iterations, the
-change of paper Eq. 2 (the objective the issue asks to be reproduced within 1 %) and of ``J``.
+change of paper Eq. 2 (the objective the issue asks to be reproduced within 1 %) and of ``J``;
+with ``--second-order`` also whether the kept gait and every restart's optimum satisfy the
+second-order sufficient conditions of a strict local minimum (:mod:`walkassist.gait.optimality`),
+with the smallest eigenvalue of the reduced Hessian.
 The test suite runs the same check on a 30-interval mesh (``tests/test_gait.py``); this script is
 the full-resolution figure. The restarts of a speed run in ``--processes`` workers forked after
 the solver was built, so none builds it again.
@@ -43,6 +46,15 @@ def perturbed(gait: Gait, seed: int, degrees: float) -> Gait:
     return Gait.from_motion(gait.model, gait.speed, gait.time, q, gait.qd, gait.qdd)
 
 
+def second_order_text(gait: Gait) -> str:
+    """``"; strict local minimum (min eig 4.6e-05 on 307)"`` or ``""`` without the check."""
+    check = gait.solver.get("second_order")
+    if check is None:
+        return ""
+    verdict = "strict local minimum" if check["passed"] else "NOT a strict local minimum"
+    return f"; {verdict} (min eig {check['min_eigenvalue']:.2g} on {check['null_space_dimension']})"
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--nodes", type=int, default=50, help="mesh intervals per half cycle")
@@ -52,6 +64,8 @@ def main():
     parser.add_argument("--smooth", action="store_true",
                         help="perturb by smooth curves instead (walkassist.gait.predict.perturbed_start: 3 harmonics of "
                              "the stride, exact derivatives; what predict_best(restarts=N) uses)")
+    parser.add_argument("--second-order", action="store_true",
+                        help="check the second-order sufficient conditions of every optimum (about 5 s each)")
     parser.add_argument("--tolerance", type=float, default=CollocationSettings().tolerance, help="IPOPT tol")
     parser.add_argument("--processes", type=int, default=2, help="worker processes")
     parser.add_argument("--json", help="also write the figures to this JSON file")
@@ -65,21 +79,22 @@ def main():
     for speed in args.speeds:
         start = time.perf_counter()
         gait = predict_best(model, speed, predict_module.DEFAULT_STARTS, fallback=predict_module.FALLBACK_STARTS,
-                            settings=settings, processes=args.processes)
+                            settings=settings, processes=args.processes, second_order=args.second_order)
         perturb = predict_module.perturbed_start if args.smooth else perturbed
-        jobs = [(model, speed, settings, perturb(gait, seed, args.degrees)) for seed in args.seeds]
+        jobs = [(model, speed, settings, perturb(gait, seed, args.degrees), args.second_order) for seed in args.seeds]
         outcomes = predict_module._map_in_workers(predict_module.predict_or_error, jobs, args.processes)
         rows = []
         print(f"\n=== {speed:.2f} m/s: Eq. 2 {gait.objective_per_kg:.4f} W/kg, J {gait.solver['objective_nlp']:.4f} "
-              f"(kept {gait.solver['start']}) ===")
+              f"(kept {gait.solver['start']}){second_order_text(gait)} ===")
         print(f"{'seed':>5} {'status':>28} {'iter':>5} {'Eq. 2 %':>8} {'J %':>8}")
         for seed, outcome in zip(args.seeds, outcomes):
             if isinstance(outcome, Gait):
                 row = {"seed": seed, "status": outcome.solver["status"], "iterations": outcome.solver["iterations"],
                        "objective_change_percent": 100 * (outcome.objective / gait.objective - 1),
                        "J_change_percent": 100 * (outcome.solver["objective_nlp"] / gait.solver["objective_nlp"] - 1)}
+                row["second_order"] = outcome.solver.get("second_order")
                 print(f"{seed:5d} {row['status']:>28} {row['iterations']:5d} {row['objective_change_percent']:+8.2f} "
-                      f"{row['J_change_percent']:+8.2f}")
+                      f"{row['J_change_percent']:+8.2f}{second_order_text(outcome)}")
             else:
                 row = {"seed": seed, "status": outcome.status}
                 print(f"{seed:5d} {outcome.status:>28}")
@@ -87,7 +102,7 @@ def main():
         within = sum(abs(r.get("objective_change_percent", np.inf)) <= 1.0 for r in rows)
         print(f"within 1 % of Eq. 2: {within} of {len(rows)}; {time.perf_counter() - start:.1f} s")
         figures[speed] = {"objective_W_per_kg": gait.objective_per_kg, "J": gait.solver["objective_nlp"],
-                          "restarts": rows, "within_1_percent": within}
+                          "second_order": gait.solver.get("second_order"), "restarts": rows, "within_1_percent": within}
     if args.json:
         with open(args.json, "w", encoding="utf-8") as out:
             json.dump(figures, out, indent=2)

@@ -141,6 +141,32 @@ def test_solver_failure_is_one_line_exit_1_and_writes_nothing(tmp_path, monkeypa
     assert not (tmp_path / "g").exists() or not any((tmp_path / "g").iterdir())
 
 
+@pytest.mark.parametrize("passed", [True, False])
+def test_gait_second_order_flag_checks_and_reports_the_kept_optimum(tmp_path, monkeypatch, passed):
+    """``--second-order`` asks predict_best for the check, prints its verdict on a second line and
+    keeps it in gait.json (a stand-in solver returns a seeded synthetic gait)."""
+    from walkassist.device.synthetic import synthetic_gait
+
+    asked = {}
+
+    def checked_best(model, speed, starts, **kwargs):
+        asked.update(kwargs)
+        gait = synthetic_gait(model, speed, seed=0)
+        gait.solver["second_order"] = {"passed": passed, "min_eigenvalue": 4.6e-5 if passed else -0.2,
+                                       "null_space_dimension": 307}
+        return gait
+
+    monkeypatch.setattr(walkassist.gait, "predict_best", checked_best)
+    result = invoke("gait", "--speed", "1.3", "--second-order", "--out", str(tmp_path / "g"))
+    assert result.exit_code == 0, result.output
+    assert asked["second_order"] is True
+    verdict = result.stdout.splitlines()[1]
+    assert verdict.startswith("second-order check: " + ("strict" if passed else "NOT a strict"))
+    assert "307 free directions" in verdict
+    saved = json.loads((tmp_path / "g" / "gait.json").read_text())
+    assert saved["scalars"]["solver"]["second_order"]["passed"] is passed
+
+
 @pytest.mark.parametrize("interrupt,code", [(KeyboardInterrupt, 130),
                                             (walkassist.study.stages.Terminated, 143)])
 def test_interrupt_is_reported_as_one_word(tmp_path, monkeypatch, interrupt, code):

@@ -36,7 +36,8 @@ def solved():
     model = HumanModel()
     collocation = CollocationSettings(nodes=NODES)
     start = track_reference(model, SPEED, collocation=collocation)
-    gait = predict(model, SPEED, settings=PredictSettings(collocation=collocation), initial_guess=start)
+    gait = predict(model, SPEED, settings=PredictSettings(collocation=collocation), initial_guess=start,
+                   second_order=True)
     return model, start, gait
 
 
@@ -126,6 +127,16 @@ def test_objective_is_exact_eq2_of_the_motion(gait):
 
 # ---------------------------------------------------------------------------- a real optimum
 RESTART_SEEDS = range(3, 11)
+
+
+def test_the_optimum_is_a_strict_local_minimum(gait):
+    """Second-order sufficient conditions (walkassist.gait.optimality): the Hessian of the
+    Lagrangian is positive definite on the directions tangent to the active constraints, so the
+    KKT point IPOPT reports is a strict local minimum, not a saddle."""
+    check = gait.solver["second_order"]
+    assert check["passed"] and check["negative_eigenvalues"] == 0 and check["min_eigenvalue"] > 0
+    assert 0 < check["null_space_dimension"] < len(gait.time) * len(NAMES)
+    assert check["active_bounds"] > 0  # the power slacks at zero where the joint absorbs power
 
 
 def test_resolving_from_perturbed_starts_mostly_reaches_the_same_objective(gait):

@@ -193,8 +193,11 @@ def config_command(show: bool, check: str | None) -> None:
 @click.option("--restarts", type=click.IntRange(0, 100), default=0, show_default=True,
               help="Also solve from this many smooth perturbations of the best solution and keep the "
                    "lowest objective (about one solve each).")
+@click.option("--second-order", is_flag=True,
+              help="Also check that the kept gait is a strict local minimum (second-order sufficient "
+                   "conditions; about 5 s per start); the result is in gait.json and printed.")
 @_out("Directory for the gait files (gait.json, kinematics.mot, moments.csv, ...).")
-def gait_command(speed: float, height: float, mass: float, restarts: int, out: Path) -> None:
+def gait_command(speed: float, height: float, mass: float, restarts: int, second_order: bool, out: Path) -> None:
     """Predict a gait by minimizing total positive joint power (paper Eq. 2) and save it.
 
     Solved from two normative starts in parallel (a third if neither converges); the better
@@ -204,9 +207,15 @@ def gait_command(speed: float, height: float, mass: float, restarts: int, out: P
     from .gait.predict import DEFAULT_STARTS, FALLBACK_STARTS
 
     _check_out(out, "gait.json", "gait folder")
-    gait = predict_best(HumanModel(height, mass), speed, DEFAULT_STARTS, fallback=FALLBACK_STARTS, restarts=restarts)
+    gait = predict_best(HumanModel(height, mass), speed, DEFAULT_STARTS, fallback=FALLBACK_STARTS, restarts=restarts,
+                        second_order=second_order)
     gait.save(out)
     click.echo(_gait_line(gait, out))
+    if second_order:
+        check = gait.solver["second_order"]
+        verdict = "strict local minimum" if check["passed"] else "NOT a strict local minimum"
+        click.echo(f"second-order check: {verdict} (reduced Hessian on {check['null_space_dimension']} free "
+                   f"directions, smallest eigenvalue {check['min_eigenvalue']:.3g})")
 
 
 @cli.command("track")

@@ -46,6 +46,7 @@ import numpy as np
 
 from ..errors import InputError, SolverError
 from ..model import COORDINATE_NAMES, JOINT_NAMES, HumanModel
+from .optimality import second_order_check
 from .result import CONTACT_THRESHOLD_N, Gait
 
 #: Joint ranges of motion, rad (OpenSim sign conventions; knee_angle negative in flexion).
@@ -454,9 +455,14 @@ class HalfCycleProblem:
             self._solver = (objective, len(self._g), ca.nlpsol("gait", "ipopt", nlp, options))
         return self._solver[2]
 
-    def solve(self, objective, guess: Trajectory, what: str, parameters: Mapping | None = None):
+    def solve(self, objective, guess: Trajectory, what: str, parameters: Mapping | None = None, *,
+              second_order: bool = False):
         """Solve ``min objective`` from ``guess`` at :attr:`speed`, with the values of the
         declared parameters other than the speed in ``parameters``; returns (Trajectory, info dict).
+
+        With ``second_order`` the converged point is also checked for the second-order sufficient
+        conditions of a strict local minimum (:func:`.optimality.second_order_check`; about 5 s at
+        50 nodes), reported in ``info["second_order"]``.
 
         Raises
         ------
@@ -467,8 +473,9 @@ class HalfCycleProblem:
         lbx, ubx = self.bounds()
         x0 = np.clip(self.initial_point(guess), lbx, ubx)
         start = _time.perf_counter()
-        sol = solver(x0=x0, p=self.parameter_values(parameters), lbx=lbx, ubx=ubx,
-                     lbg=np.concatenate(self._lbg), ubg=np.concatenate(self._ubg))
+        p = self.parameter_values(parameters)
+        lbg, ubg = np.concatenate(self._lbg), np.concatenate(self._ubg)
+        sol = solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         elapsed = _time.perf_counter() - start
         stats = solver.stats()
         status = stats.get("return_status", "unknown")
@@ -476,7 +483,18 @@ class HalfCycleProblem:
                 "objective_nlp": float(sol["f"])}
         if status != "Solve_Succeeded":
             raise SolverError(what, status, _hint(status))
+        if second_order:
+            info["second_order"] = self._second_order(solver, sol, p, (lbx, ubx), (lbg, ubg)).as_dict()
         return self.unpack(np.asarray(sol["x"]).ravel()), info
+
+    @staticmethod
+    def _second_order(solver, sol, p, bounds_x, bounds_g):
+        """:func:`.optimality.second_order_check` of IPOPT's solution ``sol`` (parameters ``p``)."""
+        x, lam_g = sol["x"], sol["lam_g"]
+        hessian = solver.get_function("nlp_hess_l")(x, p, 1.0, lam_g)
+        jacobian = solver.get_function("nlp_jac_g")(x, p)[1]
+        return second_order_check(ca.densify(hessian).full(), ca.densify(jacobian).full(), sol["x"].full(),
+                                  sol["g"].full(), bounds_x, bounds_g, sol["lam_x"].full(), lam_g.full())
 
     # ------------------------------------------------------------------ results
     def full_cycle(self, traj: Trajectory, solver: dict) -> Gait:

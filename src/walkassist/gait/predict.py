@@ -242,7 +242,7 @@ def resample(gait: Gait, nodes: int, speed: float) -> Trajectory:
 
 
 def predict(model: HumanModel, speed: float, *, settings: PredictSettings | None = None,
-            initial_guess: Gait | str | None = None) -> Gait:
+            initial_guess: Gait | str | None = None, second_order: bool = False) -> Gait:
     """Predict the gait at ``speed`` that minimizes total positive joint power (paper Eq. 2).
 
     Parameters
@@ -259,6 +259,10 @@ def predict(model: HumanModel, speed: float, *, settings: PredictSettings | None
         ``"normative_free_pelvis"`` from that of the leg angles alone (tracking limited to
         :data:`TRACKING_START_MAX_ITERATIONS`). One solve from one start: :func:`predict_best`
         solves from several and keeps the best.
+    second_order : bool
+        Also check that the solution is a strict local minimum (second-order sufficient
+        conditions, :func:`walkassist.gait.optimality.second_order_check`; about 5 s at 50 nodes),
+        in ``Gait.solver["second_order"]``.
 
     Returns
     -------
@@ -284,7 +288,10 @@ def predict(model: HumanModel, speed: float, *, settings: PredictSettings | None
         initial_guess = _normative_start(model, speed, settings.collocation, initial_guess)
     guess = resample(initial_guess, nodes, speed)
     problem, objective, regularization, parameters = _prediction(model, speed, settings)
-    trajectory, info = problem.solve(objective, guess, f"gait prediction at {speed:g} m/s", parameters)
+    if not isinstance(second_order, bool):
+        raise InputError("second_order", second_order, "True or False")
+    trajectory, info = problem.solve(objective, guess, f"gait prediction at {speed:g} m/s", parameters,
+                                     second_order=second_order)
     share = problem.evaluate(regularization, trajectory, parameters).item() / info["objective_nlp"]
     info.update({
         "method": "predict",
@@ -459,15 +466,16 @@ def _prepare_solver(model: HumanModel, speed: float, settings: PredictSettings) 
     problem.prepare(objective)
 
 
-def _predict_tracked(model, speed, settings, start, tracked):
+def _predict_tracked(model, speed, settings, start, tracked, second_order):
     """:func:`predict_or_error` from ``start`` with its normative tracking ``tracked`` (done in
     another process) put in :data:`_TRACKED_AHEAD` first; ``tracked`` None: none."""
     if tracked is not None:
         _TRACKED_AHEAD[(body_key(model), speed, settings.collocation, start)] = tracked
-    return predict_or_error(model, speed, settings, start)
+    return predict_or_error(model, speed, settings, start, second_order)
 
 
-def _solve_starts(model, speed: float, settings: PredictSettings | None, starts, processes: int) -> list:
+def _solve_starts(model, speed: float, settings: PredictSettings | None, starts, processes: int,
+                  second_order: bool = False) -> list:
     """:func:`predict_or_error` of every start (Gait or SolverError, in start order).
 
     With one process or one start, one after the other in this process. Otherwise pipelined
@@ -482,7 +490,7 @@ def _solve_starts(model, speed: float, settings: PredictSettings | None, starts,
     its own process (the same computations).
     """
     if processes <= 1 or len(starts) <= 1:
-        return [predict_or_error(model, speed, settings, g) for g in starts]
+        return [predict_or_error(model, speed, settings, g, second_order) for g in starts]
     speed, settings = _checked(model, speed, settings)
     # a Gait start as it is, a normative one by its key (None is "normative")
     starts = [g if isinstance(g, Gait) else "normative" if g is None else g for g in starts]
@@ -496,16 +504,16 @@ def _solve_starts(model, speed: float, settings: PredictSettings | None, starts,
                        for n in names}
         _prepare_solver(model, speed, settings)
         solving = stack.enter_context(fork_pool(min(processes, len(starts))))
-        jobs = [solving.apply_async(_predict_tracked,
-                                    (model, speed, settings, g, None if isinstance(g, Gait) else tracked[g].get()))
+        jobs = [solving.apply_async(_predict_tracked, (model, speed, settings, g,
+                                                       None if isinstance(g, Gait) else tracked[g].get(), second_order))
                 for g in starts]
         return [job.get() for job in jobs]
 
 
-def predict_or_error(model, speed, settings, initial_guess):
+def predict_or_error(model, speed, settings, initial_guess, second_order=False):
     """:func:`predict`, returning the :class:`SolverError` of a failed solve instead of raising it."""
     try:
-        return predict(model, speed, settings=settings, initial_guess=initial_guess)
+        return predict(model, speed, settings=settings, initial_guess=initial_guess, second_order=second_order)
     except SolverError as error:
         return error
 
@@ -557,7 +565,7 @@ def perturbed_start(gait: Gait, seed: int, degrees: float = RESTART_DEGREES, har
 
 
 def predict_best(model: HumanModel, speed: float, starts, *, fallback=(), settings: PredictSettings | None = None,
-                 processes: int = 2, restarts: int = 0) -> Gait:
+                 processes: int = 2, restarts: int = 0, second_order: bool = False) -> Gait:
     """Solve from several starts and keep the optimum with the lowest objective ``J``.
 
     The problem has several local optima (docs/gait.md); which one IPOPT reaches depends on the
@@ -578,6 +586,10 @@ def predict_best(model: HumanModel, speed: float, starts, *, fallback=(), settin
         the best solution (:func:`perturbed_start`, seeds 1, 2, ...) and keep the lowest ``J`` of
         all: a local search among the neighbouring optima (docs/gait.md, "How many optima").
         0-100; each costs about one solve.
+    second_order : bool
+        Check every converged start for the second-order sufficient conditions (as
+        :func:`predict`); the kept one's result is ``solver["second_order"]``, every start's
+        passed/failed in ``solver["start_second_order"]``.
 
     Returns
     -------
@@ -600,16 +612,18 @@ def predict_best(model: HumanModel, speed: float, starts, *, fallback=(), settin
                 raise InputError(f"{name}[{k}]", start,
                                  f"a walkassist.gait.Gait, None or one of {sorted(NORMATIVE_STARTS)}")
     check_integer("restarts", restarts, 0, 100)
-    outcomes = _solve_starts(model, speed, settings, starts, processes)
+    if not isinstance(second_order, bool):
+        raise InputError("second_order", second_order, "True or False")
+    outcomes = _solve_starts(model, speed, settings, starts, processes, second_order)
     labels = [start_label(g) for g in starts]
     if fallback and _needs_fallback(outcomes):
-        outcomes += _solve_starts(model, speed, settings, fallback, processes)
+        outcomes += _solve_starts(model, speed, settings, fallback, processes, second_order)
         labels += [start_label(g) for g in fallback]
     best = _best_index(outcomes)
     if restarts and best is not None:
         seeds = range(1, restarts + 1)
         outcomes += _solve_starts(model, speed, settings, [perturbed_start(outcomes[best], k) for k in seeds],
-                                  processes)
+                                  processes, second_order)
         labels += [f"restart {k} from {labels[best]}" for k in seeds]
     return select_best(outcomes, labels)
 
@@ -674,6 +688,10 @@ def select_best(outcomes, labels) -> Gait:
                              for label, o in zip(labels, outcomes)}
     best.solver["start_objectives_W_per_kg"] = {label: o.objective_per_kg for label, o in zip(labels, outcomes)
                                                 if isinstance(o, Gait)}
+    checked = {label: o.solver["second_order"]["passed"] for label, o in zip(labels, outcomes)
+               if isinstance(o, Gait) and "second_order" in o.solver}
+    if checked:
+        best.solver["start_second_order"] = checked
     best.solver["start"] = labels[index]
     return best
 
