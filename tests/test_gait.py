@@ -357,7 +357,7 @@ def test_predict_speeds_keeps_the_best_start_of_every_speed(monkeypatch):
     cost = {"normative": 2.0, "normative_free_trunk": 1.0}
     calls = []
 
-    def stand_in(model, speed, *, settings=None, initial_guess=None):
+    def stand_in(model, speed, *, settings=None, initial_guess=None, second_order=False):
         label = module.start_label(initial_guess)
         calls.append((speed, label))
         gait = synthetic_gait(model, speed=speed, seed=1)
@@ -469,7 +469,7 @@ def test_restarts_keep_the_lowest_objective_of_the_best_and_its_perturbations(mo
     model = HumanModel()
     guesses = []
 
-    def stand_in(model, speed, *, settings=None, initial_guess=None):
+    def stand_in(model, speed, *, settings=None, initial_guess=None, second_order=False):
         guesses.append(initial_guess)
         gait = synthetic_gait(model, speed=speed, seed=1)
         j = {"normative": 2.0, "normative_free_trunk": 1.0}.get(initial_guess) if isinstance(initial_guess, str) else \
@@ -504,7 +504,7 @@ def test_fallback_starts_are_solved_only_when_no_start_converges(monkeypatch):
     failing = set()
     calls = []
 
-    def stand_in(model, speed, *, settings=None, initial_guess=None):
+    def stand_in(model, speed, *, settings=None, initial_guess=None, second_order=False):
         calls.append(initial_guess)
         if initial_guess in failing:
             raise SolverError(f"start {initial_guess}", "Maximum_Iterations_Exceeded", "hint")
