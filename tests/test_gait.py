@@ -287,6 +287,9 @@ def test_bad_arguments_to_predict_are_input_errors():
         predict(model, SPEED, settings={"nodes": 30})
     with pytest.raises(InputError):
         predict(model, SPEED, initial_guess=np.zeros((3, 11)))
+    for call in (predict, functools.partial(predict_best, starts=[None])):
+        with pytest.raises(InputError, match="second_order"):
+            call(model, SPEED, second_order="yes")
 
 
 @pytest.mark.parametrize("field, value", [("nodes", 0), ("nodes", 2.5), ("tolerance", -1.0),

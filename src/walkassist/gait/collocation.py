@@ -166,6 +166,12 @@ def check_integer(field: str, value, low: int, high: int | None = None) -> None:
         raise InputError(field, value, f"an integer >= {low}" if high is None else f"an integer in {low}-{high}")
 
 
+def check_flag(field: str, value) -> None:
+    """Raise :class:`InputError` naming ``field`` unless ``value`` is True or False."""
+    if not isinstance(value, bool):
+        raise InputError(field, value, "True or False")
+
+
 def _check_float(name, value, low, high):
     if (isinstance(value, bool) or not isinstance(value, (int, float, np.floating))
             or not np.isfinite(value) or not (low <= value <= high)):

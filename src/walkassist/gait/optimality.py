@@ -16,15 +16,15 @@ with ``d_i`` its distance to the nearer bound (an interior-point solution has in
 ``~ mu / d_i``, tiny, at distances of order one, and active ones of order the objective's
 gradient at distances ``~ mu / lambda_i``); equality constraints are always active. With ``A`` the
 rows of ``[dg/dx; I]`` of the active set and ``Z`` an orthonormal basis of its null space
-(singular value decomposition, relative threshold ``rcond``), the conditions hold when the
-reduced Hessian
+(singular value decomposition, singular values below :data:`RANK_TOLERANCE` times the largest
+count as zero), the conditions hold when the reduced Hessian
 
     R = Z^T (d^2 L / dx^2) Z
 
 is positive definite. Only strongly active constraints are in ``A``: the weakly active ones (at
 their bound with a multiplier of at most ``tau``) are left out, which makes the null space larger
 and the check stricter (it covers the critical cone whatever their status). The test used is
-``min eig(R) > rtol * max |eig(R)|``. If the null space is empty (as many independent active
+``min eig(R) > EIGENVALUE_TOLERANCE * max |eig(R)|``. If the null space is empty (as many independent active
 constraints as variables) the point is a vertex: strictly minimal by first-order conditions.
 Cost: one dense SVD of the active Jacobian, O(n^3); about 5 s for the 2092 variables of a
 50-node gait.
@@ -40,10 +40,11 @@ import scipy.linalg
 from ..errors import InputError
 
 #: Smallest multiplier of a strongly active constraint or bound (``tau`` of the module Notes). The
-#: NLPs here are scaled to variables and objective of order one, where active multipliers are
-#: 1e-3-1 (measured at 50 nodes: 1e-2 typical) and an interior-point solution leaves a degenerate
-#: constraint (active, zero multiplier) at multiplier and distance ``~ sqrt(mu)``, 1e-5-1e-4 at
-#: IPOPT's final barrier parameter: above ``tau`` it would count as active and weaken the check.
+#: gait NLPs are scaled to variables and objective of order one; measured at 1.5 m/s, 50 nodes:
+#: the active multipliers are 1e-3-1e-2 and the active set is the same for ``tau`` from 1e-6 to
+#: 1e-3. An interior-point solution leaves a degenerate constraint (active, zero multiplier) at
+#: multiplier and distance ``~ sqrt(mu)`` (above 1e-6 in tests/test_optimality.py's solve at tol
+#: 1e-10); counted as active it would weaken the check, hence ``tau`` well above that.
 MULTIPLIER_TOLERANCE = 1e-4
 #: Relative threshold of the singular values that span the active Jacobian's row space.
 RANK_TOLERANCE = 1e-10
@@ -135,7 +136,8 @@ def second_order_check(hessian, jacobian, x, g, bounds_x, bounds_g, lam_x, lam_g
         raise InputError("hessian", hessian.shape, f"an array of shape ({n}, {n})")
     if jacobian.shape != (m, n):
         raise InputError("jacobian", jacobian.shape, f"an array of shape ({m}, {n})")
-    if not (isinstance(multiplier_tolerance, (int, float)) and multiplier_tolerance > 0):
+    if isinstance(multiplier_tolerance, bool) or not (isinstance(multiplier_tolerance, (int, float))
+                                                       and multiplier_tolerance > 0):
         raise InputError("multiplier_tolerance", multiplier_tolerance, "a number > 0")
     if not np.any(np.tril(hessian, -1)) or not np.any(np.triu(hessian, 1)):  # one triangle given
         hessian = hessian + hessian.T - np.diag(np.diag(hessian))

@@ -74,7 +74,8 @@ import numpy as np
 from .._workers import fork_pool
 from ..errors import InputError, SolverError
 from ..model import COORDINATE_NAMES, JOINT_NAMES, HumanModel
-from .collocation import CollocationSettings, HalfCycleProblem, LastBuilt, Trajectory, body_key, check_integer
+from .collocation import (CollocationSettings, HalfCycleProblem, LastBuilt, Trajectory, body_key, check_flag,
+                          check_integer)
 from .result import Gait
 from .validation import validate
 
@@ -276,6 +277,7 @@ def predict(model: HumanModel, speed: float, *, settings: PredictSettings | None
         If IPOPT does not converge (nothing is returned or written).
     """
     speed, settings = _checked(model, speed, settings)
+    check_flag("second_order", second_order)
     nodes = settings.collocation.nodes
     if initial_guess is None:
         initial_guess = "normative"
@@ -288,8 +290,6 @@ def predict(model: HumanModel, speed: float, *, settings: PredictSettings | None
         initial_guess = _normative_start(model, speed, settings.collocation, initial_guess)
     guess = resample(initial_guess, nodes, speed)
     problem, objective, regularization, parameters = _prediction(model, speed, settings)
-    if not isinstance(second_order, bool):
-        raise InputError("second_order", second_order, "True or False")
     trajectory, info = problem.solve(objective, guess, f"gait prediction at {speed:g} m/s", parameters,
                                      second_order=second_order)
     share = problem.evaluate(regularization, trajectory, parameters).item() / info["objective_nlp"]
@@ -612,8 +612,7 @@ def predict_best(model: HumanModel, speed: float, starts, *, fallback=(), settin
                 raise InputError(f"{name}[{k}]", start,
                                  f"a walkassist.gait.Gait, None or one of {sorted(NORMATIVE_STARTS)}")
     check_integer("restarts", restarts, 0, 100)
-    if not isinstance(second_order, bool):
-        raise InputError("second_order", second_order, "True or False")
+    check_flag("second_order", second_order)
     outcomes = _solve_starts(model, speed, settings, starts, processes, second_order)
     labels = [start_label(g) for g in starts]
     if fallback and _needs_fallback(outcomes):
