@@ -1,12 +1,14 @@
 """Coverage of the users' range: predicted gait over heights x masses x speeds (issue 6).
 
 Run: ``python benchmarks/bench_coverage.py [--heights 1.5 1.7 1.9] [--masses 50 70 100]
-[--speeds 0.8 1.0 1.2 1.4 1.6] [--nodes 50] [--processes 2] [--continuation] [--results FILE]``.
+[--speeds 0.8 1.0 1.2 1.4 1.6] [--nodes 50] [--processes 2] [--continuation | --restarts N]
+[--results FILE]``.
 
 Without ``--continuation`` every case is what a user gets from ``walkassist gait --speed V
 --height H --mass M``: :func:`walkassist.gait.predict_best` from the two normative starts
 (pelvis tilt tracked with the trunk upright or free; the free-pelvis start if neither
-converges) in two worker processes, the lower objective kept. With
+converges) in two worker processes, the lower objective kept; with ``--restarts N`` also from N
+smooth perturbations of the best (``walkassist gait --restarts N``). With
 ``--continuation`` each body's speeds are solved together by
 :func:`walkassist.gait.predict_speeds` (what a study with ``[gait] continuation = true`` does:
 each speed from its normative starts and from the nearest solved speed, the lowest objective
@@ -31,17 +33,17 @@ from walkassist.gait import CollocationSettings, PredictSettings, predict_best, 
 from walkassist.gait.predict import DEFAULT_STARTS, FALLBACK_STARTS
 
 
-def solve_case(case, processes):
+def solve_case(case, processes, restarts=0):
     """Predict and validate one (height m, mass kg, speed m/s) case; a JSON-ready row."""
     height, mass, speed, nodes = case
     settings = PredictSettings(collocation=CollocationSettings(nodes=nodes))
     start = time.perf_counter()
     try:
         gait = predict_best(HumanModel(height=height, mass=mass), speed, DEFAULT_STARTS, fallback=FALLBACK_STARTS,
-                            settings=settings, processes=processes)
+                            settings=settings, processes=processes, restarts=restarts)
     except SolverError as error:
-        return failed_row(case, error, time.perf_counter() - start)
-    return gait_row(case, gait, time.perf_counter() - start)
+        return {**failed_row(case, error, time.perf_counter() - start), "restarts": restarts}
+    return {**gait_row(case, gait, time.perf_counter() - start), "restarts": restarts}
 
 
 def solve_body(body, processes):
@@ -116,19 +118,25 @@ def main():
     parser.add_argument("--processes", type=int, default=2, help="worker processes for the starts of each case")
     parser.add_argument("--continuation", action="store_true",
                         help="solve each body's speeds together by predict_speeds (continuation + normative start)")
+    parser.add_argument("--restarts", type=int, default=0,
+                        help="also solve from this many perturbations of each case's best (not with --continuation)")
     parser.add_argument("--results", default="coverage.jsonl", help="JSON-lines file of finished cases")
     args = parser.parse_args()
+    if args.continuation and args.restarts:
+        parser.error("--restarts is for cases solved one by one, not with --continuation")
 
     results = Path(args.results)
     done = {}
     if results.exists():
         for line in results.read_text().splitlines():
             r = json.loads(line)
-            if r.get("nodes") == args.nodes and r.get("continuation", False) == args.continuation:
+            if (r.get("nodes") == args.nodes and r.get("continuation", False) == args.continuation
+                    and r.get("restarts", 0) == args.restarts):
                 done[(r["height_m"], r["mass_kg"], r["speed_m_s"])] = r
     cases = [(h, m, v, args.nodes) for h, m, v in itertools.product(args.heights, args.masses, args.speeds)
              if (h, m, v) not in done]
-    mode = "continuation + normative starts per speed" if args.continuation else "two normative starts per case"
+    mode = ("continuation + normative starts per speed" if args.continuation else
+            f"two normative starts per case, {args.restarts} restarts")
     print(f"walkassist coverage benchmark ({mode}): {len(cases)} cases to solve, {len(done)} already in {results}")
     print(f"{'H m':>5} {'kg':>5} {'m/s':>5} {'iter':>5} {'wall s':>6} {'cadence (err)':>18} "
           f"{'stride m (err)':>18} {'P+ W/kg (err)':>18} {'GRF1':>5} {'GRF2':>5} result")
@@ -151,7 +159,7 @@ def main():
                     record(r, out)
         else:
             for case in cases:
-                record(solve_case(case, args.processes), out)
+                record(solve_case(case, args.processes, args.restarts), out)
     rows = list(done.values())
     converged = [r for r in rows if r["converged"]]
     passed = [r for r in converged if r["passed"]]
