@@ -46,6 +46,7 @@ import numpy as np
 
 from ..errors import InputError, SolverError
 from ..model import COORDINATE_NAMES, JOINT_NAMES, HumanModel
+from .lifted import lifted_hessian
 from .optimality import second_order_check
 from .result import CONTACT_THRESHOLD_N, Gait
 
@@ -135,6 +136,7 @@ class CollocationSettings:
     constraint_tolerance: float = 1e-10
     print_level: int = 0
     extra_ipopt: Mapping | tuple = ()
+    lifted_hessian: bool = True
 
     def __post_init__(self):
         check_integer("settings.nodes", self.nodes, 10, 400)
@@ -170,6 +172,15 @@ def check_flag(field: str, value) -> None:
     """Raise :class:`InputError` naming ``field`` unless ``value`` is True or False."""
     if not isinstance(value, bool):
         raise InputError(field, value, "True or False")
+
+
+def _stacked_dynamics(model: HumanModel) -> ca.Function:
+    """``z = (q; qd; qdd) -> (tau; grf)``: :meth:`HumanModel.casadi_dynamics` on one stacked column."""
+    dynamics = model.casadi_dynamics()
+    n_q = len(COORDINATE_NAMES)
+    z = ca.SX.sym("z", 3 * n_q)
+    tau, grf = dynamics(z[:n_q], z[n_q:2 * n_q], z[2 * n_q:])
+    return ca.Function("dynamics", [z], [ca.vertcat(tau, grf)], ["z"], ["tau_grf"])
 
 
 def _check_float(name, value, low, high):
@@ -241,11 +252,15 @@ class HalfCycleProblem:
         self.v = self.V * self.scale_v[:, None]
         self.a = self.A * self.scale_a[:, None]
         self.S = None  # slack of the positive power, created by positive_power()
-        self._dynamics = model.casadi_dynamics()
-        tau, grf = self._dynamics.map(n_nodes)(self.q, self.v, self.a)
-        self.tau = tau
-        self.grf = grf
-        self.joint_power = tau[3:, :] * self.v[3:, :]
+        self._dynamics = _stacked_dynamics(model)
+        # The dynamics enter the expressions as symbols (one column per evaluation), replaced by
+        # the dynamics of their arguments when the NLP is built: the Lagrangian Hessian is then
+        # assembled from the derivatives of one small function (.lifted).
+        self._lifted: list[tuple[ca.SX, ca.SX]] = []
+        outputs = self._lift("dynamics", ca.vertcat(self.q, self.v, self.a))
+        self.tau = outputs[:n_q, :]
+        self.grf = outputs[n_q:, :]
+        self.joint_power = self.tau[3:, :] * self.v[3:, :]
         self._g: list = []
         self._lbg: list = []
         self._ubg: list = []
@@ -284,13 +299,25 @@ class HalfCycleProblem:
             parts.append(np.reshape(value, symbol.shape).ravel(order="F"))
         return np.concatenate(parts)
 
+    def _lift(self, name: str, arguments: ca.SX) -> ca.SX:
+        """Symbols standing for the dynamics (tau; grf) of each column of ``arguments`` (q; v; a)."""
+        symbols = ca.SX.sym(name, self._dynamics.size1_out(0), arguments.shape[1])
+        self._lifted.append((symbols, arguments))
+        return symbols
+
+    def _expand(self, expression):
+        """``expression`` with the dynamics symbols replaced by the dynamics of their arguments."""
+        symbols = ca.vertcat(*[ca.vec(y) for y, _ in self._lifted])
+        values = ca.vertcat(*[ca.vec(self._dynamics.map(z.shape[1])(z)) for _, z in self._lifted])
+        return ca.substitute(expression, symbols, values)
+
     def _parameter_vector(self) -> ca.SX:
         return ca.vertcat(*[ca.vec(symbol) for symbol in self._parameters.values()])
 
     def evaluate(self, expression, trajectory: Trajectory, parameters: Mapping | None = None) -> np.ndarray:
         """Value of an expression of the decision variables and parameters at ``trajectory``
         (slacks at ``max(0, power)``) and the current :attr:`speed`."""
-        function = ca.Function("evaluate", [self.variables(), self._parameter_vector()], [expression])
+        function = ca.Function("evaluate", [self.variables(), self._parameter_vector()], [self._expand(expression)])
         return function(self.initial_point(trajectory), self.parameter_values(parameters)).full()
 
     # ------------------------------------------------------------------ constraints
@@ -405,7 +432,7 @@ class HalfCycleProblem:
         """
         a = self.a
         midpoint = spline_midpoint(self.q[:, :-1], self.v[:, :-1], a[:, :-1], a[:, 1:], self.half / self.settings.nodes)
-        tau, _ = self._dynamics.map(self.settings.nodes)(*midpoint)
+        tau = self._lift("midpoint_dynamics", ca.vertcat(*midpoint))[:self.n_q, :]
         scale = np.array([self.weight, self.weight, self.weight * self.model.height])
         return tau[:3, :] / scale[:, None]
 
@@ -457,7 +484,10 @@ class HalfCycleProblem:
             }
             options.update({f"ipopt.{k}": v for k, v in st.extra_ipopt})
             load_ipopt_single_threaded()
-            nlp = {"x": self.variables(), "f": objective, "g": ca.vertcat(*self._g), "p": self._parameter_vector()}
+            x, p, g = self.variables(), self._parameter_vector(), ca.vertcat(*self._g)
+            if st.lifted_hessian:
+                options["hess_lag"] = lifted_hessian(x, p, objective, g, self._lifted, self._dynamics)
+            nlp = {"x": x, "f": self._expand(objective), "g": self._expand(g), "p": p}
             self._solver = (objective, len(self._g), ca.nlpsol("gait", "ipopt", nlp, options))
         return self._solver[2]
 
