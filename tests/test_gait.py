@@ -191,12 +191,21 @@ def _forward_simulation(gait: Gait, first: int, duration: float):
     return frames, sol.y[:nq].T
 
 
-@pytest.mark.parametrize("first", [
-    pytest.param(0, id="initial_contact"), pytest.param(NODES // 2, id="mid_stance")])
-def test_forward_simulation_follows_the_motion_for_a_tenth_of_a_second(gait, first):
-    """Measured 2026-12-13 (session 4): from initial contact 4.03 mm and 1.54 deg (the trailing foot
-    after its lift-off), from mid-stance 0.11 mm and 0.06 deg (session 3: 4.83 mm, 2.54 deg).
-    Without the between-node term (w_m = 0): 5.1 mm and 3.9 deg from initial contact."""
+@functools.lru_cache(maxsize=None)
+def full_resolution() -> Gait:
+    """The prediction at SPEED on the default mesh (50 intervals) from the default start."""
+    return predict(HumanModel(), SPEED)
+
+
+@pytest.mark.parametrize("phase", [pytest.param(0.0, id="initial_contact"), pytest.param(0.25, id="mid_stance")])
+def test_forward_simulation_follows_the_motion_for_a_tenth_of_a_second(phase):
+    """On the default mesh, as users get it. Measured 2026-12-14 (session 7): from initial contact
+    2.71 mm and 1.51 deg (a contact point of the trailing foot after its lift-off), from
+    mid-stance 0.04 mm and 0.02 deg. The 30-interval test gait, for comparison, 4.0-6.0 mm and
+    1.5-3.3 deg from initial contact on three optima within 0.2 % of each other in J (sessions 3,
+    4, 7): the moments, linear between frames 18 ms apart, drive the light foot at its lift-off."""
+    gait = full_resolution()
+    first = int(round(phase * (len(gait.time) - 1)))
     frames, q = _forward_simulation(gait, first, 0.1)
     assert gait.time[frames[-1]] - gait.time[first] > 0.09
     found = gait.q[frames]

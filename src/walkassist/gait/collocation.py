@@ -27,6 +27,11 @@ objective, slacks ``s_k`` (one per joint). With ``h = T / (2 N)``:
   hopping optimum, see DESIGN.md);
 * bounds on every variable (human joint ranges of motion) passed as variable bounds.
 
+The dynamics enter the expressions as symbols, one column per node (and per interval midpoint
+where an objective asks for it), replaced by the inverse dynamics of their arguments when IPOPT's
+functions are built; IPOPT's Hessian of the Lagrangian is assembled from the first and second
+derivatives of that one small function at each evaluation (:mod:`.lifted`).
+
 The positive part of the power is posed exactly with slacks: ``s_kj >= 0``,
 ``s_kj >= tau_kj v_kj``; at the optimum ``s_kj = max(0, P_kj)``, so no smoothing error enters
 at the nodes. By symmetry the full-cycle mean of the summed joint power equals the half-cycle
@@ -126,6 +131,11 @@ class CollocationSettings:
         IPOPT verbosity (0 silent, 5 per-iteration).
     extra_ipopt : mapping or tuple of (str, value) pairs
         Further IPOPT options (stored as sorted pairs).
+    lifted_hessian : bool
+        Give IPOPT the Hessian of the Lagrangian assembled from the derivatives of the dynamics
+        at each node and midpoint (:func:`.lifted.lifted_hessian`; the default). False: CasADi's
+        symbolic Hessian of the whole expression graph, the same matrix up to rounding, about 9 s
+        more to build and twice the time per evaluation at 50 nodes (for checks).
     """
 
     nodes: int = 50
@@ -142,6 +152,7 @@ class CollocationSettings:
         check_integer("settings.nodes", self.nodes, 10, 400)
         check_integer("settings.max_iterations", self.max_iterations, 1, 100000)
         check_integer("settings.print_level", self.print_level, 0, 12)
+        check_flag("settings.lifted_hessian", self.lifted_hessian)
         _check_float("min_support", self.min_support, 0.0, 1.0)
         _check_float("tolerance", self.tolerance, 1e-12, 1e-2)
         _check_float("constraint_tolerance", self.constraint_tolerance, 1e-14, 1e-4)
@@ -465,10 +476,11 @@ class HalfCycleProblem:
     def prepare(self, objective) -> ca.Function:
         """IPOPT's solver of ``min objective`` subject to the constraints, built once and kept.
 
-        Building it (IPOPT's derivative functions; the symbolic Hessian of the Lagrangian is most
-        of it) costs about as much as a solve: every later :meth:`solve` of the same objective,
-        from another guess or at other parameter values (speed, reference curves), reuses it, also
-        in processes forked after it was built.
+        Building it (IPOPT's derivative functions: about 6 s at 50 nodes with the assembled
+        Hessian of ``settings.lifted_hessian``, 14 s with CasADi's symbolic one) costs a large
+        part of a solve: every later :meth:`solve` of the same objective, from another guess or at
+        other parameter values (speed, reference curves), reuses it, also in processes forked
+        after it was built.
         """
         if not self.prepared(objective):
             st = self.settings
