@@ -2,10 +2,11 @@
 
 Run: ``python benchmarks/check_restarts.py [--nodes 50] [--speeds 0.9 1.1 1.3 1.5]
 [--seeds 3 4 5 6 7 8 9 10] [--degrees 2] [--smooth] [--second-order] [--tolerance 1e-6]
-[--processes 2] [--json FILE]``.
+[--search N] [--processes 2] [--json FILE]``.
 
 For each speed the gait is predicted as the CLI and the study do (:func:`walkassist.gait.predict_best`
-from the two normative starts, the lower NLP objective ``J`` kept). Then, for every seed, every
+from the two normative starts, the lower NLP objective ``J`` kept; with ``--search N`` also from N
+smooth perturbations of the best, ``restarts=N``, the lowest kept). Then, for every seed, every
 joint angle of that gait at every node is moved by a seeded uniform ``+-degrees`` (velocities
 and accelerations left as they are, so the start is not even kinematically consistent) and the
 prediction is solved again from there; with ``--smooth`` the angles are moved by smooth curves
@@ -67,6 +68,9 @@ def main():
     parser.add_argument("--second-order", action="store_true",
                         help="check the second-order sufficient conditions of every optimum (about 5 s each)")
     parser.add_argument("--tolerance", type=float, default=CollocationSettings().tolerance, help="IPOPT tol")
+    parser.add_argument("--search", type=int, default=0,
+                        help="restarts of predict_best (seeds 1..N) before the check: is the best of a local search "
+                             "reproduced?")
     parser.add_argument("--processes", type=int, default=2, help="worker processes")
     parser.add_argument("--json", help="also write the figures to this JSON file")
     args = parser.parse_args()
@@ -74,12 +78,14 @@ def main():
     settings = PredictSettings(collocation=CollocationSettings(nodes=args.nodes, tolerance=args.tolerance))
     print(f"walkassist restart check: {model.height:.2f} m, {model.mass:.0f} kg, nodes = {args.nodes}, "
           f"tol = {args.tolerance:g}, "
-          f"perturbation +-{args.degrees:g} deg ({'smooth' if args.smooth else 'per node'}), seeds {args.seeds}")
+          f"perturbation +-{args.degrees:g} deg ({'smooth' if args.smooth else 'per node'}), seeds {args.seeds}, "
+          f"search restarts {args.search}")
     figures = {}
     for speed in args.speeds:
         start = time.perf_counter()
         gait = predict_best(model, speed, predict_module.DEFAULT_STARTS, fallback=predict_module.FALLBACK_STARTS,
-                            settings=settings, processes=args.processes, second_order=args.second_order)
+                            settings=settings, processes=args.processes, restarts=args.search,
+                            second_order=args.second_order)
         perturb = predict_module.perturbed_start if args.smooth else perturbed
         jobs = [(model, speed, settings, perturb(gait, seed, args.degrees), args.second_order) for seed in args.seeds]
         outcomes = predict_module._map_in_workers(predict_module.predict_or_error, jobs, args.processes)
@@ -100,9 +106,12 @@ def main():
                 print(f"{seed:5d} {outcome.status:>28}")
             rows.append(row)
         within = sum(abs(r.get("objective_change_percent", np.inf)) <= 1.0 for r in rows)
-        print(f"within 1 % of Eq. 2: {within} of {len(rows)}; {time.perf_counter() - start:.1f} s")
+        better = sum(r.get("J_change_percent", 0.0) < -1.0 for r in rows)
+        print(f"within 1 % of Eq. 2: {within} of {len(rows)}; J lower by more than 1 %: {better}; "
+              f"{time.perf_counter() - start:.1f} s")
         figures[speed] = {"objective_W_per_kg": gait.objective_per_kg, "J": gait.solver["objective_nlp"],
-                          "second_order": gait.solver.get("second_order"), "restarts": rows, "within_1_percent": within}
+                          "second_order": gait.solver.get("second_order"), "restarts": rows, "within_1_percent": within,
+                          "J_lower_by_more_than_1_percent": better}
     if args.json:
         with open(args.json, "w", encoding="utf-8") as out:
             json.dump(figures, out, indent=2)

@@ -5,8 +5,7 @@ outputs) at 51 nodes and 50 interval midpoints; everything else in it is cheap. 
 symbolic Hessian of the whole expression graph (5.5 million instructions at 50 nodes) costs
 about 9 s to build and 42 ms per IPOPT iteration. Here the same Hessian is assembled by the chain
 rule from the first and second derivatives of the small function at each of its evaluations
-(computed on its own small graph, optionally compiled to machine code, :mod:`.compiled`) and the
-derivatives of the cheap remainder.
+(computed on its own small graph) and the derivatives of the cheap remainder.
 
 Notes
 -----
@@ -30,7 +29,7 @@ against CasADi's symbolic Hessian).
 
 from __future__ import annotations
 
-from typing import Callable, Sequence
+from typing import Sequence
 
 import casadi as ca
 
@@ -58,8 +57,7 @@ def element_derivatives(element: ca.Function) -> tuple[ca.Function, ca.Function,
 
 
 def lifted_hessian(x: ca.SX, p: ca.SX, f: ca.SX, g: ca.SX, lifted: Sequence[tuple[ca.SX, ca.SX]],
-                   element: ca.Function, *,
-                   prepare_element: Callable[[ca.Function], ca.Function] | None = None) -> ca.Function:
+                   element: ca.Function) -> ca.Function:
     """``(x, p, lam_f, lam_g) -> triu(d2/dx2 (lam_f f + lam_g' g))`` assembled by the chain rule.
 
     Parameters
@@ -75,9 +73,6 @@ def lifted_hessian(x: ca.SX, p: ca.SX, f: ca.SX, g: ca.SX, lifted: Sequence[tupl
         ``element(Z[:, c])``.
     element : casadi.Function
         The small function ``z (nz) -> y (ny)``, SX.
-    prepare_element : callable, optional
-        Applied to the first- and second-derivative functions of ``element`` before they are
-        used (e.g. :func:`.compiled.compiled` to run them as machine code).
 
     Returns
     -------
@@ -95,8 +90,6 @@ def lifted_hessian(x: ca.SX, p: ca.SX, f: ca.SX, g: ca.SX, lifted: Sequence[tupl
     n_y, n_columns = symbols.shape
     n_z = arguments.shape[0]
     first, second, triangle_pattern = element_derivatives(element)
-    if prepare_element is not None:
-        first, second = prepare_element(first), prepare_element(second)
     lam_f = ca.SX.sym("lam_f")
     lam_g = ca.SX.sym("lam_g", g.shape[0])
     y_flat = ca.vec(symbols)
