@@ -143,9 +143,8 @@ def test_resolving_from_perturbed_starts_mostly_reaches_the_same_objective(gait)
     """Eight restarts, each from the solution with every joint angle at every node moved by a
     seeded uniform +-2 deg. Every restart must converge, and a majority must end within 1 % of
     paper Eq. 2. Not all do: the problem has several local optima (docs/gait.md). Measured
-    2026-12-13 (session 4) for seeds 3-10: six within 1 % (+0.12, -0.85, -0.85, +0.09, +0.09,
-    -0.77 %), seed 6 at -1.73 %, seed 3 at +68 %; several restarts end at a lower NLP objective
-    J than the solution itself (down to -4.5 %)."""
+    2026-12-14 (session 7) for seeds 3-10: six within 1 % (+0.08 % five times, +0.99 %), seeds 3
+    and 5 at +1.02 and +1.07 %; session 4 (another optimum): six within 1 %, one at +68 %."""
     joints = [NAMES.index(n) for n in NAMES[3:]]
     settings = PredictSettings(collocation=CollocationSettings(nodes=NODES))
     changes = []
