@@ -234,6 +234,10 @@ class HalfCycleProblem:
         Average forward speed of the next solve (and of :meth:`full_cycle`), m/s.
     stride_time : float or None
         Fixed stride time of the next solve, s, or None.
+    tau, grf : casadi.SX
+        Generalized forces (11 x nodes; N, N m) and contact forces (2 per contact point x nodes,
+        N) at the nodes: symbols standing for the dynamics of ``q``, ``v``, ``a``, replaced when
+        the solver is built (:meth:`prepare`) or an expression is evaluated (:meth:`evaluate`).
     """
 
     def __init__(self, model: HumanModel, speed: float, settings: CollocationSettings,
