@@ -62,7 +62,7 @@ def test_every_coupling_agrees_with_the_symbolic_hessian():
         np.testing.assert_allclose(dense(ours(*args)), expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max())
 
 
-def gait_problem_arguments(problem, objective, seed):
+def gait_problem_arguments(problem, seed):
     """(x, p, lam_f, lam_g) at a seeded random point near a standing posture."""
     rng = np.random.default_rng(seed)
     lbx, ubx = problem.bounds()
@@ -80,7 +80,7 @@ def assert_same_hessian(problem, objective):
     ours = lifted_hessian(x, p, objective, g, problem._lifted, problem._dynamics)
     reference = reference_hessian(x, p, objective, g, problem._lifted, problem._dynamics)
     for seed in (1, 2):
-        args = gait_problem_arguments(problem, objective, seed)
+        args = gait_problem_arguments(problem, seed)
         expected = dense(reference(*args))
         np.testing.assert_allclose(dense(ours(*args)), expected, rtol=1e-9, atol=1e-12 * np.abs(expected).max())
 
@@ -108,7 +108,7 @@ def test_the_solver_uses_the_assembled_hessian():
     assert solver_hessian.is_a("MXFunction")  # the assembly; CasADi's own is an SXFunction
     x, p, g = problem.variables(), problem._parameter_vector(), ca.vertcat(*problem._g)
     reference = reference_hessian(x, p, objective, g, problem._lifted, problem._dynamics)
-    args = gait_problem_arguments(problem, objective, 3)
+    args = gait_problem_arguments(problem, 3)
     expected = dense(reference(*args))
     np.testing.assert_allclose(dense(solver_hessian(*args)), expected, rtol=1e-9, atol=1e-12 * np.abs(expected).max())
 

@@ -320,11 +320,12 @@ class HalfCycleProblem:
         self._lifted.append((symbols, arguments))
         return symbols
 
-    def _expand(self, expression):
-        """``expression`` with the dynamics symbols replaced by the dynamics of their arguments."""
+    def _expand(self, *expressions) -> list:
+        """``expressions`` with the dynamics symbols replaced by the dynamics of their arguments
+        (one substitution, so the expressions share the dynamics' subexpressions)."""
         symbols = ca.vertcat(*[ca.vec(y) for y, _ in self._lifted])
         values = ca.vertcat(*[ca.vec(self._dynamics.map(z.shape[1])(z)) for _, z in self._lifted])
-        return ca.substitute(expression, symbols, values)
+        return ca.substitute(list(expressions), [symbols], [values])
 
     def _parameter_vector(self) -> ca.SX:
         return ca.vertcat(*[ca.vec(symbol) for symbol in self._parameters.values()])
@@ -332,7 +333,7 @@ class HalfCycleProblem:
     def evaluate(self, expression, trajectory: Trajectory, parameters: Mapping | None = None) -> np.ndarray:
         """Value of an expression of the decision variables and parameters at ``trajectory``
         (slacks at ``max(0, power)``) and the current :attr:`speed`."""
-        function = ca.Function("evaluate", [self.variables(), self._parameter_vector()], [self._expand(expression)])
+        function = ca.Function("evaluate", [self.variables(), self._parameter_vector()], self._expand(expression))
         return function(self.initial_point(trajectory), self.parameter_values(parameters)).full()
 
     # ------------------------------------------------------------------ constraints
@@ -503,7 +504,8 @@ class HalfCycleProblem:
             x, p, g = self.variables(), self._parameter_vector(), ca.vertcat(*self._g)
             if st.lifted_hessian:
                 options["hess_lag"] = lifted_hessian(x, p, objective, g, self._lifted, self._dynamics)
-            nlp = {"x": x, "f": self._expand(objective), "g": self._expand(g), "p": p}
+            f_expanded, g_expanded = self._expand(objective, g)
+            nlp = {"x": x, "f": f_expanded, "g": g_expanded, "p": p}
             self._solver = (objective, len(self._g), ca.nlpsol("gait", "ipopt", nlp, options))
         return self._solver[2]
 
