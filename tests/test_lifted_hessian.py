@@ -75,14 +75,19 @@ def gait_problem_arguments(problem, seed):
     return x, p, 0.8, rng.normal(size=ca.vertcat(*problem._g).shape[0])
 
 
-def assert_same_hessian(problem, objective):
+def assert_matches_casadi(hessian, problem, objective, seeds=(1, 2)):
+    """``hessian`` equals CasADi's symbolic Hessian of the gait NLP at seeded random points."""
     x, p, g = problem.variables(), problem._parameter_vector(), ca.vertcat(*problem._g)
-    ours = lifted_hessian(x, p, objective, g, problem._lifted, problem._dynamics)
     reference = reference_hessian(x, p, objective, g, problem._lifted, problem._dynamics)
-    for seed in (1, 2):
+    for seed in seeds:
         args = gait_problem_arguments(problem, seed)
         expected = dense(reference(*args))
-        np.testing.assert_allclose(dense(ours(*args)), expected, rtol=1e-9, atol=1e-12 * np.abs(expected).max())
+        np.testing.assert_allclose(dense(hessian(*args)), expected, rtol=1e-9, atol=1e-12 * np.abs(expected).max())
+
+
+def assert_same_hessian(problem, objective):
+    x, p, g = problem.variables(), problem._parameter_vector(), ca.vertcat(*problem._g)
+    assert_matches_casadi(lifted_hessian(x, p, objective, g, problem._lifted, problem._dynamics), problem, objective)
 
 
 def test_the_prediction_hessian_equals_casadis():
@@ -106,11 +111,7 @@ def test_the_solver_uses_the_assembled_hessian():
     problem, objective, _, _ = _prediction(HumanModel(), 1.2, settings)
     solver_hessian = problem.prepare(objective).get_function("nlp_hess_l")
     assert solver_hessian.is_a("MXFunction")  # the assembly; CasADi's own is an SXFunction
-    x, p, g = problem.variables(), problem._parameter_vector(), ca.vertcat(*problem._g)
-    reference = reference_hessian(x, p, objective, g, problem._lifted, problem._dynamics)
-    args = gait_problem_arguments(problem, 3)
-    expected = dense(reference(*args))
-    np.testing.assert_allclose(dense(solver_hessian(*args)), expected, rtol=1e-9, atol=1e-12 * np.abs(expected).max())
+    assert_matches_casadi(solver_hessian, problem, objective, seeds=(3,))
 
 
 @pytest.mark.parametrize("value", ["yes", 1, None])
