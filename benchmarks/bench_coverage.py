@@ -7,8 +7,10 @@ Run: ``python benchmarks/bench_coverage.py [--heights 1.5 1.7 1.9] [--masses 50 
 Without ``--continuation`` every case is what a user gets from ``walkassist gait --speed V
 --height H --mass M``: :func:`walkassist.gait.predict_best` from the two normative starts
 (pelvis tilt tracked with the trunk upright or free; the free-pelvis start if neither
-converges) in two worker processes, the lower objective kept; with ``--restarts N`` also from N
-smooth perturbations of the best (``walkassist gait --restarts N``). With
+converges or the better one fails validation) in two worker processes, the lower objective
+kept, and four smooth perturbations of the best if that still fails validation
+(``FALLBACK_RESTARTS``); with ``--restarts N`` also from N smooth perturbations of the best
+(``walkassist gait --restarts N``). With
 ``--continuation`` each body's speeds are solved together by
 :func:`walkassist.gait.predict_speeds` (what a study with ``[gait] continuation = true`` does:
 each speed from its normative starts and from the nearest solved speed, the lowest objective
@@ -30,7 +32,7 @@ from pathlib import Path
 from walkassist import HumanModel
 from walkassist.errors import SolverError
 from walkassist.gait import CollocationSettings, PredictSettings, predict_best, predict_speeds, validate
-from walkassist.gait.predict import DEFAULT_STARTS, FALLBACK_STARTS
+from walkassist.gait.predict import DEFAULT_STARTS, FALLBACK_RESTARTS, FALLBACK_STARTS
 
 
 def solve_case(case, processes, restarts=0):
@@ -40,7 +42,8 @@ def solve_case(case, processes, restarts=0):
     start = time.perf_counter()
     try:
         gait = predict_best(HumanModel(height=height, mass=mass), speed, DEFAULT_STARTS, fallback=FALLBACK_STARTS,
-                            settings=settings, processes=processes, restarts=restarts)
+                            settings=settings, processes=processes, restarts=restarts,
+                            fallback_restarts=FALLBACK_RESTARTS)
     except SolverError as error:
         return {**failed_row(case, error, time.perf_counter() - start), "restarts": restarts}
     return {**gait_row(case, gait, time.perf_counter() - start), "restarts": restarts}

@@ -502,6 +502,47 @@ def test_restarts_keep_the_lowest_objective_of_the_best_and_its_perturbations(mo
             predict_best(model, SPEED, module.DEFAULT_STARTS, processes=1, restarts=bad)
 
 
+def test_fallback_restarts_are_solved_only_when_the_kept_gait_fails_validation(monkeypatch):
+    """predict_best(fallback_restarts=3) solves three restarts of the best only if the gait kept
+    after the starts and the fallback fails validation, and solves the larger of restarts and
+    fallback_restarts; fallback_restarts must be an integer in 0-100."""
+    import importlib
+
+    from walkassist.device.synthetic import synthetic_gait
+
+    module = importlib.import_module("walkassist.gait.predict")
+    model = HumanModel()
+    guesses = []
+
+    def stand_in(model, speed, *, settings=None, initial_guess=None, second_order=False):
+        guesses.append(initial_guess)
+        gait = synthetic_gait(model, speed=speed, seed=1)
+        gait.solver.update({"objective_nlp": 1.0 - 0.1 * len(guesses), "status": "Solve_Succeeded"})
+        return gait
+
+    monkeypatch.setattr(module, "predict", stand_in)
+    realistic = [True]
+    monkeypatch.setattr(module, "validate", lambda gait: SimpleNamespace(passed=realistic[0]))
+
+    def solve(**kwargs):
+        guesses.clear()
+        return predict_best(model, SPEED, module.DEFAULT_STARTS, fallback=module.FALLBACK_STARTS, processes=1,
+                            **kwargs)
+
+    solve(fallback_restarts=3)
+    assert guesses == list(module.DEFAULT_STARTS)
+    realistic[0] = False
+    best = solve(fallback_restarts=3)
+    assert guesses[:3] == [*module.DEFAULT_STARTS, *module.FALLBACK_STARTS] and len(guesses) == 6
+    assert all(isinstance(g, Gait) for g in guesses[3:])
+    assert best.solver["start"] == "restart 3 from normative tracking, free pelvis"
+    assert len(solve(restarts=5, fallback_restarts=3).solver["starts"]) == 3 + 5
+    assert len(solve(restarts=1, fallback_restarts=3).solver["starts"]) == 3 + 3
+    for bad in (-1, 101, 2.0, False):
+        with pytest.raises(InputError, match="fallback_restarts"):
+            solve(fallback_restarts=bad)
+
+
 def test_fallback_starts_are_solved_only_when_no_start_converges(monkeypatch):
     """predict_best solves FALLBACK_STARTS only if every start fails or the best converged one
     fails validation; their outcome is kept and

@@ -10,7 +10,7 @@ from walkassist import HumanModel
 from walkassist.errors import InputError
 from walkassist.gait import Gait
 from walkassist.gait.reference import reference_at
-from walkassist.gait.validation import validate
+from walkassist.gait.validation import ValidationTargets, validate
 
 FRAMES = 2001  # pct step 0.05 %, so the GRF knots below are samples
 
@@ -135,6 +135,43 @@ def test_a_single_hump_fails_the_grf_criteria(model):
     for key in ("grf_first_peak_BW", "grf_second_peak_BW", "grf_midstance_min_BW"):
         assert result.metric(key).passed is False
     assert len([line for line in result.failures if "vertical GRF" in line]) == 3
+
+
+def _first_peak(height_bw):
+    """Two humps with the first peak at ``height_bw`` (second 1.15 BW, valley 0.75 BW)."""
+    def vertical(pct):
+        return np.interp(pct, [0, 12, 28, 48, 62, 100], [0, height_bw, 0.75, 1.15, 0, 0])
+    return vertical
+
+
+@pytest.mark.parametrize("speed, height, first, passes", [
+    (1.3, 1.70, 1.35, False),  # reference 1.10 +- 0.085 BW: mean + 2 SD inside 1.3, the band is 1.0-1.3
+    (1.3, 1.70, 0.95, True),   # ... but its mean - 2 SD (0.93) is below 1.0
+    (1.6, 1.50, 1.35, True),   # reference 1.26 +- 0.10 BW: the band reaches 1.46
+    (1.6, 1.50, 1.50, False),
+])
+def test_grf_peak_band_follows_the_reference_spread(speed, height, first, passes):
+    model = HumanModel(height=height, mass=70.0)
+    metric = validate(_work_gait(model, speed, {}, _first_peak(first))).metric("grf_first_peak_BW")
+    assert metric.value == pytest.approx(first, rel=1e-12)
+    assert metric.passed is passes
+    low, high = (float(x) for x in metric.target.removesuffix(" BW").split("-"))
+    assert low <= 1.0 and high >= 1.3
+
+
+def test_grf_peak_band_without_spread_is_the_fixed_band():
+    model = HumanModel(height=1.50, mass=70.0)
+    gait = _work_gait(model, 1.6, {}, _first_peak(1.35))
+    metric = validate(gait, ValidationTargets(grf_peak_sd=0.0)).metric("grf_first_peak_BW")
+    assert metric.passed is False and metric.target == "1.00-1.30 BW"
+
+
+@pytest.mark.parametrize("field, value", [("grf_peak_sd", -1.0), ("cadence_percent", math.nan),
+                                          ("hip_correlation", "0.9"), ("grf_peak_low_BW", 1.5)])
+def test_bad_targets_are_named(field, value):
+    with pytest.raises(InputError) as info:
+        ValidationTargets(**{field: value})
+    assert info.value.field == f"targets.{field}"
 
 
 def test_reports_are_json_ready_and_readable(model):

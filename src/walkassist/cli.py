@@ -192,7 +192,8 @@ def config_command(show: bool, check: str | None) -> None:
 @_MASS
 @click.option("--restarts", type=click.IntRange(0, 100), default=0, show_default=True,
               help="Also solve from this many smooth perturbations of the best solution and keep the "
-                   "lowest objective (about one solve each).")
+                   "lowest objective (about one solve each; 4 are solved anyway when the gait fails "
+                   "validation against Bovi 2011).")
 @click.option("--second-order", is_flag=True,
               help="Also check that the kept gait is a strict local minimum (second-order sufficient "
                    "conditions; about 5 s per start); the result is in gait.json and printed.")
@@ -200,15 +201,16 @@ def config_command(show: bool, check: str | None) -> None:
 def gait_command(speed: float, height: float, mass: float, restarts: int, second_order: bool, out: Path) -> None:
     """Predict a gait by minimizing total positive joint power (paper Eq. 2) and save it.
 
-    Solved from two normative starts in parallel (a third if neither converges); the better
-    optimum is kept, or the best of it and its RESTARTS perturbed restarts."""
+    Solved from two normative starts in parallel (a third if neither converges or the better one
+    fails validation); the better optimum is kept, or the best of it and its RESTARTS perturbed
+    restarts (at least 4 if it still fails validation)."""
     from . import HumanModel
     from .gait import predict_best
-    from .gait.predict import DEFAULT_STARTS, FALLBACK_STARTS
+    from .gait.predict import DEFAULT_STARTS, FALLBACK_RESTARTS, FALLBACK_STARTS
 
     _check_out(out, "gait.json", "gait folder")
     gait = predict_best(HumanModel(height, mass), speed, DEFAULT_STARTS, fallback=FALLBACK_STARTS, restarts=restarts,
-                        second_order=second_order)
+                        fallback_restarts=FALLBACK_RESTARTS, second_order=second_order)
     gait.save(out)
     click.echo(_gait_line(gait, out))
     if second_order:

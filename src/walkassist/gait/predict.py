@@ -108,6 +108,11 @@ TRACKING_START_MAX_ITERATIONS = 1000
 TRACKING_START_NODES = 25
 #: Largest change of a joint angle in the start of a restart (:func:`perturbed_start`), deg.
 RESTART_DEGREES = 2.0
+#: Restarts :func:`predict_best` solves, for the CLI, :func:`predict_speeds` and the study, when
+#: the gait kept after the starts and the fallback still fails :func:`validate` (measured,
+#: session 7: the 1.50 m / 50 kg body at 1.6 m/s kept an optimum with +49 % positive work; four
+#: restarts found one with J 32 % lower and -14 % work; a gait that passes pays nothing).
+FALLBACK_RESTARTS = 4
 #: The speed at which a continuation starts (the paper's step-1 speed), m/s.
 CONTINUATION_START_M_S = 1.3
 
@@ -565,7 +570,8 @@ def perturbed_start(gait: Gait, seed: int, degrees: float = RESTART_DEGREES, har
 
 
 def predict_best(model: HumanModel, speed: float, starts, *, fallback=(), settings: PredictSettings | None = None,
-                 processes: int = 2, restarts: int = 0, second_order: bool = False) -> Gait:
+                 processes: int = 2, restarts: int = 0, fallback_restarts: int = 0,
+                 second_order: bool = False) -> Gait:
     """Solve from several starts and keep the optimum with the lowest objective ``J``.
 
     The problem has several local optima (docs/gait.md); which one IPOPT reaches depends on the
@@ -586,6 +592,10 @@ def predict_best(model: HumanModel, speed: float, starts, *, fallback=(), settin
         the best solution (:func:`perturbed_start`, seeds 1, 2, ...) and keep the lowest ``J`` of
         all: a local search among the neighbouring optima (docs/gait.md, "How many optima").
         0-100; each costs about one solve.
+    fallback_restarts : int
+        If the gait kept after the starts and the fallback fails :func:`~walkassist.gait.validate`,
+        this many restarts are solved instead of ``restarts`` (the larger of the two; 0-100). The
+        CLI, :func:`predict_speeds` and the study use :data:`FALLBACK_RESTARTS`.
     second_order : bool
         Check every converged start for the second-order sufficient conditions (as
         :func:`predict`); the kept one's result is ``solver["second_order"]``, every start's
@@ -612,6 +622,7 @@ def predict_best(model: HumanModel, speed: float, starts, *, fallback=(), settin
                 raise InputError(f"{name}[{k}]", start,
                                  f"a walkassist.gait.Gait, None or one of {sorted(NORMATIVE_STARTS)}")
     check_integer("restarts", restarts, 0, 100)
+    check_integer("fallback_restarts", fallback_restarts, 0, 100)
     check_flag("second_order", second_order)
     outcomes = _solve_starts(model, speed, settings, starts, processes, second_order)
     labels = [start_label(g) for g in starts]
@@ -619,6 +630,8 @@ def predict_best(model: HumanModel, speed: float, starts, *, fallback=(), settin
         outcomes += _solve_starts(model, speed, settings, fallback, processes, second_order)
         labels += [start_label(g) for g in fallback]
     best = _best_index(outcomes)
+    if best is not None and fallback_restarts > restarts and _fails_validation(outcomes[best]):
+        restarts = fallback_restarts
     if restarts and best is not None:
         seeds = range(1, restarts + 1)
         outcomes += _solve_starts(model, speed, settings, [perturbed_start(outcomes[best], k) for k in seeds],
@@ -628,14 +641,16 @@ def predict_best(model: HumanModel, speed: float, starts, *, fallback=(), settin
 
 
 def _needs_fallback(outcomes) -> bool:
-    """No outcome converged, or the one :func:`select_best` would keep fails :func:`validate`
-    (a gait outside the reference's range of speed and height counts as passing: there is no
-    judgement to act on)."""
+    """No outcome converged, or the one :func:`select_best` would keep fails :func:`validate`."""
     best = _best_index(outcomes)
-    if best is None:
-        return True
+    return best is None or _fails_validation(outcomes[best])
+
+
+def _fails_validation(gait: Gait) -> bool:
+    """The gait fails :func:`validate` (a gait outside the reference's range of speed and height
+    counts as passing: there is no judgement to act on)."""
     try:
-        return not validate(outcomes[best]).passed
+        return not validate(gait).passed
     except InputError:
         return False
 
@@ -700,7 +715,8 @@ def _best_or_error(model, speed, starts, settings, processes=1):
     other in this process (they share the prediction NLP), returning the SolverError when none
     converges."""
     try:
-        return predict_best(model, speed, starts, fallback=FALLBACK_STARTS, settings=settings, processes=processes)
+        return predict_best(model, speed, starts, fallback=FALLBACK_STARTS, settings=settings, processes=processes,
+                            fallback_restarts=FALLBACK_RESTARTS)
     except SolverError as error:
         return error
 
@@ -759,7 +775,8 @@ def predict_speeds(model: HumanModel, speeds, *, settings: PredictSettings | Non
         return {v: solved[v] for v in speeds}
     for v, source in plan:
         starts = list(DEFAULT_STARTS) if source is None else [solved[source], *DEFAULT_STARTS]
-        solved[v] = predict_best(model, v, starts, fallback=FALLBACK_STARTS, settings=settings, processes=processes)
+        solved[v] = predict_best(model, v, starts, fallback=FALLBACK_STARTS, settings=settings, processes=processes,
+                                 fallback_restarts=FALLBACK_RESTARTS)
         if progress is not None:
             progress(v, solved[v])
     return {v: solved[v] for v in speeds}

@@ -3,7 +3,7 @@
 Notes
 -----
 :func:`validate` compares a :class:`~walkassist.gait.Gait` with :func:`reference_at` ``(speed,
-height)`` of the gait and scores (targets from DESIGN.md, see :class:`ValidationTargets`):
+height)`` of the gait and scores (targets from DESIGN.md and issues 3 and 6, see :class:`ValidationTargets`):
 
 - cadence ``f`` and stride length ``L_s``: relative error ``e = 100 (x - x_ref) / x_ref`` %,
   ``|e| <= 10``;
@@ -17,15 +17,20 @@ height)`` of the gait and scores (targets from DESIGN.md, see :class:`Validation
   against the reference's per-subject work rate, ``|e| <= 25`` %; and, for information, against
   the whole-cycle positive power of the mean power curves;
 - vertical ground reaction force of the right foot in body weights ``F_y / (m g)``: first peak
-  (largest sample in 0-30 % of the cycle) and second peak (30-60 %) each within 1.0-1.3 BW, and
-  the minimum between them below both peaks (the curve has two humps);
+  (largest sample in 0-30 % of the cycle) and second peak (30-60 %) each within the band
+  ``[min(a, F_ref - k s), max(b, F_ref + k s)]``, where ``a``-``b`` = 1.0-1.3 BW (issue 3's band
+  at the paper's speeds) and ``F_ref``, ``s`` are that peak's per-subject mean and between-subject
+  SD in the reference at the gait's speed and height (``k`` = 2): the band widens only where the
+  reference's own spread reaches beyond 1.0-1.3 BW (fast walking, short bodies: Bovi's first
+  peak is 1.26 +- 0.10 BW for a 1.50 m walker at 1.6 m/s), and the minimum between the peaks is
+  below both (the curve has two humps);
 - stance % of the right foot (:attr:`Gait.stance_fraction`), for information.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Mapping
 
 import numpy as np
@@ -51,7 +56,7 @@ SECOND_PEAK_WINDOW = (30.0, 60.0)
 
 @dataclass(frozen=True)
 class ValidationTargets:
-    """Acceptance targets (DESIGN.md, issue 3).
+    """Acceptance targets (DESIGN.md; issue 3, widened GRF band issue 6).
 
     Attributes
     ----------
@@ -62,7 +67,15 @@ class ValidationTargets:
     positive_work_percent : float
         Largest relative error of the summed positive power, %.
     grf_peak_low_BW, grf_peak_high_BW : float
-        Range of each vertical GRF peak, body weights.
+        Range of each vertical GRF peak, body weights, widened by ``grf_peak_sd``.
+    grf_peak_sd : float
+        The range of a peak reaches at least this many between-subject SDs either side of the
+        reference's mean peak (module Notes); 0 keeps the fixed range.
+
+    Raises
+    ------
+    InputError
+        If a target is not a finite number >= 0, or ``grf_peak_low_BW > grf_peak_high_BW``.
     """
 
     cadence_percent: float = 10.0
@@ -73,6 +86,17 @@ class ValidationTargets:
     positive_work_percent: float = 25.0
     grf_peak_low_BW: float = 1.0
     grf_peak_high_BW: float = 1.3
+    grf_peak_sd: float = 2.0
+
+    def __post_init__(self):
+        for item in fields(self):
+            value = getattr(self, item.name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
+                    or value < 0:
+                raise InputError(f"targets.{item.name}", value, "a finite number >= 0")
+        if self.grf_peak_low_BW > self.grf_peak_high_BW:
+            raise InputError("targets.grf_peak_low_BW", self.grf_peak_low_BW,
+                             f"at most targets.grf_peak_high_BW ({self.grf_peak_high_BW:g})")
 
 
 @dataclass(frozen=True)
@@ -272,8 +296,6 @@ def _grf_metrics(gait: Gait, pct: np.ndarray, ref: GaitReference, targets: Valid
                          "right-foot contact points named 'r_...' with forces shaped (frames, 2)")
     fy = force[:, 1] / (gait.model.mass * gait.model.gravity)
     curves["grf_vertical_BW"] = np.interp(ref.pct, pct, fy)
-    low, high = targets.grf_peak_low_BW, targets.grf_peak_high_BW
-    target = f"{low:.2f}-{high:.2f} BW"
     peaks = []
     for window in (FIRST_PEAK_WINDOW, SECOND_PEAK_WINDOW):
         inside = np.flatnonzero((pct >= window[0]) & (pct <= window[1]))
@@ -281,15 +303,45 @@ def _grf_metrics(gait: Gait, pct: np.ndarray, ref: GaitReference, targets: Valid
         peaks.append(k)
     first, second = (float(fy[k]) for k in peaks)
     valley = float(np.min(fy[min(peaks):max(peaks) + 1]))
+
+    def peak(key, label, value):
+        low, high = grf_peak_band(ref, key, targets)
+        return Metric(key, label, value, ref.parameters[key], None, f"{low:.2f}-{high:.2f} BW",
+                      bool(low <= value <= high))
+
     return [
-        Metric("grf_first_peak_BW", "vertical GRF first peak (BW)", first,
-               ref.parameters["grf_first_peak_BW"], None, target, bool(low <= first <= high)),
-        Metric("grf_second_peak_BW", "vertical GRF second peak (BW)", second,
-               ref.parameters["grf_second_peak_BW"], None, target, bool(low <= second <= high)),
+        peak("grf_first_peak_BW", "vertical GRF first peak (BW)", first),
+        peak("grf_second_peak_BW", "vertical GRF second peak (BW)", second),
         Metric("grf_midstance_min_BW", "vertical GRF minimum between peaks (BW)", valley,
                ref.parameters["grf_midstance_min_BW"], None, "below both peaks",
                bool(valley < min(first, second))),
     ]
+
+
+def grf_peak_band(reference: GaitReference, key: str, targets: ValidationTargets) -> tuple[float, float]:
+    """The accepted range of one vertical GRF peak, body weights.
+
+    Parameters
+    ----------
+    reference : GaitReference
+        At the gait's speed and height.
+    key : {"grf_first_peak_BW", "grf_second_peak_BW"}
+    targets : ValidationTargets
+
+    Returns
+    -------
+    low, high : float
+        BW.
+
+    Notes
+    -----
+    ``low = min(a, F_ref - k s)``, ``high = max(b, F_ref + k s)`` with ``a``, ``b`` =
+    ``grf_peak_low_BW``, ``grf_peak_high_BW``, ``k`` = ``grf_peak_sd`` and ``F_ref``, ``s`` the
+    reference's mean and between-subject SD of the peak.
+    """
+    mean, sd = reference.parameters[key], reference.parameters_sd[key]
+    spread = targets.grf_peak_sd * sd
+    return min(targets.grf_peak_low_BW, mean - spread), max(targets.grf_peak_high_BW, mean + spread)
 
 
 def _pearson(x: np.ndarray, y: np.ndarray) -> float:
