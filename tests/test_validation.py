@@ -145,7 +145,7 @@ def _first_peak(height_bw):
 
 
 @pytest.mark.parametrize("speed, height, first, passes", [
-    (1.3, 1.70, 1.35, False),  # reference 1.10 +- 0.085 BW: mean + 2 SD inside 1.3, the band is 1.0-1.3
+    (1.3, 1.70, 1.35, False),  # reference 1.10 +- 0.085 BW: mean + 2 SD (1.27) is inside, 1.3 stays the limit
     (1.3, 1.70, 0.95, True),   # ... but its mean - 2 SD (0.93) is below 1.0
     (1.6, 1.50, 1.35, True),   # reference 1.26 +- 0.10 BW: the band reaches 1.46
     (1.6, 1.50, 1.50, False),
