@@ -4,8 +4,8 @@ Run: ``python benchmarks/check_mesh.py [--speed 1.3] [--nodes 30 40 50 60 80] [-
 [--json FILE]``.
 
 For each mesh (intervals per half cycle) the gait is predicted as the CLI does
-(:func:`walkassist.gait.predict_best` from the two normative starts, the free-pelvis fallback,
-the lower NLP objective ``J`` kept; the starts' trackings are on at most 25 intervals, so every
+(:func:`walkassist.gait.predict_best` from the two normative starts, the free-pelvis fallback
+and the restarts on a failed validation, the lowest NLP objective ``J`` kept; the starts' trackings are on at most 25 intervals, so every
 mesh starts from the same tracked motions) and checked for the second-order sufficient
 conditions. Printed per mesh: the kept start, ``J``, paper Eq. 2 (W/kg), cadence, stride length,
 the vertical GRF peaks, the positive work of hip, knee and ankle against Bovi et al. (2011),
@@ -45,7 +45,8 @@ def main():
         start = time.perf_counter()
         try:
             gait = predict_best(model, args.speed, predict_module.DEFAULT_STARTS,
-                                fallback=predict_module.FALLBACK_STARTS, settings=settings,
+                                fallback=predict_module.FALLBACK_STARTS,
+                                fallback_restarts=predict_module.FALLBACK_RESTARTS, settings=settings,
                                 processes=args.processes, second_order=True)
         except SolverError as error:
             print(f"{nodes:5d} FAILED: {error}")
