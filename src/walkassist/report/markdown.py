@@ -384,7 +384,7 @@ def render_report(results: StudyResults, findings: list[Finding], files: dict, v
             _figure(files, "fig2_joint_angles", "Fig. 2: right-leg joint angles at each speed (knee flexion "
                     "positive; cycle from right heel strike)."), "",
             "### Validation against Bovi et al. 2011", "",
-            "Targets from DESIGN.md: cadence and stride length within 10 %, hip/knee angle correlation >= 0.9, "
+            "Targets (DESIGN.md, issues 3 and 6): cadence and stride length within 10 %, hip/knee angle correlation >= 0.9, "
             "ankle >= 0.8, positive joint work within 25 %, vertical GRF peaks 1.0-1.3 BW (widened to Bovi's "
             "mean +- 2 SD at the speed and height where that reaches further) with a valley between them.", ""]
     for v in speeds:
