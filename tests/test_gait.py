@@ -468,27 +468,38 @@ def test_a_perturbed_start_is_a_smooth_seeded_consistent_motion():
             module.perturbed_start(base, **kwargs)
 
 
-def test_restarts_keep_the_lowest_objective_of_the_best_and_its_perturbations(monkeypatch):
-    """predict_best(restarts=2) solves two perturbations of the best start's solution after the
-    starts, labels them by seed and start, keeps the lowest J and lists every start's J and
-    Eq. 2; restarts must be an integer in 0-100."""
+def _stand_in_solves(monkeypatch, objective, failing=frozenset()):
+    """Replace the IPOPT solve of ``predict_best`` by a synthetic gait whose NLP objective is
+    ``objective(initial_guess, number of solves so far)``; a start named in ``failing`` (read at
+    each call) raises SolverError. Returns the predict module and the list of starts solved."""
     import importlib
 
     from walkassist.device.synthetic import synthetic_gait
 
     module = importlib.import_module("walkassist.gait.predict")
-    model = HumanModel()
     guesses = []
 
     def stand_in(model, speed, *, settings=None, initial_guess=None, second_order=False):
         guesses.append(initial_guess)
+        if not isinstance(initial_guess, Gait) and initial_guess in failing:
+            raise SolverError(f"start {initial_guess}", "Maximum_Iterations_Exceeded", "hint")
         gait = synthetic_gait(model, speed=speed, seed=1)
-        j = {"normative": 2.0, "normative_free_trunk": 1.0}.get(initial_guess) if isinstance(initial_guess, str) else \
-            1.0 - 0.1 * len(guesses)
-        gait.solver.update({"objective_nlp": j, "status": "Solve_Succeeded"})
+        gait.solver.update({"objective_nlp": objective(initial_guess, len(guesses)), "status": "Solve_Succeeded"})
         return gait
 
     monkeypatch.setattr(module, "predict", stand_in)
+    return module, guesses
+
+
+def test_restarts_keep_the_lowest_objective_of_the_best_and_its_perturbations(monkeypatch):
+    """predict_best(restarts=2) solves two perturbations of the best start's solution after the
+    starts, labels them by seed and start, keeps the lowest J and lists every start's J and
+    Eq. 2; restarts must be an integer in 0-100."""
+    def objective(start, solves):
+        return {"normative": 2.0, "normative_free_trunk": 1.0}[start] if isinstance(start, str) else 1.0 - 0.1 * solves
+
+    module, guesses = _stand_in_solves(monkeypatch, objective)
+    model = HumanModel()
     monkeypatch.setattr(module, "validate", lambda gait: SimpleNamespace(passed=True))
     best = predict_best(model, SPEED, module.DEFAULT_STARTS, fallback=module.FALLBACK_STARTS, processes=1, restarts=2)
     assert guesses[:2] == list(module.DEFAULT_STARTS) and all(isinstance(g, Gait) for g in guesses[2:])
@@ -506,21 +517,8 @@ def test_fallback_restarts_are_solved_only_when_the_kept_gait_fails_validation(m
     """predict_best(fallback_restarts=3) solves three restarts of the best only if the gait kept
     after the starts and the fallback fails validation, and solves the larger of restarts and
     fallback_restarts; fallback_restarts must be an integer in 0-100."""
-    import importlib
-
-    from walkassist.device.synthetic import synthetic_gait
-
-    module = importlib.import_module("walkassist.gait.predict")
+    module, guesses = _stand_in_solves(monkeypatch, lambda start, solves: 1.0 - 0.1 * solves)
     model = HumanModel()
-    guesses = []
-
-    def stand_in(model, speed, *, settings=None, initial_guess=None, second_order=False):
-        guesses.append(initial_guess)
-        gait = synthetic_gait(model, speed=speed, seed=1)
-        gait.solver.update({"objective_nlp": 1.0 - 0.1 * len(guesses), "status": "Solve_Succeeded"})
-        return gait
-
-    monkeypatch.setattr(module, "predict", stand_in)
     realistic = [True]
     monkeypatch.setattr(module, "validate", lambda gait: SimpleNamespace(passed=realistic[0]))
 
@@ -547,24 +545,9 @@ def test_fallback_starts_are_solved_only_when_no_start_converges(monkeypatch):
     """predict_best solves FALLBACK_STARTS only if every start fails or the best converged one
     fails validation; their outcome is kept and
     every solved start is listed; if they fail too, the first start's error is raised."""
-    import importlib
-
-    from walkassist.device.synthetic import synthetic_gait
-
-    module = importlib.import_module("walkassist.gait.predict")
-    model = HumanModel()
     failing = set()
-    calls = []
-
-    def stand_in(model, speed, *, settings=None, initial_guess=None, second_order=False):
-        calls.append(initial_guess)
-        if initial_guess in failing:
-            raise SolverError(f"start {initial_guess}", "Maximum_Iterations_Exceeded", "hint")
-        gait = synthetic_gait(model, speed=speed, seed=1)
-        gait.solver.update({"objective_nlp": 1.0, "status": "Solve_Succeeded"})
-        return gait
-
-    monkeypatch.setattr(module, "predict", stand_in)
+    module, calls = _stand_in_solves(monkeypatch, lambda start, solves: 1.0, failing)
+    model = HumanModel()
     realistic = [True]
     monkeypatch.setattr(module, "validate", lambda gait: SimpleNamespace(passed=realistic[0]))
     best = predict_best(model, SPEED, module.DEFAULT_STARTS, fallback=module.FALLBACK_STARTS, processes=1)
