@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+import casadi as ca
 import numpy as np
 
 from ..errors import InputError
@@ -27,11 +28,14 @@ from ..model import HumanModel
 from ..model.springs import SPRING_PARAMETERS, Spring
 from .assisted import device_record, objective_with_device, spring_layout
 from .collocation import HalfCycleProblem, LastBuilt, SpringDesignVariables, body_key
+from .coupled import CoupledProblems
 from .predict import PredictSettings, _checked, prediction_objective, prior_targets, resample
 from .result import Gait
 
 #: The co-design NLP last built in this process (one at a time, as the prediction's).
 _CODESIGN_NLP = LastBuilt()
+#: The co-design over several speeds with one shared design, last built in this process.
+_SHARED_NLP = LastBuilt()
 #: IPOPT's initial barrier parameter of a co-design (unless ``extra_ipopt`` sets ``mu_init``): it
 #: starts at a converged gait, and with IPOPT's default (0.1 here) the barrier of the design
 #: variables' bounds outweighed their small gradient, pushed them to the middle of their
@@ -60,6 +64,31 @@ def codesign_nlp(model: HumanModel, speed: float, settings: PredictSettings, spr
     problem.spring_design = design
     problem.speed = speed
     return problem, objective, regularization, ({"prior": np.array(list(targets.values()))} if targets else {})
+
+
+def _with_mu_init(settings: PredictSettings) -> PredictSettings:
+    """``settings`` with IPOPT's ``mu_init`` at :data:`CODESIGN_MU_INIT` unless it is set."""
+    collocation = settings.collocation
+    if "mu_init" in dict(collocation.extra_ipopt):
+        return settings
+    return replace(settings, collocation=replace(
+        collocation, extra_ipopt={**dict(collocation.extra_ipopt), "mu_init": CODESIGN_MU_INIT}))
+
+
+def _checked_design(model, start_springs, design, start_design):
+    """The springs' bodies and the start's design variables, checked against ``design``."""
+    if not isinstance(design, SpringDesignVariables):
+        raise InputError("design", design, "a walkassist.gait.collocation.SpringDesignVariables")
+    bodies, numbers = spring_layout(model, start_springs)
+    start_design = np.asarray(start_design, dtype=float)
+    if start_design.shape != (len(design.names),) or np.any(start_design < np.array(design.lower)) \
+            or np.any(start_design > np.array(design.upper)):
+        raise InputError("start_design", start_design.tolist(),
+                         f"{len(design.names)} values within the design's bounds "
+                         f"{list(design.lower)} - {list(design.upper)}")
+    if not np.allclose(design.values(start_design), numbers, rtol=0.0, atol=1e-9):
+        raise InputError("start_design", start_design.tolist(), "the design variables of start_springs (within 1e-9)")
+    return bodies, start_design
 
 
 def springs_at(names, spring_bodies, numbers) -> tuple[Spring, ...]:
@@ -111,23 +140,10 @@ def predict_codesign(model: HumanModel, speed: float, start_springs, design: Spr
         If IPOPT does not converge.
     """
     speed, settings = _checked(model, speed, settings)
-    collocation = settings.collocation
-    if "mu_init" not in dict(collocation.extra_ipopt):
-        settings = replace(settings, collocation=replace(
-            collocation, extra_ipopt={**dict(collocation.extra_ipopt), "mu_init": CODESIGN_MU_INIT}))
-    if not isinstance(design, SpringDesignVariables):
-        raise InputError("design", design, "a walkassist.gait.collocation.SpringDesignVariables")
+    settings = _with_mu_init(settings)
     if not isinstance(initial_guess, Gait):
         raise InputError("initial_guess", initial_guess, "a walkassist.gait.Gait")
-    bodies, numbers = spring_layout(model, start_springs)
-    start_design = np.asarray(start_design, dtype=float)
-    if start_design.shape != (len(design.names),) or np.any(start_design < np.array(design.lower)) \
-            or np.any(start_design > np.array(design.upper)):
-        raise InputError("start_design", start_design.tolist(),
-                         f"{len(design.names)} values within the design's bounds "
-                         f"{list(design.lower)} - {list(design.upper)}")
-    if not np.allclose(design.values(start_design), numbers, rtol=0.0, atol=1e-9):
-        raise InputError("start_design", start_design.tolist(), "the design variables of start_springs (within 1e-9)")
+    bodies, start_design = _checked_design(model, start_springs, design, start_design)
     problem, objective, regularization, parameters = codesign_nlp(model, speed, settings, bodies, design)
     guess = resample(initial_guess, settings.collocation.nodes, speed)
     guess.design = start_design
@@ -143,3 +159,102 @@ def predict_codesign(model: HumanModel, speed: float, start_springs, design: Spr
     gait.solver["device"] = device_record(springs)
     gait.solver["objective_with_device_W"] = objective_with_device(gait, springs)
     return gait, trajectory.design
+
+
+def shared_codesign_nlp(model: HumanModel, speeds, settings: PredictSettings, spring_bodies,
+                        design: SpringDesignVariables):
+    """``(coupled problem, objective, per-speed terms, parameter values)`` of the co-design at
+    ``speeds`` with one design shared by all of them (:mod:`.coupled`); the terms are each
+    speed's objective and regularization, one (2 x 1) expression per speed.
+
+    Built once per body, settings, number of speeds, spring bodies and design map in a process;
+    the speeds and the prior's curves are the problems' parameters.
+    """
+    targets = [prior_targets(model, v, settings.collocation.nodes, settings) if settings.tracking_weight > 0 else {}
+               for v in speeds]
+    prior = tuple(targets[0])
+    bodies = tuple(tuple(b) for b in spring_bodies)
+
+    def build():
+        symbol = ca.SX.sym("design", len(design.names))
+        built = [prediction_objective(HalfCycleProblem(model, v, settings.collocation, spring_bodies=bodies,
+                                                       spring_design=design, design_symbol=symbol), settings, prior)
+                 for v in speeds]
+        coupled = CoupledProblems([problem for problem, _, _ in built])
+        terms = [ca.vertcat(objective, regularization) for _, objective, regularization in built]
+        return coupled, coupled.objective([objective for _, objective, _ in built]), terms
+
+    key = (body_key(model), settings, prior, len(speeds), bodies, design.names, design.matrix, design.offset)
+    coupled, objective, terms = _SHARED_NLP.get(key, build)
+    coupled.spring_design = design
+    for problem, v in zip(coupled.problems, speeds):
+        problem.spring_design = design
+        problem.speed = v
+    parameters = [({"prior": np.array(list(t.values()))} if t else {}) for t in targets]
+    return coupled, objective, terms, parameters
+
+
+def predict_codesign_shared(model: HumanModel, speeds, start_springs, design: SpringDesignVariables, start_design, *,
+                            initial_guesses, settings: PredictSettings | None = None) -> tuple[dict, np.ndarray]:
+    """The gaits at ``speeds`` and one set of springs for all of them that together minimize the
+    mean of the speeds' prediction objectives (:mod:`.coupled`).
+
+    Parameters
+    ----------
+    model : HumanModel
+    speeds : sequence of float
+        m/s (0.7-1.8 each), distinct.
+    start_springs : sequence of Spring
+        The springs at ``start_design`` (as :func:`predict_codesign`).
+    design : SpringDesignVariables
+        The springs' numbers as an affine function of the design variables, with their bounds.
+    start_design : array_like
+        Design variables of the start, within the bounds.
+    initial_guesses : mapping of float to Gait
+        The motion to start from at each speed (e.g. the gait predicted with ``start_springs`` on).
+    settings : PredictSettings, optional
+        As :func:`predict_codesign` (``mu_init`` :data:`CODESIGN_MU_INIT` unless set).
+
+    Returns
+    -------
+    gaits : dict of float to Gait
+        The co-designed motion per speed (``solver`` as :func:`predict_codesign`'s: ``objective_nlp``
+        the speed's own ``J``, ``objective_coupled_nlp`` the coupled NLP's mean, iterations and
+        time those of the coupled solve).
+    design_values : ndarray
+        The co-designed design variables.
+
+    Raises
+    ------
+    SolverError
+        If IPOPT does not converge.
+    """
+    checked = [_checked(model, v, settings) for v in speeds]
+    speeds = [v for v, _ in checked]
+    if not speeds or len(set(speeds)) != len(speeds):
+        raise InputError("speeds", speeds, "at least one speed, each once")
+    settings = _with_mu_init(checked[0][1])
+    guesses = {float(v): g for v, g in dict(initial_guesses).items()}
+    for v in speeds:
+        if not isinstance(guesses.get(v), Gait):
+            raise InputError("initial_guesses", sorted(guesses), f"a Gait for every speed ({v:g} m/s missing)")
+    bodies, start_design = _checked_design(model, start_springs, design, start_design)
+    coupled, objective, terms, parameters = shared_codesign_nlp(model, speeds, settings, bodies, design)
+    starts = [resample(guesses[v], settings.collocation.nodes, v) for v in speeds]
+    what = "co-design of gaits and one set of springs at " + ", ".join(f"{v:g}" for v in speeds) + " m/s"
+    trajectories, d, info = coupled.solve(objective, starts, start_design, what, parameters)
+    springs = springs_at([s.name for s in start_springs], bodies, design.values(d))
+    gaits = {}
+    for v, problem, trajectory, term, values in zip(speeds, coupled.problems, trajectories, terms, parameters):
+        own = problem.evaluate(term, trajectory, values).ravel()
+        record = dict(info, method="predict_codesign_shared", initial_guess=f"gait at {guesses[v].speed:g} m/s",
+                      speeds=list(speeds), objective_nlp=float(own[0]), objective_coupled_nlp=info["objective_nlp"],
+                      regularization_share=float(own[1] / own[0]),
+                      design=dict(zip(design.names, d.tolist())),
+                      design_start=dict(zip(design.names, start_design.tolist())),
+                      settings={"nodes": settings.collocation.nodes, "tracking_weight": settings.tracking_weight})
+        gait = problem.full_cycle(trajectory, record)
+        gait.solver["device"] = device_record(springs)
+        gait.solver["objective_with_device_W"] = objective_with_device(gait, springs)
+        gaits[v] = gait
+    return gaits, d

@@ -47,6 +47,7 @@ from __future__ import annotations
 import json
 import os
 import time as _time
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import Mapping
 
@@ -271,7 +272,119 @@ class Trajectory:
     design: np.ndarray | None = None
 
 
-class HalfCycleProblem:
+class CollocationNLP(ABC):
+    """IPOPT's solver of ``min objective`` subject to the constraints of a collocation NLP, built once.
+
+    Subclasses hold the decision variables (:meth:`variables`, :meth:`bounds`), the NLP
+    parameters (:meth:`_parameter_vector`), the constraints (``_g``, ``_lbg``, ``_ubg``) and the
+    lifted dynamics columns (``_lifted``, each column standing for ``_dynamics`` of its
+    arguments); this class builds the solver with the assembled exact Hessian and solves packed
+    points.
+    """
+
+    settings: CollocationSettings
+
+    def __init__(self, settings: CollocationSettings, dynamics: ca.Function):
+        self.settings = settings
+        self._dynamics = dynamics
+        self._solver = None  # (objective, constraint count, nlpsol) of the last prepare()
+        self._lifted: list[tuple[ca.SX, ca.SX]] = []
+        self._g: list = []
+        self._lbg: list = []
+        self._ubg: list = []
+
+    @abstractmethod
+    def variables(self) -> ca.SX:
+        """The decision variables, one column of symbols."""
+
+    @abstractmethod
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper bounds of :meth:`variables`."""
+
+    @abstractmethod
+    def _parameter_vector(self) -> ca.SX:
+        """The NLP parameters, one column of symbols."""
+
+    def _expand(self, *expressions) -> list:
+        """``expressions`` with the dynamics symbols replaced by the dynamics of their arguments
+        (one substitution, so the expressions share the dynamics' subexpressions)."""
+        symbols = ca.vertcat(*[ca.vec(y) for y, _ in self._lifted])
+        values = ca.vertcat(*[ca.vec(self._dynamics.map(z.shape[1])(z)) for _, z in self._lifted])
+        return ca.substitute(list(expressions), [symbols], [values])
+
+    def prepared(self, objective) -> bool:
+        """Whether IPOPT's solver of ``min objective`` is built (:meth:`prepare`)."""
+        return self._solver is not None and self._solver[0] is objective and self._solver[1] == len(self._g)
+
+    def prepare(self, objective) -> ca.Function:
+        """IPOPT's solver of ``min objective`` subject to the constraints, built once and kept.
+
+        Building it (IPOPT's derivative functions: about 6 s at 50 nodes with the assembled
+        Hessian of ``settings.lifted_hessian``, 14 s with CasADi's symbolic one) costs a large
+        part of a solve: every later :meth:`solve` of the same objective, from another guess or at
+        other parameter values (speed, reference curves), reuses it, also in processes forked
+        after it was built.
+        """
+        if not self.prepared(objective):
+            st = self.settings
+            options = {
+                "ipopt.max_iter": st.max_iterations,
+                "ipopt.tol": st.tolerance,
+                "ipopt.constr_viol_tol": st.constraint_tolerance,
+                "ipopt.mu_strategy": "monotone",
+                "ipopt.print_level": st.print_level,
+                "ipopt.linear_solver": "mumps",
+                "ipopt.sb": "yes",  # no banner on stdout
+                "print_time": False, "record_time": True,
+            }
+            options.update({f"ipopt.{k}": v for k, v in st.extra_ipopt})
+            load_ipopt_single_threaded()
+            x, p, g = self.variables(), self._parameter_vector(), ca.vertcat(*self._g)
+            if st.lifted_hessian:
+                options["hess_lag"] = lifted_hessian(x, p, objective, g, self._lifted, self._dynamics)
+            f_expanded, g_expanded = self._expand(objective, g)
+            nlp = {"x": x, "f": f_expanded, "g": g_expanded, "p": p}
+            self._solver = (objective, len(self._g), ca.nlpsol("gait", "ipopt", nlp, options))
+        return self._solver[2]
+
+    def solve_packed(self, objective, x0: np.ndarray, p: np.ndarray, what: str, *,
+                     second_order: bool = False) -> tuple[np.ndarray, dict]:
+        """Solve ``min objective`` from the packed point ``x0`` (clipped to the bounds) at the
+        parameter vector ``p``; returns (packed solution, info dict).
+
+        Raises
+        ------
+        SolverError
+            If IPOPT does not report ``Solve_Succeeded``.
+        """
+        solver = self.prepare(objective)
+        lbx, ubx = self.bounds()
+        x0 = np.clip(x0, lbx, ubx)
+        start = _time.perf_counter()
+        lbg, ubg = np.concatenate(self._lbg), np.concatenate(self._ubg)
+        sol = solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        elapsed = _time.perf_counter() - start
+        stats = solver.stats()
+        status = stats.get("return_status", "unknown")
+        info = {"status": status, "iterations": int(stats.get("iter_count", -1)), "time_s": elapsed,
+                "objective_nlp": float(sol["f"])}
+        if status != "Solve_Succeeded":
+            raise SolverError(what, status, _hint(status))
+        if second_order:
+            info["second_order"] = self._second_order(solver, sol, p, (lbx, ubx), (lbg, ubg)).as_dict()
+        return np.asarray(sol["x"]).ravel(), info
+
+    @staticmethod
+    def _second_order(solver, sol, p, bounds_x, bounds_g):
+        """:func:`.optimality.second_order_check` of IPOPT's solution ``sol`` (parameters ``p``)."""
+        x, lam_g = sol["x"], sol["lam_g"]
+        hessian = solver.get_function("nlp_hess_l")(x, p, 1.0, lam_g)
+        jacobian = solver.get_function("nlp_jac_g")(x, p)[1]
+        return second_order_check(ca.densify(hessian).full(), ca.densify(jacobian).full(), sol["x"].full(),
+                                  sol["g"].full(), bounds_x, bounds_g, sol["lam_x"].full(), lam_g.full())
+
+
+class HalfCycleProblem(CollocationNLP):
     """The NLP over half a gait cycle; objectives are added by the caller.
 
     One problem serves every walking speed: the speed is an NLP parameter (it sets the step of
@@ -308,12 +421,13 @@ class HalfCycleProblem:
     """
 
     def __init__(self, model: HumanModel, speed: float, settings: CollocationSettings,
-                 stride_time: float | None = None, spring_bodies=(), spring_design: SpringDesignVariables | None = None):
+                 stride_time: float | None = None, spring_bodies=(), spring_design: SpringDesignVariables | None = None,
+                 design_symbol: ca.SX | None = None):
+        self.spring_bodies = tuple((str(a), str(b)) for a, b in spring_bodies)
+        super().__init__(settings, _stacked_dynamics(model, self.spring_bodies))
         self.model = model
         self.stride_time = stride_time
         self.speed = float(speed)
-        self.settings = settings
-        self._solver = None  # (objective, constraint count, nlpsol) of the last prepare()
         self._parameters: dict[str, ca.SX] = {}
         n_nodes = settings.nodes + 1
         n_q = len(model.coordinate_names)
@@ -335,7 +449,6 @@ class HalfCycleProblem:
         self.v = self.V * self.scale_v[:, None]
         self.a = self.A * self.scale_a[:, None]
         self.S = None  # slack of the positive power, created by positive_power()
-        self.spring_bodies = tuple((str(a), str(b)) for a, b in spring_bodies)
         self.spring_design = spring_design
         self.D = None  # design variables of the springs (co-design)
         n_theta = len(SPRING_PARAMETERS) * len(self.spring_bodies)
@@ -343,25 +456,24 @@ class HalfCycleProblem:
             if len(spring_design.offset) != n_theta:
                 raise InputError("spring_design.offset", f"{len(spring_design.offset)} numbers",
                                  f"{n_theta} (six per spring)")
-            self.D = ca.SX.sym("design", len(spring_design.names))
+            if design_symbol is None:
+                design_symbol = ca.SX.sym("design", len(spring_design.names))
+            elif design_symbol.shape != (len(spring_design.names), 1):
+                raise ValueError(f"design_symbol: shape {design_symbol.shape}, {len(spring_design.names)} x 1 expected")
+            self.D = design_symbol
             self.spring_values = ca.mtimes(ca.DM(spring_design.matrix), self.D) + ca.DM(spring_design.offset)
         elif self.spring_bodies:
             self.spring_values = self.parameter("springs", n_theta)
         else:
             self.spring_values = None
-        self._dynamics = _stacked_dynamics(model, self.spring_bodies)
         # The dynamics enter the expressions as symbols (one column per evaluation), replaced by
         # the dynamics of their arguments when the NLP is built: the Lagrangian Hessian is then
         # assembled from the derivatives of one small function (.lifted).
-        self._lifted: list[tuple[ca.SX, ca.SX]] = []
         outputs = self._lift("dynamics", self._element_arguments(self.q, self.v, self.a))
         self.tau = outputs[:n_q, :]
         self.grf = outputs[n_q:, :]
         joints = list(model.joint_columns)
         self.joint_power = self.tau[joints, :] * self.v[joints, :]
-        self._g: list = []
-        self._lbg: list = []
-        self._ubg: list = []
         self._constraints()
 
     def _coordinate_scale(self, speed) -> list:
@@ -407,13 +519,6 @@ class HalfCycleProblem:
         symbols = ca.SX.sym(name, self._dynamics.size1_out(0), arguments.shape[1])
         self._lifted.append((symbols, arguments))
         return symbols
-
-    def _expand(self, *expressions) -> list:
-        """``expressions`` with the dynamics symbols replaced by the dynamics of their arguments
-        (one substitution, so the expressions share the dynamics' subexpressions)."""
-        symbols = ca.vertcat(*[ca.vec(y) for y, _ in self._lifted])
-        values = ca.vertcat(*[ca.vec(self._dynamics.map(z.shape[1])(z)) for _, z in self._lifted])
-        return ca.substitute(list(expressions), [symbols], [values])
 
     def _parameter_vector(self) -> ca.SX:
         return ca.vertcat(*[ca.vec(symbol) for symbol in self._parameters.values()])
@@ -595,41 +700,6 @@ class HalfCycleProblem:
         return self.trapezoid_mean(ca.sum1(s))
 
     # ------------------------------------------------------------------ solve
-    def prepared(self, objective) -> bool:
-        """Whether IPOPT's solver of ``min objective`` is built (:meth:`prepare`)."""
-        return self._solver is not None and self._solver[0] is objective and self._solver[1] == len(self._g)
-
-    def prepare(self, objective) -> ca.Function:
-        """IPOPT's solver of ``min objective`` subject to the constraints, built once and kept.
-
-        Building it (IPOPT's derivative functions: about 6 s at 50 nodes with the assembled
-        Hessian of ``settings.lifted_hessian``, 14 s with CasADi's symbolic one) costs a large
-        part of a solve: every later :meth:`solve` of the same objective, from another guess or at
-        other parameter values (speed, reference curves), reuses it, also in processes forked
-        after it was built.
-        """
-        if not self.prepared(objective):
-            st = self.settings
-            options = {
-                "ipopt.max_iter": st.max_iterations,
-                "ipopt.tol": st.tolerance,
-                "ipopt.constr_viol_tol": st.constraint_tolerance,
-                "ipopt.mu_strategy": "monotone",
-                "ipopt.print_level": st.print_level,
-                "ipopt.linear_solver": "mumps",
-                "ipopt.sb": "yes",  # no banner on stdout
-                "print_time": False, "record_time": True,
-            }
-            options.update({f"ipopt.{k}": v for k, v in st.extra_ipopt})
-            load_ipopt_single_threaded()
-            x, p, g = self.variables(), self._parameter_vector(), ca.vertcat(*self._g)
-            if st.lifted_hessian:
-                options["hess_lag"] = lifted_hessian(x, p, objective, g, self._lifted, self._dynamics)
-            f_expanded, g_expanded = self._expand(objective, g)
-            nlp = {"x": x, "f": f_expanded, "g": g_expanded, "p": p}
-            self._solver = (objective, len(self._g), ca.nlpsol("gait", "ipopt", nlp, options))
-        return self._solver[2]
-
     def solve(self, objective, guess: Trajectory, what: str, parameters: Mapping | None = None, *,
               second_order: bool = False):
         """Solve ``min objective`` from ``guess`` at :attr:`speed`, with the values of the
@@ -644,32 +714,9 @@ class HalfCycleProblem:
         SolverError
             If IPOPT does not report ``Solve_Succeeded``.
         """
-        solver = self.prepare(objective)
-        lbx, ubx = self.bounds()
-        x0 = np.clip(self.initial_point(guess, parameters), lbx, ubx)
-        start = _time.perf_counter()
-        p = self.parameter_values(parameters)
-        lbg, ubg = np.concatenate(self._lbg), np.concatenate(self._ubg)
-        sol = solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-        elapsed = _time.perf_counter() - start
-        stats = solver.stats()
-        status = stats.get("return_status", "unknown")
-        info = {"status": status, "iterations": int(stats.get("iter_count", -1)), "time_s": elapsed,
-                "objective_nlp": float(sol["f"])}
-        if status != "Solve_Succeeded":
-            raise SolverError(what, status, _hint(status))
-        if second_order:
-            info["second_order"] = self._second_order(solver, sol, p, (lbx, ubx), (lbg, ubg)).as_dict()
-        return self.unpack(np.asarray(sol["x"]).ravel()), info
-
-    @staticmethod
-    def _second_order(solver, sol, p, bounds_x, bounds_g):
-        """:func:`.optimality.second_order_check` of IPOPT's solution ``sol`` (parameters ``p``)."""
-        x, lam_g = sol["x"], sol["lam_g"]
-        hessian = solver.get_function("nlp_hess_l")(x, p, 1.0, lam_g)
-        jacobian = solver.get_function("nlp_jac_g")(x, p)[1]
-        return second_order_check(ca.densify(hessian).full(), ca.densify(jacobian).full(), sol["x"].full(),
-                                  sol["g"].full(), bounds_x, bounds_g, sol["lam_x"].full(), lam_g.full())
+        x, info = self.solve_packed(objective, self.initial_point(guess, parameters), self.parameter_values(parameters),
+                                    what, second_order=second_order)
+        return self.unpack(x), info
 
     # ------------------------------------------------------------------ results
     def full_cycle(self, traj: Trajectory, solver: dict) -> Gait:

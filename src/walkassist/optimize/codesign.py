@@ -46,7 +46,7 @@ from ..device.spring import FREE_LENGTH_SCALE, Spring, assist, initial_length
 from ..errors import InputError, SolverError
 from ..gait import Gait, PredictSettings, predict, predict_speeds, validate
 from ..gait.predict import check_speed
-from ..gait.codesign import predict_codesign
+from ..gait.codesign import predict_codesign, predict_codesign_shared
 from ..gait.collocation import SpringDesignVariables
 from ..model import HumanModel
 from ..model.springs import mirrored_body
@@ -66,7 +66,8 @@ PHASE_SAMPLES = 101
 CODESIGN_FILE = "codesign.json"
 
 
-def design_map(model: HumanModel, placement: dict, stiffness_bounds, free_length_0: float) -> SpringDesignVariables:
+def design_map(model: HumanModel, placement: dict, stiffness_bounds, free_length_0: float,
+               free_length_ratio=FREE_LENGTH_RATIO) -> SpringDesignVariables:
     """The springs' numbers of both legs as an affine function of :data:`DESIGN_VARIABLES`.
 
     Parameters
@@ -78,6 +79,8 @@ def design_map(model: HumanModel, placement: dict, stiffness_bounds, free_length
         N/m.
     free_length_0 : float
         ``l_0``, m (module Notes).
+    free_length_ratio : pair of float
+        Bounds of ``lambda = l_s / l_0``; default :data:`FREE_LENGTH_RATIO`.
     """
     space = DesignSpace(model)
     bands = [int(band_of(placement["u1"])), int(band_of(placement["u2"]))]
@@ -92,8 +95,8 @@ def design_map(model: HumanModel, placement: dict, stiffness_bounds, free_length
     block[4, 4] = STIFFNESS_SCALE_N_PER_M
     block[5, 5] = free_length_0
     low, high = stiffness_bounds
-    lower = (0.0, -1.0, 0.0, -1.0, low / STIFFNESS_SCALE_N_PER_M, FREE_LENGTH_RATIO[0])
-    upper = (1.0, 1.0, 1.0, 1.0, high / STIFFNESS_SCALE_N_PER_M, FREE_LENGTH_RATIO[1])
+    lower = (0.0, -1.0, 0.0, -1.0, low / STIFFNESS_SCALE_N_PER_M, free_length_ratio[0])
+    upper = (1.0, 1.0, 1.0, 1.0, high / STIFFNESS_SCALE_N_PER_M, free_length_ratio[1])
     return SpringDesignVariables(DESIGN_VARIABLES, np.vstack([block, block]), np.concatenate([offset, offset]),
                                  lower, upper)
 
@@ -261,6 +264,10 @@ class CodesignResult:
     prior_sweep : dict, optional
         Prior weight (``f"{w:g}"``) -> :func:`sweep_rows` of the co-design at that weight
         (:func:`prior_sweep`); None without a sweep.
+    shared : dict of float to SpeedCodesign, optional
+        One design for all speeds (``codesign(shared=True)``): per speed the general design
+        (paper Eq. 5) on the fixed motion, with the gait re-predicted, and the design co-designed
+        with the gaits of all speeds at once; None without.
     """
 
     model: HumanModel
@@ -269,6 +276,29 @@ class CodesignResult:
     wall_time_s: float
     settings: dict = field(default_factory=dict)
     prior_sweep: dict | None = None
+    shared: dict | None = None
+
+    def shared_summary(self) -> dict | None:
+        """The one-design-for-all-speeds rows: the general and the co-designed design, the mean
+        reductions over the speeds (the mean of Eq. 2 over the speeds, paper Eq. 5, against the
+        mean unassisted Eq. 2) and per speed (``speed_key``) :meth:`SpeedCodesign.as_dict`."""
+        if self.shared is None:
+            return None
+        rows = list(self.shared.values())
+        baseline = np.mean([r.baseline.objective for r in rows])
+
+        def mean_reduction(attribute):
+            return float(100.0 * (1.0 - np.mean([getattr(r, attribute) for r in rows]) / baseline))
+
+        first = rows[0].as_dict()
+        codesigned = {k: v for k, v in first["codesign_design"].items() if k != "d_s"}
+        return {"general_design": {k: v for k, v in first["two_step_design"].items() if k != "d_s"},
+                "codesign_design": codesigned,
+                "mean_baseline_objective_W": float(baseline),
+                "fixed_motion_mean_reduction_pct": mean_reduction("fixed_motion_W"),
+                "repredicted_mean_reduction_pct": mean_reduction("repredicted_W"),
+                "codesign_mean_reduction_pct": mean_reduction("codesigned_W"),
+                "speeds": {speed_key(v): r.as_dict() for v, r in self.shared.items()}}
 
     def as_dict(self) -> dict:
         """What ``codesign.json`` holds: per speed (keys as in ``summary.json``) the three reductions,
@@ -278,6 +308,8 @@ class CodesignResult:
                   "wall_time_s": self.wall_time_s, "settings": self.settings}
         if self.prior_sweep is not None:
             record["prior_sweep"] = self.prior_sweep
+        if self.shared is not None:
+            record["shared"] = self.shared_summary()
         return record
 
     def table(self) -> str:
@@ -290,6 +322,13 @@ class CodesignResult:
                          f"{r.reduction(r.repredicted_W):9.2f} {r.reduction(r.codesigned_W):11.2f}  "
                          f"{d['u1']:.3f}, {100 * d['v1_m']:.1f}, {d['u2']:.3f}, {100 * d['v2_m']:.1f}, "
                          f"{d['stiffness_N_per_m']:.0f}, {d['free_length_m']:.4f}")
+        shared = self.shared_summary()
+        if shared is not None:
+            d = shared["codesign_design"]
+            lines.append(f"one design for all speeds: mean reduction fixed {shared['fixed_motion_mean_reduction_pct']:.2f} %, "
+                         f"re-predicted {shared['repredicted_mean_reduction_pct']:.2f} %, co-designed "
+                         f"{shared['codesign_mean_reduction_pct']:.2f} % ({d['u1']:.3f}, {100 * d['v1_m']:.1f}, "
+                         f"{d['u2']:.3f}, {100 * d['v2_m']:.1f}, {d['stiffness_N_per_m']:.0f}, {d['free_length_m']:.4f})")
         return "\n".join(lines)
 
     def write(self, directory) -> None:
@@ -298,6 +337,9 @@ class CodesignResult:
         directory = Path(directory)
         for v, r in self.speeds.items():
             for stage, gait in (("unassisted", r.baseline), ("repredicted", r.repredicted), ("codesign", r.codesigned)):
+                gait.save(directory / "gaits" / speed_label(v) / stage)
+        for v, r in (self.shared or {}).items():
+            for stage, gait in (("shared_repredicted", r.repredicted), ("shared_codesign", r.codesigned)):
                 gait.save(directory / "gaits" / speed_label(v) / stage)
         (directory / CODESIGN_FILE).write_text(json.dumps(self.as_dict(), indent=2, allow_nan=False) + "\n",
                                                encoding="utf-8")
@@ -345,19 +387,58 @@ def _one_speed(model, speed, gait, placement, stiffness, free_length, stiffness_
                                          settings=settings)
     except SolverError as error:
         return error
-    chosen = design_of(d, placement, free_length_0, model)
-    co_springs = tuple(Spring(f"device_{side}", mirrored_body(chosen["body1"]) if side == "l" else chosen["body1"],
-                              tuple(chosen["point1_m"]),
-                              mirrored_body(chosen["body2"]) if side == "l" else chosen["body2"],
-                              tuple(chosen["point2_m"]), chosen["stiffness_N_per_m"], chosen["free_length_m"])
-                       for side in ("r", "l"))
-    l_co = initial_length(codesigned, co_springs[0].body1, co_springs[0].point1, co_springs[0].body2,
-                          co_springs[0].point2, "r")
-    chosen["d_s"] = (chosen["free_length_m"] / l_co - 1.0) / FREE_LENGTH_SCALE
-    chosen["variables"] = dict(zip(DESIGN_VARIABLES, (float(x) for x in d)))
+    chosen, co_springs = _codesigned(model, d, placement, free_length_0, codesigned)
     return SpeedCodesign(speed, gait, two_step, springs, assist(gait, springs).objective, repredicted,
                          assist(repredicted, springs).objective, codesigned, assist(codesigned, co_springs).objective,
                          chosen, co_springs)
+
+
+def _codesigned(model, d, placement, free_length_0, gait) -> tuple[dict, tuple]:
+    """The design (:func:`design_of`, ``d_s`` on ``gait``, the variables) and both springs of
+    co-design variables ``d``."""
+    chosen = design_of(d, placement, free_length_0, model)
+    springs = tuple(Spring(f"device_{side}", mirrored_body(chosen["body1"]) if side == "l" else chosen["body1"],
+                           tuple(chosen["point1_m"]),
+                           mirrored_body(chosen["body2"]) if side == "l" else chosen["body2"],
+                           tuple(chosen["point2_m"]), chosen["stiffness_N_per_m"], chosen["free_length_m"])
+                    for side in ("r", "l"))
+    chosen["d_s"] = _d_s(gait, springs[0])
+    chosen["variables"] = dict(zip(DESIGN_VARIABLES, (float(x) for x in d)))
+    return chosen, springs
+
+
+def _d_s(gait: Gait, spring: Spring) -> float:
+    """Paper Eq. 4's ``d_s`` of ``spring``'s free length on ``gait`` (the right leg's initial length)."""
+    l_initial = initial_length(gait, spring.body1, spring.point1, spring.body2, spring.point2, "r")
+    return (spring.resting_length / l_initial - 1.0) / FREE_LENGTH_SCALE
+
+
+def _shared(model, speeds, gaits, placement, step2, stiffness_bounds, settings, processes) -> dict:
+    """The general design (paper Eq. 5) worn on the unassisted motions, with the gaits
+    re-predicted, and one design co-designed with the gaits of all speeds (module Method):
+    :class:`SpeedCodesign` per speed."""
+    stiffness, length = step2.general_stiffness, step2.general_free_length
+    springs = symmetric_springs(model, placement, stiffness, length)
+    jobs = [(model, v, settings, gaits[v], springs) for v in speeds]
+    repredicted = dict(zip(speeds, _in_workers(_continued, jobs, processes)))
+    for outcome in repredicted.values():
+        if isinstance(outcome, SolverError):
+            raise outcome
+    l_low, l_high = step2.settings["general_free_length_bounds_m"]
+    design = design_map(model, placement, stiffness_bounds, length, (l_low / length, l_high / length))
+    start = np.clip(design_values(placement, stiffness, length, length), design.lower, design.upper)
+    codesigned, d = predict_codesign_shared(model, speeds, springs, design, start, initial_guesses=repredicted,
+                                            settings=settings)
+    general = {"u1": placement["u1"], "v1_m": placement["v1"], "u2": placement["u2"], "v2_m": placement["v2"],
+               "stiffness_N_per_m": stiffness, "free_length_m": length}
+    rows = {}
+    for v in speeds:
+        chosen, co_springs = _codesigned(model, d, placement, length, codesigned[v])
+        rows[v] = SpeedCodesign(v, gaits[v], {**general, "d_s": _d_s(gaits[v], springs[0])}, springs,
+                                assist(gaits[v], springs).objective, repredicted[v],
+                                assist(repredicted[v], springs).objective, codesigned[v],
+                                assist(codesigned[v], co_springs).objective, chosen, co_springs)
+    return rows
 
 
 def _in_workers(function, jobs, processes: int) -> list:
@@ -368,18 +449,19 @@ def _in_workers(function, jobs, processes: int) -> list:
     return [function(*job) for job in jobs]
 
 
-def _continued(model, speed, settings, start):
-    """:func:`walkassist.gait.predict` from ``start``, or its SolverError."""
+def _continued(model, speed, settings, start, device=None):
+    """:func:`walkassist.gait.predict` from ``start`` (with ``device`` on), or its SolverError."""
     try:
-        return predict(model, speed, settings=settings, initial_guess=start)
+        return predict(model, speed, settings=settings, initial_guess=start, device=device)
     except SolverError as error:
         return error
 
 
 def codesign(model: HumanModel, speeds, *, settings: PredictSettings | None = None, gaits=None, placement=None,
              placement_speed: float = 1.3, stiffness_bounds=STIFFNESS_BOUNDS_N_PER_M, processes: int = 2,
-             progress=None) -> CodesignResult:
-    """The paper's two-step design with fixed and re-predicted motion, and the co-design, per speed.
+             shared: bool = False, progress=None) -> CodesignResult:
+    """The paper's two-step design with fixed and re-predicted motion, and the co-design, per speed
+    (and with ``shared`` for all speeds at once).
 
     Parameters
     ----------
@@ -400,6 +482,12 @@ def codesign(model: HumanModel, speeds, *, settings: PredictSettings | None = No
         Range of the stiffness, N/m, of step 2 and of the co-design.
     processes : int
         Worker processes (fork) over the speeds; 1 solves in this process.
+    shared : bool
+        Also design one device for all speeds (:attr:`CodesignResult.shared`): the paper's general
+        design (Eq. 5) on the fixed motions and with the gaits re-predicted, and one design
+        co-designed with the gaits of all speeds in one NLP (:func:`~walkassist.gait.codesign.predict_codesign_shared`;
+        the free length within step 2's general range), started from the general design and the
+        re-predicted gaits.
     progress : callable, optional
         Called as ``progress(message)`` between the stages.
 
@@ -421,6 +509,8 @@ def codesign(model: HumanModel, speeds, *, settings: PredictSettings | None = No
         raise InputError("speeds", speeds, "at least one speed, each once")
     if isinstance(processes, bool) or not isinstance(processes, int) or processes < 1:
         raise InputError("processes", processes, "an integer >= 1")
+    if not isinstance(shared, bool):
+        raise InputError("shared", shared, "True or False")
     say = progress or (lambda message: None)
     if gaits is None:
         say("unassisted gaits")
@@ -446,9 +536,14 @@ def codesign(model: HumanModel, speeds, *, settings: PredictSettings | None = No
     for outcome in outcomes:
         if isinstance(outcome, SolverError):
             raise outcome
+    rows = None
+    if shared:
+        say("one design for all speeds: general design re-predicted and co-designed")
+        rows = _shared(model, speeds, gaits, uv, step2, tuple(stiffness_bounds), settings, processes)
     return CodesignResult(model, {**uv, **where}, dict(zip(speeds, outcomes)), _time.perf_counter() - start,
                           {"nodes": settings.collocation.nodes, "tracking_weight": settings.tracking_weight,
-                           "stiffness_bounds_N_per_m": list(stiffness_bounds), "processes": processes})
+                           "stiffness_bounds_N_per_m": list(stiffness_bounds), "processes": processes,
+                           "shared": shared}, shared=rows)
 
 
 def sweep_rows(result: CodesignResult) -> dict:
