@@ -191,6 +191,118 @@ def test_forward_simulation_of_a_codesigned_gait_with_its_springs_follows_the_mo
     assert_simulation_follows(gait, frames, sol.y[:nq].T)
 
 
+# ---------------------------------------------------------------------------- one design for all speeds
+OTHER_SPEED = 1.1
+
+
+@functools.lru_cache(maxsize=None)
+def two_speeds():
+    """The unassisted gaits at OTHER_SPEED and SPEED (the former continued from the latter)."""
+    model, _, gait = solved()
+    return model, {OTHER_SPEED: predict(model, OTHER_SPEED, settings=SETTINGS, initial_guess=gait), SPEED: gait}
+
+
+@functools.lru_cache(maxsize=None)
+def shared_codesigned():
+    model, gaits = two_speeds()
+    return codesign(model, sorted(gaits), settings=SETTINGS, gaits=gaits, placement=PLACEMENT, processes=1,
+                    shared=True)
+
+
+def _fixed_design(gaits, stiffness=5000.0):
+    """A design map, its start and springs at ``stiffness`` with the free length at initial contact."""
+    model = next(iter(gaits.values())).model
+    right, left = _springs(gaits[SPEED], stiffness=stiffness, d_s=0.0)
+    l0 = right.resting_length
+    start = design_values(PLACEMENT, stiffness, l0, l0)
+    return design_map(model, PLACEMENT, (0.0, 5e4), l0), start, (right, left)
+
+
+def test_a_coupled_set_of_one_speed_is_the_per_speed_codesign():
+    """The coupled NLP over one speed is the per-speed co-design NLP: same J and design to rounding."""
+    from walkassist.gait.codesign import predict_codesign, predict_codesign_shared
+
+    model, gaits = two_speeds()
+    design, start, springs = _fixed_design(gaits)
+    alone, d_alone = predict_codesign(model, SPEED, springs, design, start, initial_guess=gaits[SPEED],
+                                      settings=SETTINGS)
+    coupled, d_coupled = predict_codesign_shared(model, [SPEED], springs, design, start,
+                                                 initial_guesses={SPEED: gaits[SPEED]}, settings=SETTINGS)
+    assert coupled[SPEED].solver["objective_nlp"] == pytest.approx(alone.solver["objective_nlp"], rel=1e-9)
+    np.testing.assert_allclose(d_coupled, d_alone, atol=1e-7)
+
+
+def test_with_the_design_held_fixed_each_coupled_gait_is_its_own_speeds_prediction_with_the_device():
+    """The coupling enters only through the design: with its bounds closed on one design, each
+    speed's prediction with those springs is an optimum of the coupled NLP, which started there
+    stays there. At IPOPT's default tolerance (1e-6) the coupled solve ends 5e-5 apart in J at
+    1.1 m/s, as far as that tolerance leaves J itself undetermined (2e-5 between tolerances 1e-6
+    and 1e-8, measured 2026-12-17); at 1e-8 the two agree to 2e-7, hence 1e-6 here."""
+    from walkassist.gait.codesign import predict_codesign_shared
+
+    model, gaits = two_speeds()
+    design, start, springs = _fixed_design(gaits)
+    fixed = replace(design, lower=tuple(start), upper=tuple(start))
+    tight = replace(SETTINGS, collocation=replace(SETTINGS.collocation, tolerance=1e-8))
+    own = {v: predict(model, v, settings=tight, initial_guess=gait, device=springs) for v, gait in gaits.items()}
+    coupled, _ = predict_codesign_shared(model, sorted(gaits), springs, fixed, start, initial_guesses=own,
+                                         settings=tight)
+    for v in gaits:
+        assert coupled[v].solver["objective_nlp"] == pytest.approx(own[v].solver["objective_nlp"], rel=1e-6)
+        np.testing.assert_allclose(coupled[v].q, own[v].q, atol=1e-5)
+    mean = np.mean([g.solver["objective_nlp"] for g in coupled.values()])
+    assert coupled[SPEED].solver["objective_coupled_nlp"] == pytest.approx(mean, rel=1e-9)
+
+
+def test_coupled_derivatives_in_the_design_directions_match_finite_differences():
+    """Gradient of the coupled objective (the mean of the speeds' J) in the design variables
+    against central differences, and equal to the mean of the speeds' own gradients."""
+    from walkassist.gait.codesign import codesign_nlp, shared_codesign_nlp
+    from walkassist.gait.coupled import CoupledProblems
+
+    model, gaits = two_speeds()
+    design, start, springs = _fixed_design(gaits)
+    bodies = tuple((s.body1, s.body2) for s in springs)
+    coupled, objective, _, parameters = shared_codesign_nlp(model, sorted(gaits), SETTINGS, bodies, design)
+    assert isinstance(coupled, CoupledProblems)
+    solver = coupled.prepare(objective)
+    n_d = len(start)
+    x0 = np.concatenate([problem.initial_point(_half(gaits[problem.speed], start), values)[:-n_d]
+                         for problem, values in zip(coupled.problems, parameters)] + [start])
+    p = np.concatenate([problem.parameter_values(values) for problem, values in zip(coupled.problems, parameters)])
+    f_fun, grad = solver.get_function("nlp_f"), solver.get_function("nlp_grad_f")
+    gradient = np.asarray(grad(x0, p)[1]).ravel()[-n_d:]
+    for k in range(n_d):
+        step = 1e-6
+        plus, minus = x0.copy(), x0.copy()
+        plus[len(x0) - n_d + k] += step
+        minus[len(x0) - n_d + k] -= step
+        assert (float(f_fun(plus, p)) - float(f_fun(minus, p))) / (2 * step) == pytest.approx(gradient[k], rel=1e-6,
+                                                                                             abs=1e-8)
+    own = []
+    for v in sorted(gaits):
+        problem, single, _, values = codesign_nlp(model, v, SETTINGS, bodies, design)
+        one = problem.prepare(single)
+        point = problem.initial_point(_half(gaits[v], start), values)
+        own.append(np.asarray(one.get_function("nlp_grad_f")(point, problem.parameter_values(values))[1]).ravel()[-n_d:])
+    np.testing.assert_allclose(gradient, np.mean(own, axis=0), rtol=1e-9, atol=1e-12)
+    assert np.abs(gradient).max() > 0
+
+
+def test_one_design_for_all_speeds_is_not_worse_than_the_general_design_with_the_gaits_repredicted():
+    result = shared_codesigned()
+    shared = result.shared_summary()
+    assert shared["codesign_mean_reduction_pct"] >= shared["repredicted_mean_reduction_pct"]
+    rows = list(result.shared.values())
+    assert np.mean([r.codesigned.solver["objective_nlp"] for r in rows]) <= \
+        np.mean([r.repredicted.solver["objective_nlp"] for r in rows])
+    # one device: the same springs at every speed, the general design's at the start
+    assert len({r.codesign_springs for r in rows}) == 1 and len({r.two_step_springs for r in rows}) == 1
+    general = result.as_dict()["shared"]["general_design"]
+    assert rows[0].two_step_springs[0].stiffness == pytest.approx(general["stiffness_N_per_m"])
+    assert rows[0].two_step_springs[0].resting_length == pytest.approx(general["free_length_m"])
+
+
 # ---------------------------------------------------------------------------- command line
 @pytest.mark.parametrize("args,needle", [
     (["codesign", "--speeds", "1.3,fast", "--out", "x"], "--speeds"),

@@ -242,11 +242,13 @@ def predict_codesign_shared(model: HumanModel, speeds, start_springs, design: Sp
     coupled, objective, terms, parameters = shared_codesign_nlp(model, speeds, settings, bodies, design)
     starts = [resample(guesses[v], settings.collocation.nodes, v) for v in speeds]
     what = "co-design of gaits and one set of springs at " + ", ".join(f"{v:g}" for v in speeds) + " m/s"
-    trajectories, d, info = coupled.solve(objective, starts, start_design, what, parameters)
+    trajectories, packed, info = coupled.solve(objective, starts, start_design, what, parameters)
+    d = trajectories[0].design
     springs = springs_at([s.name for s in start_springs], bodies, design.values(d))
     gaits = {}
-    for v, problem, trajectory, term, values in zip(speeds, coupled.problems, trajectories, terms, parameters):
-        own = problem.evaluate(term, trajectory, values).ravel()
+    for v, problem, trajectory, x, term, values in zip(speeds, coupled.problems, trajectories, packed, terms,
+                                                         parameters):
+        own = problem.evaluate_packed(term, x, values).ravel()
         record = dict(info, method="predict_codesign_shared", initial_guess=f"gait at {guesses[v].speed:g} m/s",
                       speeds=list(speeds), objective_nlp=float(own[0]), objective_coupled_nlp=info["objective_nlp"],
                       regularization_share=float(own[1] / own[0]),

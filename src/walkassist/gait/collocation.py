@@ -526,8 +526,13 @@ class HalfCycleProblem(CollocationNLP):
     def evaluate(self, expression, trajectory: Trajectory, parameters: Mapping | None = None) -> np.ndarray:
         """Value of an expression of the decision variables and parameters at ``trajectory``
         (slacks at ``max(0, power)``) and the current :attr:`speed`."""
+        return self.evaluate_packed(expression, self.initial_point(trajectory, parameters), parameters)
+
+    def evaluate_packed(self, expression, x: np.ndarray, parameters: Mapping | None = None) -> np.ndarray:
+        """Value of an expression at the packed variables ``x`` (e.g. a solution, slacks included)
+        and the current :attr:`speed`."""
         function = ca.Function("evaluate", [self.variables(), self._parameter_vector()], self._expand(expression))
-        return function(self.initial_point(trajectory, parameters), self.parameter_values(parameters)).full()
+        return function(x, self.parameter_values(parameters)).full()
 
     # ------------------------------------------------------------------ constraints
     def add_constraint(self, expr, lower, upper) -> None:

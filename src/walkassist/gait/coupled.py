@@ -80,7 +80,7 @@ class CoupledProblems(CollocationNLP):
         return ca.vertcat(*[p._parameter_vector() for p in self.problems])
 
     def solve(self, objective, guesses: Sequence[Trajectory], design, what: str,
-              parameters: Sequence[Mapping] | None = None) -> tuple[list[Trajectory], np.ndarray, dict]:
+              parameters: Sequence[Mapping] | None = None) -> tuple[list[Trajectory], list[np.ndarray], dict]:
         """Solve ``min objective`` from one guess per problem and the design ``design``, each
         problem at its :attr:`~.collocation.HalfCycleProblem.speed` with its ``parameters``.
 
@@ -88,8 +88,9 @@ class CoupledProblems(CollocationNLP):
         -------
         trajectories : list of Trajectory
             One per problem, each with the solved ``design``.
-        design : ndarray
-            The solved design variables.
+        packed : list of ndarray
+            Each problem's packed solution (its variables, slacks and the design), for
+            :meth:`~.collocation.HalfCycleProblem.evaluate_packed`.
         info : dict
             IPOPT's status, iterations, time (s) and objective.
 
@@ -109,9 +110,8 @@ class CoupledProblems(CollocationNLP):
             p.append(problem.parameter_values(values))
         x, info = self.solve_packed(objective, np.concatenate(x0 + [design]), np.concatenate(p), what)
         solved_design = np.array(x[-self._n_design:], dtype=float)
-        trajectories, offset = [], 0
-        for problem, part in zip(self.problems, x0):
-            own = x[offset:offset + part.size]
-            trajectories.append(problem.unpack(np.concatenate([own, solved_design])))
+        packed, offset = [], 0
+        for part in x0:
+            packed.append(np.concatenate([x[offset:offset + part.size], solved_design]))
             offset += part.size
-        return trajectories, solved_design, info
+        return [problem.unpack(xk) for problem, xk in zip(self.problems, packed)], packed, info
