@@ -13,6 +13,18 @@ evaluations per free variable). A refined point replaces the run's best only if 
 objective improves. Every run's
 optimum is reported, so a reader can see whether the runs agree (a sign of a global optimum).
 
+Band pairs
+----------
+``bands=(b1, b2)`` restricts each end to one u band (:data:`~walkassist.device.design_space.BANDS`):
+``u1`` to ``[0.2 b1, 0.2 b1 + 0.2)`` and ``u2`` likewise, in both stages. Bands are half-open
+(a band's top edge belongs to the next body), so the search keeps ``u`` below the top edge by
+``BAND_EDGE_MARGIN`` (a relative ``1e-9`` of the band width, 2e-10 in u, well above the
+``1e-12`` tolerance of :func:`~walkassist.device.design_space.band_of`): the result's
+``band_of(u1), band_of(u2)`` is always ``(b1, b2)``, and an end pressed against the top edge sits
+on the band's own body at its proximal landmark (knee, hip, lumbar; the heel for the foot) up to
+that margin. The trunk band ends at ``u = 1``, which is the trunk's. :func:`rank_band_pairs`
+runs the restricted search for each pair and sorts the pairs by Eq. 2.
+
 Default stiffness
 -----------------
 The paper does not state the step-1 stiffness. ``DEFAULT_STIFFNESS_N_PER_M = 5000`` is taken
@@ -35,6 +47,7 @@ from scipy.optimize import differential_evolution, minimize
 
 from ..device.design_space import BAND_WIDTH, BANDS, V_RANGE, band_of, validate_scalar
 from ..device.spring import D_S_RANGE, Design, Spring, assist_design
+from .._workers import fork_pool
 from ..errors import InputError
 from .batch import SMOOTH_WIDTH_M, BatchObjective
 
@@ -46,13 +59,53 @@ BOUNDS = {"u1": (0.0, 1.0), "v1": V_RANGE, "u2": (0.0, 1.0), "v2": V_RANGE, "d_s
 
 #: Distance to a search bound or band edge, as a fraction of the variable's range, that counts as on it.
 ON_BOUND_RELATIVE = 1e-3
+#: How far below a band's top edge a band-restricted search keeps ``u``, as a fraction of the
+#: band width (module notes: the top edge belongs to the next body).
+BAND_EDGE_MARGIN = 1e-9
 
 
-def placement_at_bounds(record: dict, relative: float = ON_BOUND_RELATIVE) -> list[str]:
+def check_bands(bands, field: str = "bands") -> tuple[int, int]:
+    """Validate a band pair: two distinct band indices 0-4 (:data:`~walkassist.device.design_space.BANDS`).
+
+    Returns
+    -------
+    tuple of int
+        ``(b1, b2)`` as given (either order; the spring is the same from either end).
+
+    Raises
+    ------
+    InputError
+        Naming ``field``, if ``bands`` is not a pair of distinct integers 0-4.
+    """
+    allowed = f"a pair of distinct integer band indices 0-{len(BANDS) - 1} " \
+              f"({', '.join(f'{i} {b[0]}' for i, b in enumerate(BANDS))})"
+    if isinstance(bands, (str, bytes)) or not hasattr(bands, "__len__") or len(bands) != 2:
+        raise InputError(field, bands, allowed)
+    if any(isinstance(b, bool) or not isinstance(b, (int, np.integer)) or not 0 <= b < len(BANDS) for b in bands):
+        raise InputError(field, bands, allowed)
+    b1, b2 = (int(b) for b in bands)
+    if b1 == b2:
+        raise InputError(field, bands, allowed + "; both ends on one body cannot stretch the spring")
+    return b1, b2
+
+
+def band_bounds(band: int) -> tuple[float, float]:
+    """The u interval a band-restricted search uses for ``band``: ``[0.2 b, 0.2 b + 0.2)`` with the
+    top edge kept ``BAND_EDGE_MARGIN`` band widths away (the trunk's ends at ``u = 1``, its own)."""
+    low = band * BAND_WIDTH
+    if band == len(BANDS) - 1:
+        return low, BOUNDS["u1"][1]
+    return low, low + BAND_WIDTH * (1.0 - BAND_EDGE_MARGIN)
+
+
+def placement_at_bounds(record: dict, relative: float = ON_BOUND_RELATIVE, bands=None) -> list[str]:
     """The design variables of a step-1 optimum that lie on their search bound or on a u band edge.
 
     There the optimum may lie beyond the search space (a bound) or at a joint centre, where the
     attachment point passes to the next body (a band edge, :data:`~walkassist.device.design_space.BANDS`).
+    In a search restricted to a band pair (``bands``), the edges of each end's band are also search
+    bounds: the optimum may lie on the neighbouring body, which that search excludes. Such lines end
+    in ``", bound of the <stem> band search"``.
 
     Parameters
     ----------
@@ -62,15 +115,22 @@ def placement_at_bounds(record: dict, relative: float = ON_BOUND_RELATIVE) -> li
     relative : float
         Distance, as a fraction of the variable's range (u 1, v 0.1 m, d_s 2), that counts as on
         the bound or edge.
+    bands : pair of int, optional
+        The band pair the search was restricted to; by default ``record["settings"]["bands"]`` if
+        present (None: the unrestricted search).
 
     Returns
     -------
     list of str
         One line per variable on a bound or edge, e.g. ``"u1 = 0.600: band edge thigh/pelvis
-        (hip)"``, ``"v1 = -5.0 cm: lower bound"``, ``"d_s = -1.00: lower bound"``.
+        (hip)"``, ``"u1 = 0.600: band edge thigh/pelvis (hip), bound of the thigh band search"``,
+        ``"v1 = -5.0 cm: lower bound"``, ``"d_s = -1.00: lower bound"``.
     """
+    if bands is None:
+        bands = (record.get("settings") or {}).get("bands")
+    bands = None if bands is None else check_bands(bands)
     lines = []
-    for end in ("1", "2"):
+    for index, end in enumerate(("1", "2")):
         u = record[f"u{end}"]
         edge = round(u / BAND_WIDTH)
         if abs(u - edge * BAND_WIDTH) <= relative * (BOUNDS[f"u{end}"][1] - BOUNDS[f"u{end}"][0]):
@@ -80,6 +140,8 @@ def placement_at_bounds(record: dict, relative: float = ON_BOUND_RELATIVE) -> li
                 where = f"upper bound ({BANDS[-1][0]}, {BANDS[-1][2]} end)"
             else:
                 where = f"band edge {BANDS[edge - 1][0]}/{BANDS[edge][0]} ({BANDS[edge][1]})"
+                if bands is not None:
+                    where += f", bound of the {BANDS[bands[index]][0]} band search"
             lines.append(f"u{end} = {u:.3f}: {where}")
         v, (low, high) = record[f"v{end}_m"], V_RANGE
         for bound, name in ((low, "lower"), (high, "upper")):
@@ -220,7 +282,7 @@ class PlacementResult:
                           "evaluations": r.evaluations} for r in self.restarts],
             "settings": self.settings,
             "on_search_bound": placement_at_bounds({"u1": self.u1, "v1_m": self.v1, "u2": self.u2, "v2_m": self.v2,
-                                                    "d_s": self.d_s}),
+                                                    "d_s": self.d_s}, bands=self.settings.get("bands")),
         }
 
 
@@ -237,27 +299,28 @@ class PlacementResult:
         return save_placement(self, directory)
 
 
-def _local_bounds(x: np.ndarray, free: list[str]) -> list[tuple[float, float]]:
+def _local_bounds(x: np.ndarray, free: list[str], bounds: dict, restricted: bool) -> list[tuple[float, float]]:
     """Variable bounds for local refinement.
 
-    A ``u`` on the foot stays on the foot; any other ``u`` may move over shank, thigh, pelvis and
-    trunk, whose band boundaries are joint centres: there the attachment point is continuous for
-    ``v = 0`` and jumps only by ``|v|`` times the relative body angle otherwise, whereas the
-    foot-shank boundary jumps from heel to ankle. The exact-objective acceptance test guards
-    against any step over such a jump.
+    In a band-restricted search (``restricted``) every variable keeps its search bounds
+    ``bounds``, so a ``u`` stays in its band. Otherwise a ``u`` on the foot stays on the foot; any
+    other ``u`` may move over shank, thigh, pelvis and trunk, whose band boundaries are joint
+    centres: there the attachment point is continuous for ``v = 0`` and jumps only by ``|v|``
+    times the relative body angle otherwise, whereas the foot-shank boundary jumps from heel to
+    ankle. The exact-objective acceptance test guards against any step over such a jump.
     """
     out = []
     for name, value in zip(free, x):
-        if name.startswith("u"):
-            out.append((0.0, BAND_WIDTH * (1.0 - 1e-9)) if band_of(value) == 0 else (BAND_WIDTH, 1.0))
+        if name.startswith("u") and not restricted:
+            out.append(band_bounds(0) if band_of(value) == 0 else (BAND_WIDTH, BOUNDS[name][1]))
         else:
-            out.append(BOUNDS[name])
+            out.append(bounds[name])
     return out
 
 
 def optimize_placement(gait, stiffness: float = DEFAULT_STIFFNESS_N_PER_M, seed: int = 0, restarts: int = 4,
                        popsize: int = 30, maxiter: int = 100, fixed: dict | None = None,
-                       refine: bool = True, width: float = SMOOTH_WIDTH_M) -> PlacementResult:
+                       refine: bool = True, width: float = SMOOTH_WIDTH_M, bands=None) -> PlacementResult:
     """Minimize Eq. 2 over (u1, v1, u2, v2, d_s) at a fixed stiffness (paper Eq. 3-4).
 
     Parameters
@@ -278,26 +341,42 @@ def optimize_placement(gait, stiffness: float = DEFAULT_STIFFNESS_N_PER_M, seed:
         Run the local L-BFGS-B refinement.
     width : float
         Softplus width of the smooth law used by the refinement, m.
+    bands : pair of int, optional
+        ``(b1, b2)``, distinct band indices 0-4 (foot, shank, thigh, pelvis, trunk): ``u1`` is
+        searched in band ``b1`` only and ``u2`` in band ``b2`` (module notes, Band pairs). A fixed
+        ``u`` must then lie in its band. None: the whole ``0 <= u <= 1``.
 
     Returns
     -------
     PlacementResult
+        With ``bands``: ``band_of(result.u1) == b1`` and ``band_of(result.u2) == b2``;
+        ``settings["bands"]`` records the pair, and ``as_dict()["on_search_bound"]`` names a ``u``
+        on its band's edge as a bound of the restricted search (:func:`placement_at_bounds`).
 
     Notes
     -----
     ``min f(u1, v1, u2, v2, d_s)`` s.t. ``0 <= u <= 1``, ``|v| <= 0.05 m``, ``|d_s| <= 1``, with
     ``l_s = l_initial (1 + 0.1 d_s)`` per leg and ``f`` the exact Eq. 2 (see
-    :mod:`walkassist.optimize.batch`).
+    :mod:`walkassist.optimize.batch`). With ``bands``, ``0.2 b_i <= u_i < 0.2 b_i + 0.2``
+    (``u_i <= 0.2 b_i + 0.2 (1 - BAND_EDGE_MARGIN)``; ``u <= 1`` for the trunk).
     """
     stiffness = validate_scalar("stiffness", stiffness, 0.0, np.inf, " N/m")
     for name, value, low in (("restarts", restarts, 1), ("popsize", popsize, 5), ("maxiter", maxiter, 1)):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
             raise InputError(name, value, f"an integer >= {low}")
     fixed = dict(fixed or {})
+    bounds = dict(BOUNDS)
+    if bands is not None:
+        bands = check_bands(bands)
+        bounds["u1"], bounds["u2"] = band_bounds(bands[0]), band_bounds(bands[1])
     for name, value in fixed.items():
         if name not in VARIABLES:
             raise InputError(f"fixed[{name!r}]", value, f"keys from {', '.join(VARIABLES)}")
         validate_scalar(name, value, *BOUNDS[name])
+        if bands is not None and name.startswith("u") and band_of(value) != bands[int(name[1]) - 1]:
+            band = bands[int(name[1]) - 1]
+            raise InputError(f"fixed[{name!r}]", value, f"a u in band {band} ({BANDS[band][0]}) of bands={bands}, "
+                             f"[{band * BAND_WIDTH:g}, {(band + 1) * BAND_WIDTH:g}{']' if band == len(BANDS) - 1 else ')'}")
     free = [v for v in VARIABLES if v not in fixed]
     if not free:
         raise InputError("fixed", fixed, "at most four of the five variables")
@@ -323,20 +402,20 @@ def optimize_placement(gait, stiffness: float = DEFAULT_STIFFNESS_N_PER_M, seed:
     runs = []
     for r in range(restarts):
         before = objective.evaluations
-        de = differential_evolution(batch, [BOUNDS[v] for v in free], seed=seed + r, popsize=popsize,
+        de = differential_evolution(batch, [bounds[v] for v in free], seed=seed + r, popsize=popsize,
                                     maxiter=maxiter, tol=1e-10, atol=0.0, init="latinhypercube", polish=False,
                                     vectorized=True, updating="deferred")
         x_best, f_global = de.x, float(batch(de.x[:, None])[0])
         f_best = f_global
         if refine:
-            bounds = _local_bounds(x_best, free)
-            local = minimize(smooth, x_best, jac=True, method="L-BFGS-B", bounds=bounds)
+            local_bounds = _local_bounds(x_best, free, bounds, bands is not None)
+            local = minimize(smooth, x_best, jac=True, method="L-BFGS-B", bounds=local_bounds)
             f_local = float(batch(local.x[:, None])[0])
             if f_local < f_best:
                 x_best, f_best = local.x, f_local
             # polish on the exact law, whose optimum the smooth one only approximates
             polish = minimize(lambda z: float(batch(np.asarray(z)[:, None])[0]), x_best, method="Nelder-Mead",
-                              bounds=bounds, options={"xatol": 1e-7, "fatol": 1e-9, "maxfev": 100 * len(free)})
+                              bounds=local_bounds, options={"xatol": 1e-7, "fatol": 1e-9, "maxfev": 100 * len(free)})
             if polish.fun < f_best:
                 x_best, f_best = polish.x, float(polish.fun)
         x = full(x_best[:, None])[:, 0]
@@ -346,7 +425,8 @@ def optimize_placement(gait, stiffness: float = DEFAULT_STIFFNESS_N_PER_M, seed:
     wall = _time.perf_counter() - start
     settings = {"method": "differential_evolution (vectorized, latinhypercube) + L-BFGS-B (smooth law) + Nelder-Mead (exact)",
                 "restarts": restarts, "popsize": popsize, "maxiter": maxiter, "seed": seed,
-                "smooth_width_m": width, "refine": refine, "fixed": fixed}
+                "smooth_width_m": width, "refine": refine, "fixed": fixed,
+                "bands": None if bands is None else list(bands)}
     return _result(gait, objective, best.x, stiffness, runs, wall, settings)
 
 
@@ -362,6 +442,125 @@ def _result(gait, objective: BatchObjective, x: dict, stiffness: float, runs, wa
         objective_baseline=gait.objective, objective_assisted=assisted.objective,
         per_joint_baseline=gait.objective_per_joint, per_joint_assisted=assisted.objective_per_joint,
         evaluations=objective.evaluations, wall_time_s=wall, restarts=list(runs), settings=settings, gait=gait)
+
+
+#: Every unordered pair of distinct bands, (b1, b2) with b1 < b2: the spring is the same from
+#: either end, and both ends on one body cannot stretch it.
+BAND_PAIRS = tuple((b1, b2) for b1 in range(len(BANDS)) for b2 in range(b1 + 1, len(BANDS)))
+
+
+@dataclass
+class BandPairOptimum:
+    """Step 1 restricted to one band pair (an entry of :func:`rank_band_pairs`).
+
+    Attributes
+    ----------
+    bands : tuple of int
+        ``(b1, b2)``: the bands of ``u1`` and ``u2``.
+    placement : PlacementResult
+        The restricted optimum (``placement.gait`` is the gait ranked on).
+    """
+
+    bands: tuple
+    placement: PlacementResult
+
+    @property
+    def stems(self) -> tuple[str, str]:
+        """Body stems of the two bands, e.g. ``("shank", "pelvis")``."""
+        return BANDS[self.bands[0]][0], BANDS[self.bands[1]][0]
+
+    @property
+    def objective_W(self) -> float:
+        """Eq. 2 with the device, W."""
+        return self.placement.objective_assisted
+
+    @property
+    def reduction_pct(self) -> float:
+        """Reduction of Eq. 2, % of the unassisted value."""
+        return self.placement.reduction_pct
+
+    @property
+    def wall_time_s(self) -> float:
+        """Wall time of this pair's search, s (in its worker process, if any)."""
+        return self.placement.wall_time_s
+
+    def as_dict(self) -> dict:
+        """JSON-ready record: the pair, its bodies, Eq. 2, reduction, time and the placement record."""
+        return {"bands": list(self.bands), "bodies": list(self.stems), "objective_assisted_W": self.objective_W,
+                "reduction_pct": self.reduction_pct, "wall_time_s": self.wall_time_s,
+                "placement": self.placement.as_dict()}
+
+
+def _pair_optimum(gait, bands, options) -> PlacementResult:
+    """:func:`optimize_placement` restricted to ``bands``, without the gait (a worker returns it lighter)."""
+    result = optimize_placement(gait, bands=bands, **options)
+    result.gait = None
+    return result
+
+
+def rank_band_pairs(gait, pairs=None, *, processes: int = 1, **placement_options) -> list[BandPairOptimum]:
+    """Step 1 restricted to each band pair, best (lowest Eq. 2) first.
+
+    Parameters
+    ----------
+    gait : walkassist.gait.Gait
+    pairs : sequence of pairs of int, optional
+        Band pairs ``(b1, b2)`` (:func:`check_bands`), each unordered pair at most once. Default:
+        :data:`BAND_PAIRS`, all 10 pairs of distinct bands.
+    processes : int
+        Worker processes (fork) over the pairs; 1 runs them in this process. The results do not
+        depend on it (every pair's search is seeded by ``seed`` alone).
+    **placement_options
+        Passed to :func:`optimize_placement` for every pair (``stiffness``, ``seed``, ``restarts``,
+        ``popsize``, ``maxiter``, ``fixed``, ``refine``, ``width``), not ``bands``.
+
+    Returns
+    -------
+    list of BandPairOptimum
+        Sorted by Eq. 2 with the device (ties by pair).
+
+    Notes
+    -----
+    Each pair's search space is a subset of step 1's, so its optimum is never below the global
+    one; the best pair's optimum is step 1's, found by searching one band pair at a time (a check
+    of the unrestricted search, and the ranking shows how much each pair of bodies can give).
+    """
+    pairs = BAND_PAIRS if pairs is None else pairs
+    if isinstance(pairs, (str, bytes)) or not hasattr(pairs, "__iter__"):
+        raise InputError("pairs", pairs, "a sequence of band pairs (b1, b2)")
+    pairs = [check_bands(p, f"pairs[{i}]") for i, p in enumerate(pairs)]
+    if not pairs:
+        raise InputError("pairs", pairs, "at least one band pair (b1, b2)")
+    seen = {}
+    for i, p in enumerate(pairs):
+        if frozenset(p) in seen:
+            raise InputError(f"pairs[{i}]", p, f"a band pair not given before (pairs[{seen[frozenset(p)]}] is the same "
+                             "spring)")
+        seen[frozenset(p)] = i
+    if "bands" in placement_options:
+        raise InputError("bands", placement_options["bands"], "not an option of rank_band_pairs (give pairs)")
+    if isinstance(processes, bool) or not isinstance(processes, (int, np.integer)) or processes < 1:
+        raise InputError("processes", processes, "an integer >= 1")
+    jobs = [(gait, p, placement_options) for p in pairs]
+    if processes > 1 and len(jobs) > 1:
+        with fork_pool(min(int(processes), len(jobs))) as pool:
+            results = pool.starmap(_pair_optimum, jobs, chunksize=1)
+    else:
+        results = [_pair_optimum(*job) for job in jobs]
+    for result in results:
+        result.gait = gait
+    return sorted((BandPairOptimum(p, r) for p, r in zip(pairs, results)), key=lambda e: (e.objective_W, e.bands))
+
+
+def band_pair_table(ranking: list[BandPairOptimum]) -> str:
+    """A readable :func:`rank_band_pairs` ranking: pair, design, Eq. 2, reduction and time."""
+    lines = [f"{'rank':>4} {'bands':>14} {'u1':>6} {'v1 cm':>6} {'u2':>6} {'v2 cm':>6} {'d_s':>6} {'f W':>8} "
+             f"{'red. %':>7} {'time s':>7}"]
+    for i, e in enumerate(ranking, 1):
+        r = e.placement
+        lines.append(f"{i:4d} {'-'.join(e.stems):>14} {r.u1:6.3f} {100 * r.v1:6.2f} {r.u2:6.3f} {100 * r.v2:6.2f} "
+                     f"{r.d_s:6.2f} {e.objective_W:8.3f} {e.reduction_pct:7.2f} {e.wall_time_s:7.2f}")
+    return "\n".join(lines)
 
 
 def stiffness_sensitivity(gait, stiffness: float = DEFAULT_STIFFNESS_N_PER_M, factors=(0.5, 1.0, 2.0),
@@ -398,5 +597,6 @@ def placement_table(results: dict[float, PlacementResult]) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["BOUNDS", "DEFAULT_STIFFNESS_N_PER_M", "PlacementResult", "RestartOptimum", "VARIABLES",
-           "optimize_placement", "placement_at_bounds", "placement_table", "stiffness_sensitivity"]
+__all__ = ["BAND_EDGE_MARGIN", "BAND_PAIRS", "BOUNDS", "BandPairOptimum", "DEFAULT_STIFFNESS_N_PER_M",
+           "PlacementResult", "RestartOptimum", "VARIABLES", "band_bounds", "band_pair_table", "check_bands",
+           "optimize_placement", "placement_at_bounds", "placement_table", "rank_band_pairs", "stiffness_sensitivity"]
