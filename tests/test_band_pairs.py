@@ -11,8 +11,10 @@ from walkassist.optimize import BatchObjective, band_pair_table, load_placement,
 from walkassist.optimize.placement import BAND_PAIRS, band_bounds, placement_at_bounds
 
 STIFFNESS = 5000.0
-#: Both searches end with Nelder-Mead on the exact objective (fatol 1e-9 W) from the same optimum
-#: when they find it; 1e-6 W (4e-8 of Eq. 2 here) leaves room for where the simplex stops.
+#: Both searches end with Nelder-Mead on the exact objective (fatol 1e-9 W) at the same optimum
+#: when they find it; 1e-6 W (4e-8 of Eq. 2 here) leaves room for where the simplex stops. On this
+#: gait step 1's optimum lies off the band edges between bodies; where it lies on one, a pair's
+#: search can end a little below step 1's (docs/device.md: 1e-3 W on the predicted 1.3 m/s gait).
 SAME_OPTIMUM_W = 1e-6
 
 
