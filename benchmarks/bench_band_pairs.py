@@ -39,7 +39,8 @@ def main():
         print(f"gait {args.gait}: {gait.speed:.2f} m/s, {len(gait.time)} frames, Eq. 2 {gait.objective:.3f} W")
     else:
         t = time.perf_counter()
-        gait = predict(HumanModel(), args.speed, settings=PredictSettings(collocation=CollocationSettings(nodes=args.nodes)))
+        settings = PredictSettings(collocation=CollocationSettings(nodes=args.nodes))
+        gait = predict(HumanModel(), args.speed, settings=settings)
         print(f"predicted gait: {args.speed:.2f} m/s, nodes {args.nodes}, {len(gait.time)} frames, "
               f"Eq. 2 {gait.objective:.3f} W, {time.perf_counter() - t:.1f} s")
     t = time.perf_counter()

@@ -90,8 +90,9 @@ def check_bands(bands, field: str = "bands") -> tuple[int, int]:
 
 
 def band_bounds(band: int) -> tuple[float, float]:
-    """The u interval a band-restricted search uses for ``band``: ``[0.2 b, 0.2 b + 0.2)`` with the
-    top edge kept ``BAND_EDGE_MARGIN`` band widths away (the trunk's ends at ``u = 1``, its own)."""
+    """The u interval a band-restricted search uses for ``band`` (0-4): ``[0.2 b, 0.2 b + 0.2)`` with
+    the top edge kept ``BAND_EDGE_MARGIN`` band widths away; the trunk's is ``[0.8, 1]`` (``u = 1``
+    is the trunk's)."""
     low = band * BAND_WIDTH
     if band == len(BANDS) - 1:
         return low, BOUNDS["u1"][1]
@@ -375,8 +376,9 @@ def optimize_placement(gait, stiffness: float = DEFAULT_STIFFNESS_N_PER_M, seed:
         validate_scalar(name, value, *BOUNDS[name])
         if bands is not None and name.startswith("u") and band_of(value) != bands[int(name[1]) - 1]:
             band = bands[int(name[1]) - 1]
+            top = "]" if band == len(BANDS) - 1 else ")"
             raise InputError(f"fixed[{name!r}]", value, f"a u in band {band} ({BANDS[band][0]}) of bands={bands}, "
-                             f"[{band * BAND_WIDTH:g}, {(band + 1) * BAND_WIDTH:g}{']' if band == len(BANDS) - 1 else ')'}")
+                             f"[{band * BAND_WIDTH:g}, {(band + 1) * BAND_WIDTH:g}{top}")
     free = [v for v in VARIABLES if v not in fixed]
     if not free:
         raise InputError("fixed", fixed, "at most four of the five variables")
