@@ -303,6 +303,42 @@ def test_one_design_for_all_speeds_is_not_worse_than_the_general_design_with_the
     assert rows[0].two_step_springs[0].resting_length == pytest.approx(general["free_length_m"])
 
 
+# ---------------------------------------------------------------------------- other band pairs
+def test_band_pair_search_codesigns_in_the_next_best_pair_and_keeps_the_lowest_per_speed():
+    from walkassist.optimize.codesign import pair_label
+    from walkassist.optimize.placement import band_of
+
+    model, _, gait = solved()
+    result = codesign(model, [SPEED], settings=SETTINGS, gaits={SPEED: gait}, placement=PLACEMENT, processes=1,
+                      band_pairs=2)
+    search = result.band_search_summary()
+    ranking = search["ranking"]
+    assert len(ranking) == 10
+    assert [e["objective_assisted_W"] for e in ranking] == sorted(e["objective_assisted_W"] for e in ranking)
+    given = {int(band_of(PLACEMENT["u1"])), int(band_of(PLACEMENT["u2"]))}
+    expected = next(e for e in ranking if set(e["bands"]) != given)
+    (label, (placement, rows)), = result.band_search["pairs"].items()
+    assert label == "-".join(expected["bodies"])
+    assert placement["u1"] == pytest.approx(expected["placement"]["u1"])
+    row = rows[SPEED]
+    assert row.codesigned.solver["objective_nlp"] <= row.repredicted.solver["objective_nlp"]
+    # the co-design stays in the pair's bands
+    assert {int(band_of(row.codesign["u1"] - 1e-9)), int(band_of(row.codesign["u2"] - 1e-9))} == set(expected["bands"])
+    own = pair_label(sorted(given))
+    candidates = {label: row.codesigned_W, own: result.speeds[SPEED].codesigned_W}
+    assert search["best"]["1.30"]["pair"] == min(candidates, key=candidates.get)
+    assert set(search["pairs"]) == {own, label}
+
+
+@pytest.mark.parametrize("field,value", [("band_pairs", 0), ("band_pairs", 11), ("band_pairs", True),
+                                         ("shared", "yes")])
+def test_codesign_options_are_checked(field, value):
+    model, _, gait = solved()
+    with pytest.raises(InputError) as caught:
+        codesign(model, [SPEED], settings=SETTINGS, gaits={SPEED: gait}, placement=PLACEMENT, **{field: value})
+    assert caught.value.field == field
+
+
 # ---------------------------------------------------------------------------- command line
 @pytest.mark.parametrize("args,needle", [
     (["codesign", "--speeds", "1.3,fast", "--out", "x"], "--speeds"),

@@ -50,7 +50,7 @@ from ..gait.codesign import predict_codesign, predict_codesign_shared
 from ..gait.collocation import SpringDesignVariables
 from ..model import HumanModel
 from ..model.springs import mirrored_body
-from .placement import PlacementResult, optimize_placement
+from .placement import BAND_PAIRS, BANDS, PlacementResult, optimize_placement, rank_band_pairs
 from .stiffness import STIFFNESS_BOUNDS_N_PER_M, optimize_stiffness
 
 #: Design variables of the co-design (module Notes).
@@ -268,6 +268,11 @@ class CodesignResult:
         One design for all speeds (``codesign(shared=True)``): per speed the general design
         (paper Eq. 5) on the fixed motion, with the gait re-predicted, and the design co-designed
         with the gaits of all speeds at once; None without.
+    band_search : dict, optional
+        The co-design in other band pairs (``codesign(band_pairs=N)``, N > 1): ``ranking`` (every
+        band pair's step 1 on the placement gait, best first, :func:`~.placement.rank_band_pairs`)
+        and ``pairs`` (pair label, e.g. ``"thigh-pelvis"`` -> ``(placement dict, {speed:
+        SpeedCodesign or SolverError})``); None without.
     """
 
     model: HumanModel
@@ -277,6 +282,7 @@ class CodesignResult:
     settings: dict = field(default_factory=dict)
     prior_sweep: dict | None = None
     shared: dict | None = None
+    band_search: dict | None = None
 
     def shared_summary(self) -> dict | None:
         """The one-design-for-all-speeds rows: the general and the co-designed design, the mean
@@ -310,7 +316,27 @@ class CodesignResult:
             record["prior_sweep"] = self.prior_sweep
         if self.shared is not None:
             record["shared"] = self.shared_summary()
+        if self.band_search is not None:
+            record["band_search"] = self.band_search_summary()
         return record
+
+    def band_search_summary(self) -> dict | None:
+        """The band-pair search: the ranking, each searched pair's rows per speed (a failed solve
+        as ``{"status": "failed", "error": ...}``) and per speed the pair of the lowest co-designed
+        Eq. 2 (step 1's pair included)."""
+        if self.band_search is None:
+            return None
+        pairs = {pair_label(_bands_of(self.placement)): (self.placement, self.speeds), **self.band_search["pairs"]}
+        record, best = {}, {}
+        for label, (placement, rows) in pairs.items():
+            record[label] = {"placement": placement, "speeds": {
+                speed_key(v): (r.as_dict() if isinstance(r, SpeedCodesign) else {"status": "failed", "error": str(r)})
+                for v, r in rows.items()}}
+        for v in self.speeds:
+            done = {label: rows[v] for label, (_, rows) in pairs.items() if isinstance(rows.get(v), SpeedCodesign)}
+            label = min(done, key=lambda k: done[k].codesigned_W)
+            best[speed_key(v)] = {"pair": label, "codesign_reduction_pct": done[label].reduction(done[label].codesigned_W)}
+        return {"ranking": [e.as_dict() for e in self.band_search["ranking"]], "pairs": record, "best": best}
 
     def table(self) -> str:
         """Per speed: Eq. 2 unassisted and the three reductions, the co-designed springs."""
@@ -329,6 +355,11 @@ class CodesignResult:
                          f"re-predicted {shared['repredicted_mean_reduction_pct']:.2f} %, co-designed "
                          f"{shared['codesign_mean_reduction_pct']:.2f} % ({d['u1']:.3f}, {100 * d['v1_m']:.1f}, "
                          f"{d['u2']:.3f}, {100 * d['v2_m']:.1f}, {d['stiffness_N_per_m']:.0f}, {d['free_length_m']:.4f})")
+        search = self.band_search_summary()
+        if search is not None:
+            for key, row in search["best"].items():
+                lines.append(f"{key} m/s: best co-design over the searched band pairs {row['pair']}, "
+                             f"{row['codesign_reduction_pct']:.2f} %")
         return "\n".join(lines)
 
     def write(self, directory) -> None:
@@ -341,6 +372,11 @@ class CodesignResult:
         for v, r in (self.shared or {}).items():
             for stage, gait in (("shared_repredicted", r.repredicted), ("shared_codesign", r.codesigned)):
                 gait.save(directory / "gaits" / speed_label(v) / stage)
+        for label, (_, rows) in ((self.band_search or {}).get("pairs") or {}).items():
+            for v, r in rows.items():
+                if isinstance(r, SpeedCodesign):
+                    for stage, gait in (("repredicted", r.repredicted), ("codesign", r.codesigned)):
+                        gait.save(directory / "gaits" / speed_label(v) / f"{label}_{stage}")
         (directory / CODESIGN_FILE).write_text(json.dumps(self.as_dict(), indent=2, allow_nan=False) + "\n",
                                                encoding="utf-8")
 
@@ -353,6 +389,15 @@ class CodesignResult:
                 extra(tmp)
 
         return replace_directory(directory, CODESIGN_FILE, write, "co-design result")
+
+
+def pair_label(bands) -> str:
+    """``"thigh-pelvis"``: the body stems of a band pair."""
+    return "-".join(BANDS[b][0] for b in bands)
+
+
+def _bands_of(placement: dict) -> tuple[int, int]:
+    return int(band_of(placement["u1"])), int(band_of(placement["u2"]))
 
 
 def _placement_dict(placement) -> dict:
@@ -459,7 +504,7 @@ def _continued(model, speed, settings, start, device=None):
 
 def codesign(model: HumanModel, speeds, *, settings: PredictSettings | None = None, gaits=None, placement=None,
              placement_speed: float = 1.3, stiffness_bounds=STIFFNESS_BOUNDS_N_PER_M, processes: int = 2,
-             shared: bool = False, progress=None) -> CodesignResult:
+             shared: bool = False, band_pairs: int = 1, progress=None) -> CodesignResult:
     """The paper's two-step design with fixed and re-predicted motion, and the co-design, per speed
     (and with ``shared`` for all speeds at once).
 
@@ -488,6 +533,11 @@ def codesign(model: HumanModel, speeds, *, settings: PredictSettings | None = No
         co-designed with the gaits of all speeds in one NLP (:func:`~walkassist.gait.codesign.predict_codesign_shared`;
         the free length within step 2's general range), started from the general design and the
         re-predicted gaits.
+    band_pairs : int
+        In how many band pairs to co-design (1-10): step 1's, and with N > 1 also the N - 1 best
+        other pairs of :func:`~.placement.rank_band_pairs` on the placement gait, each with its
+        own restricted step 1 and step 2 (:attr:`CodesignResult.band_search`; a failed solve of
+        another pair is recorded as failed, not raised).
     progress : callable, optional
         Called as ``progress(message)`` between the stages.
 
@@ -511,6 +561,8 @@ def codesign(model: HumanModel, speeds, *, settings: PredictSettings | None = No
         raise InputError("processes", processes, "an integer >= 1")
     if not isinstance(shared, bool):
         raise InputError("shared", shared, "True or False")
+    if isinstance(band_pairs, bool) or not isinstance(band_pairs, int) or not 1 <= band_pairs <= len(BAND_PAIRS):
+        raise InputError("band_pairs", band_pairs, "an integer 1-10 (the number of band pairs to co-design in)")
     say = progress or (lambda message: None)
     if gaits is None:
         say("unassisted gaits")
@@ -519,31 +571,48 @@ def codesign(model: HumanModel, speeds, *, settings: PredictSettings | None = No
     for v in speeds:
         if not isinstance(gaits.get(v), Gait):
             raise InputError("gaits", sorted(gaits), f"a Gait for every speed ({v:g} m/s missing)")
+    nearest = min(speeds, key=lambda v: (abs(v - placement_speed), v))
     if placement is None:
-        nearest = min(speeds, key=lambda v: (abs(v - placement_speed), v))
         say(f"step 1 placement at {nearest:g} m/s")
         found = optimize_placement(gaits[nearest])
         where = {"source": "optimize_placement", "speed_m_s": nearest}
     else:
         found, where = placement, {"source": "given"}
     uv = _placement_dict(found)
-    say("step 2 stiffness")
-    step2 = optimize_stiffness([gaits[v] for v in speeds], uv, stiffness_bounds)
-    jobs = [(model, v, gaits[v], uv, d.stiffness, d.free_length_r, tuple(stiffness_bounds), settings)
-            for v, d in zip(speeds, step2.speed_specific)]
-    say("re-predicted and co-designed gaits")
-    outcomes = _in_workers(_one_speed, jobs, processes)
-    for outcome in outcomes:
+    say("step 2 stiffness; re-predicted and co-designed gaits")
+    step2, outcomes = _in_pair(model, speeds, gaits, uv, tuple(stiffness_bounds), settings, processes)
+    for outcome in outcomes.values():
         if isinstance(outcome, SolverError):
             raise outcome
     rows = None
     if shared:
         say("one design for all speeds: general design re-predicted and co-designed")
         rows = _shared(model, speeds, gaits, uv, step2, tuple(stiffness_bounds), settings, processes)
-    return CodesignResult(model, {**uv, **where}, dict(zip(speeds, outcomes)), _time.perf_counter() - start,
+    search = None
+    if band_pairs > 1:
+        say(f"step 1 in every band pair at {nearest:g} m/s")
+        ranking = rank_band_pairs(gaits[nearest], processes=processes)
+        others = [e for e in ranking if frozenset(e.bands) != frozenset(_bands_of(uv))][:band_pairs - 1]
+        search = {"ranking": ranking, "pairs": {}}
+        for entry in others:
+            label = pair_label(entry.bands)
+            say(f"co-design in the band pair {label}")
+            pair_uv = _placement_dict(entry.placement)
+            _, pair_rows = _in_pair(model, speeds, gaits, pair_uv, tuple(stiffness_bounds), settings, processes)
+            search["pairs"][label] = ({**pair_uv, "source": "rank_band_pairs", "speed_m_s": nearest}, pair_rows)
+    return CodesignResult(model, {**uv, **where}, outcomes, _time.perf_counter() - start,
                           {"nodes": settings.collocation.nodes, "tracking_weight": settings.tracking_weight,
                            "stiffness_bounds_N_per_m": list(stiffness_bounds), "processes": processes,
-                           "shared": shared}, shared=rows)
+                           "shared": shared, "band_pairs": band_pairs}, shared=rows, band_search=search)
+
+
+def _in_pair(model, speeds, gaits, placement, stiffness_bounds, settings, processes):
+    """Step 2 at ``placement`` and the three designs per speed: ``(StiffnessResult, {speed:
+    SpeedCodesign or SolverError})``."""
+    step2 = optimize_stiffness([gaits[v] for v in speeds], placement, stiffness_bounds)
+    jobs = [(model, v, gaits[v], placement, d.stiffness, d.free_length_r, stiffness_bounds, settings)
+            for v, d in zip(speeds, step2.speed_specific)]
+    return step2, dict(zip(speeds, _in_workers(_one_speed, jobs, processes)))
 
 
 def sweep_rows(result: CodesignResult) -> dict:
