@@ -44,6 +44,8 @@ report.formats = [ "png",   "pdf" ]
 transfer.enabled = true
 codesign.prior_weights = []
 codesign.enabled = false
+codesign.shared = false
+codesign.band_pairs = 1
 [stiffness]
 bounds_N_per_m = [0, 5e4]
 [placement]

@@ -590,10 +590,16 @@ def evaluate_command(gait_dir: Path, placement_file: Path, stiffness_file: Path 
               help="Also co-design at these weights of the normative-kinematics prior (e.g. 1000,100,10; the "
                    "first is reported in full, every one in codesign.json's prior_sweep and the report). "
                    "Default: the prediction's weight only.")
+@click.option("--shared", is_flag=True,
+              help="Also co-design one device for all speeds, with the gaits of all speeds in one optimization, "
+                   "against the paper's general design (Eq. 5) on the fixed and the re-predicted motions.")
+@click.option("--band-pairs", type=click.IntRange(1, 10), default=1, show_default=True, metavar="N",
+              help="Band pairs to co-design in: step 1's and the N-1 best other pairs of step 1 searched within "
+                   "each pair of bodies.")
 @_out("Directory for codesign.json, codesign.md, a figure per speed and the unassisted, re-predicted and "
       "co-designed gaits (gaits/<speed>/...).")
 def codesign_command(speeds: str, height: float, mass: float, placement_file: Path | None, nodes: int | None,
-                     prior_weights: str | None, out: Path) -> None:
+                     prior_weights: str | None, shared: bool, band_pairs: int, out: Path) -> None:
     """Per speed: the paper's design on the fixed (unassisted) motion, the same design with the gait
     re-predicted, and the spring and gait co-designed in one NLP (started there); Eq. 2 reductions
     against the same unassisted predicted gait are written to codesign.json and printed."""
@@ -623,10 +629,12 @@ def codesign_command(speeds: str, height: float, mass: float, placement_file: Pa
     def say(message: str) -> None:
         click.echo(message, err=True)
 
+    options = {"settings": settings, "placement": placement, "progress": say, "shared": shared,
+               "band_pairs": band_pairs}
     if weights is None:
-        result = codesign(body, values, settings=settings, placement=placement, progress=say)
+        result = codesign(body, values, **options)
     else:
-        result = prior_sweep(body, values, weights, settings=settings, placement=placement, progress=say)
+        result = prior_sweep(body, values, weights, **options)
     result.save(out, extra=lambda folder: write_codesign_report(result, folder))
     click.echo(result.table())
     click.echo(f"-> {out / 'codesign.json'}")

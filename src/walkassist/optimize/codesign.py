@@ -636,7 +636,7 @@ def sweep_rows(result: CodesignResult) -> dict:
 
 def prior_sweep(model: HumanModel, speeds, weights=(1000.0, 100.0, 10.0), *, settings: PredictSettings | None = None,
                 gaits=None, placement=None, stiffness_bounds=STIFFNESS_BOUNDS_N_PER_M, processes: int = 2,
-                progress=None) -> CodesignResult:
+                shared: bool = False, band_pairs: int = 1, progress=None) -> CodesignResult:
     """:func:`codesign` at several weights of the normative-kinematics prior.
 
     The first weight's co-design is the result; every weight's rows are in its ``prior_sweep``.
@@ -652,6 +652,9 @@ def prior_sweep(model: HumanModel, speeds, weights=(1000.0, 100.0, 10.0), *, set
         ``tracking_weight`` values (>= 0), distinct; the first is the one reported in full.
     gaits : mapping of float to Gait, optional
         The unassisted gaits at the first weight (predicted otherwise); the other weights continue from them.
+
+    shared, band_pairs : bool, int
+        As :func:`codesign`, at the first weight only (the sweep's rows are per speed in step 1's pair).
 
     Other parameters are those of :func:`codesign`.
     """
@@ -673,7 +676,8 @@ def prior_sweep(model: HumanModel, speeds, weights=(1000.0, 100.0, 10.0), *, set
                     raise outcome
         result = codesign(model, speeds, settings=weighted, gaits=gaits,
                           placement=placement if first is None else first.placement,
-                          stiffness_bounds=stiffness_bounds, processes=processes, progress=progress)
+                          stiffness_bounds=stiffness_bounds, processes=processes, progress=progress,
+                          shared=shared if first is None else False, band_pairs=band_pairs if first is None else 1)
         first = first or result
         sweep[f"{w:g}"] = sweep_rows(result)
     first.prior_sweep = sweep

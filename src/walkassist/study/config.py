@@ -222,6 +222,9 @@ class CodesignConfig(_Section):
     enabled: bool = Field(description="true or false (also re-predict the gaits with the device and co-design)")
     prior_weights: list[Annotated[float, Field(ge=0.0, le=1e6)]] = Field(
         max_length=5, description="a list of up to 5 distinct prior weights in 0-1e6 (empty: gait.tracking_weight only)")
+    shared: bool = Field(description="true or false (also co-design one device for all speeds in one optimization)")
+    band_pairs: int = Field(ge=1, le=10, strict=True,
+                            description="an integer 1-10 (band pairs to co-design in: step 1's and the next best)")
 
     @field_validator("prior_weights")
     @classmethod

@@ -429,10 +429,12 @@ def _codesign_stage(context: StageContext) -> None:
         weights = [settings.tracking_weight, *(w for w in weights if w != settings.tracking_weight)]
     if len(weights) > 1:
         result = prior_sweep(model, speeds, weights, settings=settings, gaits=gaits, placement=placement,
-                             stiffness_bounds=bounds, processes=1)
+                             stiffness_bounds=bounds, processes=1, shared=config.codesign.shared,
+                             band_pairs=config.codesign.band_pairs)
     else:
         result = codesign(model, speeds, settings=settings, gaits=gaits, placement=placement,
-                          stiffness_bounds=bounds, processes=1)
+                          stiffness_bounds=bounds, processes=1, shared=config.codesign.shared,
+                          band_pairs=config.codesign.band_pairs)
     result.write(context.out)
     write_codesign_report(result, context.out, formats=tuple(config.report.formats))
 
@@ -440,7 +442,13 @@ def _codesign_stage(context: StageContext) -> None:
 def _codesign_summary(directory: Path) -> dict:
     data = _read_json(directory / "codesign.json")
     keys = ("fixed_motion_reduction_pct", "repredicted_reduction_pct", "codesign_reduction_pct")
-    return {"codesign": {key: {k: row[k] for k in keys} for key, row in data["speeds"].items()}}
+    summary = {"codesign": {key: {k: row[k] for k in keys} for key, row in data["speeds"].items()}}
+    if "shared" in data:
+        summary["codesign_shared"] = {k: data["shared"][k] for k in (
+            "fixed_motion_mean_reduction_pct", "repredicted_mean_reduction_pct", "codesign_mean_reduction_pct")}
+    if "band_search" in data:
+        summary["codesign_band_pairs"] = data["band_search"]["best"]
+    return summary
 
 
 def codesign_stages(config) -> list[Stage]:
