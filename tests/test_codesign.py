@@ -303,6 +303,27 @@ def test_one_design_for_all_speeds_is_not_worse_than_the_general_design_with_the
     assert rows[0].two_step_springs[0].resting_length == pytest.approx(general["free_length_m"])
 
 
+def test_the_shared_design_is_written_and_reported(tmp_path):
+    import json
+
+    from walkassist.gait import Gait
+    from walkassist.report.codesign import codesign_markdown
+
+    result = shared_codesigned()
+    result.save(tmp_path / "out")
+    record = json.loads((tmp_path / "out" / "codesign.json").read_text())
+    shared = record["shared"]
+    rows = result.shared
+    baseline = np.mean([r.baseline.objective for r in rows.values()])
+    assert shared["codesign_mean_reduction_pct"] == pytest.approx(
+        100 * (1 - np.mean([r.codesigned_W for r in rows.values()]) / baseline))
+    again = Gait.load(tmp_path / "out" / "gaits" / "1.10" / "shared_codesign")
+    assert again.solver["device"][0]["stiffness_N_per_m"] == pytest.approx(shared["codesign_design"]["stiffness_N_per_m"])
+    report = codesign_markdown(record)
+    assert "## One device for all speeds" in report
+    assert f"| mean | {shared['fixed_motion_mean_reduction_pct']:.2f} |" in report
+
+
 # ---------------------------------------------------------------------------- other band pairs
 def test_band_pair_search_codesigns_in_the_next_best_pair_and_keeps_the_lowest_per_speed():
     from walkassist.optimize.codesign import pair_label

@@ -103,14 +103,64 @@ def codesign_markdown(record: dict, files: dict | None = None) -> str:
                              f"{r['codesign_angles_rms_deg']:.2f} | {verdict[r['baseline_validation_passed']]} / "
                              f"{verdict[r['codesign_validation_passed']]} |")
         lines.append("")
+    lines += _shared_lines(record.get("shared")) + _band_search_lines(record.get("band_search"))
     lines += ["## What the numbers can and cannot mean", "",
               "Every gait here is a prediction held near the normative kinematics by the prior; the prior bounds "
               "how much the motion can adapt to the device. The re-predicted and co-designed rows say which "
               "motion and device the model's criterion (Eq. 2 plus the regularization) prefers within that bound, "
               "not how people adapt; a lighter prior lets the motion adapt more and weakens the realism that the "
               "validation column checks. The co-design starts at the paper's design with the gait re-predicted, "
-              "so its objective can only be lower or equal; its points stay in the paper's step-1 bands.", ""]
+              "so its objective (Eq. 2 plus the regularization) can only be lower or equal; Eq. 2 alone usually "
+              "follows. Its points stay in the step-1 bands of their pair.", ""]
     return "\n".join(lines)
+
+
+def _shared_lines(shared: dict | None) -> list[str]:
+    """The one-device-for-all-speeds section (:meth:`~walkassist.optimize.CodesignResult.shared_summary`)."""
+    if not shared:
+        return []
+    verdict = {True: "passed", False: "failed", None: "n/a"}
+    lines = ["## One device for all speeds", "",
+             "The paper's general design (Eq. 5: one stiffness and free length for all speeds) on the fixed "
+             "motions and with the gaits re-predicted, and one device co-designed with the gaits of all speeds in "
+             "one optimization (the mean of the speeds' objectives). Mean reduction: the mean Eq. 2 over the "
+             "speeds against the mean unassisted Eq. 2.", "",
+             f"- general design: {_design_cell(shared['general_design'])}",
+             f"- co-designed: {_design_cell(shared['codesign_design'])}", "",
+             "| speed (m/s) | fixed motion (%) | re-predicted (%) | co-designed (%) | angles re-predicted / "
+             "co-designed (RMS deg) | validation co-designed |", "|---|---|---|---|---|---|"]
+    for key, row in shared["speeds"].items():
+        stages = row["stages"]
+        lines.append(f"| {key} | {row['fixed_motion_reduction_pct']:.2f} | {row['repredicted_reduction_pct']:.2f} | "
+                     f"{row['codesign_reduction_pct']:.2f} | {stages['repredicted']['angles_rms_deg']:.2f} / "
+                     f"{stages['codesign']['angles_rms_deg']:.2f} | "
+                     f"{verdict[stages['codesign']['validation_passed']]} |")
+    lines += [f"| mean | {shared['fixed_motion_mean_reduction_pct']:.2f} | "
+              f"{shared['repredicted_mean_reduction_pct']:.2f} | {shared['codesign_mean_reduction_pct']:.2f} | | |", ""]
+    return lines
+
+
+def _band_search_lines(search: dict | None) -> list[str]:
+    """The band-pair section (:meth:`~walkassist.optimize.CodesignResult.band_search_summary`)."""
+    if not search:
+        return []
+    lines = ["## Other band pairs", "",
+             "Step 1 restricted to each pair of bands on the placement gait (Eq. 2 reduction at its fixed "
+             "stiffness), and the co-design in the searched pairs, each from its own step 1 and step 2.", "",
+             "| band pair | step 1 reduction (%) |", "|---|---|"]
+    lines += [f"| {'-'.join(e['bodies'])} | {e['reduction_pct']:.2f} |" for e in search["ranking"]]
+    lines += ["", "| band pair | speed (m/s) | fixed motion (%) | re-predicted (%) | co-designed (%) |",
+              "|---|---|---|---|---|"]
+    for label, pair in search["pairs"].items():
+        for key, row in pair["speeds"].items():
+            if row.get("status") == "failed":
+                lines.append(f"| {label} | {key} | failed: {row['error']} | | |")
+            else:
+                lines.append(f"| {label} | {key} | {row['fixed_motion_reduction_pct']:.2f} | "
+                             f"{row['repredicted_reduction_pct']:.2f} | {row['codesign_reduction_pct']:.2f} |")
+    lines += [""] + [f"- {key} m/s: lowest co-designed Eq. 2 in {best['pair']} ({best['codesign_reduction_pct']:.2f} %)"
+                     for key, best in search["best"].items()] + [""]
+    return lines
 
 
 def write_codesign_report(result, directory, formats=("png",)) -> dict:
