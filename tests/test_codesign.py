@@ -81,6 +81,24 @@ def test_spring_forces_in_the_nlp_equal_the_device_packages_assisted_moments():
     np.testing.assert_allclose(tau, assisted.moments[:NODES + 1], rtol=0.0, atol=1e-9)
 
 
+def test_predict_best_with_a_device_keeps_the_lowest_j_of_its_starts_with_the_springs_on():
+    from walkassist.gait import predict_best
+    from walkassist.gait.predict import perturbed_start
+
+    model, _, gait = solved()
+    springs = _springs(gait)
+    starts = [gait, perturbed_start(gait, 1)]
+    single = [predict(model, SPEED, settings=SETTINGS, initial_guess=g, device=springs) for g in starts]
+    best = predict_best(model, SPEED, starts, fallback=(), settings=SETTINGS, processes=2, fallback_restarts=0,
+                        device=springs)
+    assert best.solver["objective_nlp"] == pytest.approx(min(g.solver["objective_nlp"] for g in single), rel=1e-12)
+    assert len(best.solver["starts"]) == 2
+    assert best.solver["device"][0]["stiffness_N_per_m"] == pytest.approx(springs[0].stiffness)
+    with pytest.raises(InputError) as caught:
+        predict_best(model, SPEED, starts, settings=SETTINGS, device=springs[:1])
+    assert caught.value.field.startswith("device")
+
+
 def test_an_asymmetric_device_is_an_input_error():
     model, _, gait = solved()
     right, left = _springs(gait)
@@ -345,7 +363,7 @@ def test_band_pair_search_codesigns_in_the_next_best_pair_and_keeps_the_lowest_p
     assert row.codesigned.solver["objective_nlp"] <= row.repredicted.solver["objective_nlp"]
     # the co-design stays in the pair's bands
     assert {int(band_of(row.codesign["u1"] - 1e-9)), int(band_of(row.codesign["u2"] - 1e-9))} == set(expected["bands"])
-    own = pair_label(sorted(given))
+    own = pair_label(given)
     candidates = {label: row.codesigned_W, own: result.speeds[SPEED].codesigned_W}
     assert search["best"]["1.30"]["pair"] == min(candidates, key=candidates.get)
     assert set(search["pairs"]) == {own, label}

@@ -402,22 +402,24 @@ def _tracked_or_error(model, speed, collocation, start):
         return error
 
 
-def _prepare_solver(model: HumanModel, speed: float, settings: PredictSettings) -> None:
-    """Build the prediction's IPOPT solver in this process (:meth:`~.HalfCycleProblem.prepare`)."""
-    problem, objective, _, _ = _prediction(model, speed, settings)
+def _prepare_solver(model: HumanModel, speed: float, settings: PredictSettings, device=None) -> None:
+    """Build the prediction's IPOPT solver (with ``device``'s springs) in this process
+    (:meth:`~.HalfCycleProblem.prepare`)."""
+    bodies, _ = spring_layout(model, device)
+    problem, objective, _, _ = _prediction(model, speed, settings, bodies)
     problem.prepare(objective)
 
 
-def _predict_tracked(model, speed, settings, start, tracked, second_order):
+def _predict_tracked(model, speed, settings, start, tracked, second_order, device=None):
     """:func:`predict_or_error` from ``start`` with its normative tracking ``tracked`` (done in
     another process) put in :data:`_TRACKED_AHEAD` first; ``tracked`` None: none."""
     if tracked is not None:
         _TRACKED_AHEAD[(body_key(model), speed, settings.collocation, start)] = tracked
-    return predict_or_error(model, speed, settings, start, second_order)
+    return predict_or_error(model, speed, settings, start, second_order, device)
 
 
 def _solve_starts(model, speed: float, settings: PredictSettings | None, starts, processes: int,
-                  second_order: bool = False) -> list:
+                  second_order: bool = False, device=None) -> list:
     """:func:`predict_or_error` of every start (Gait or SolverError, in start order).
 
     With one process or one start, one after the other in this process. Otherwise pipelined
@@ -432,7 +434,7 @@ def _solve_starts(model, speed: float, settings: PredictSettings | None, starts,
     its own process (the same computations).
     """
     if processes <= 1 or len(starts) <= 1:
-        return [predict_or_error(model, speed, settings, g, second_order) for g in starts]
+        return [predict_or_error(model, speed, settings, g, second_order, device) for g in starts]
     speed, settings = _checked(model, speed, settings)
     # a Gait start as it is, a normative one by its key (None is "normative")
     starts = [g if isinstance(g, Gait) else "normative" if g is None else g for g in starts]
@@ -444,20 +446,21 @@ def _solve_starts(model, speed: float, settings: PredictSettings | None, starts,
             tracking = stack.enter_context(fork_pool(1))
             tracked = {n: tracking.apply_async(_tracked_or_error, (model, speed, settings.collocation, n))
                        for n in names}
-        _prepare_solver(model, speed, settings)
+        _prepare_solver(model, speed, settings, device)
         solving = stack.enter_context(fork_pool(min(processes, len(starts))))
         jobs = [solving.apply_async(_predict_tracked, (model, speed, settings, g,
-                                                       None if isinstance(g, Gait) else tracked[g].get(), second_order))
+                                                       None if isinstance(g, Gait) else tracked[g].get(), second_order,
+                                                       device))
                 for g in starts]
         return [job.get() for job in jobs]
 
 
-def predict_or_error(model, speed, settings, initial_guess, second_order=False):
-    """One :func:`predict` solve from ``initial_guess`` (None: ``"normative"``), returning the
-    :class:`SolverError` of a failed solve instead of raising it."""
+def predict_or_error(model, speed, settings, initial_guess, second_order=False, device=None):
+    """One :func:`predict` solve from ``initial_guess`` (None: ``"normative"``), with ``device``
+    worn, returning the :class:`SolverError` of a failed solve instead of raising it."""
     try:
         return predict(model, speed, settings=settings, initial_guess="normative" if initial_guess is None else initial_guess,
-                       second_order=second_order)
+                       second_order=second_order, device=device)
     except SolverError as error:
         return error
 
@@ -510,7 +513,7 @@ def perturbed_start(gait: Gait, seed: int, degrees: float = RESTART_DEGREES, har
 
 def predict_best(model: HumanModel, speed: float, starts=DEFAULT_STARTS, *, fallback=FALLBACK_STARTS,
                  settings: PredictSettings | None = None, processes: int = 2, restarts: int = 0,
-                 fallback_restarts: int = FALLBACK_RESTARTS, second_order: bool = False) -> Gait:
+                 fallback_restarts: int = FALLBACK_RESTARTS, second_order: bool = False, device=None) -> Gait:
     """Solve from several starts and keep the optimum with the lowest objective ``J``.
 
     The problem has several local optima (docs/gait.md); which one IPOPT reaches depends on the
@@ -548,6 +551,11 @@ def predict_best(model: HumanModel, speed: float, starts=DEFAULT_STARTS, *, fall
         Check every converged start for the second-order sufficient conditions (as
         :func:`predict`); the kept one's result is ``solver["second_order"]``, every start's
         passed/failed in ``solver["start_second_order"]``.
+    device : sequence of walkassist.model.springs.Spring, optional
+        Springs worn in every start's solve (as :func:`predict`'s ``device``): the best gait with
+        the device on. The fallback's realism check (:func:`~walkassist.gait.validate`) judges the
+        motion and its inverse-dynamics moments (body and springs together), which are what a gait
+        laboratory measures on a person wearing the device.
 
     Returns
     -------
@@ -572,10 +580,11 @@ def predict_best(model: HumanModel, speed: float, starts=DEFAULT_STARTS, *, fall
     check_integer("restarts", restarts, 0, 100)
     check_integer("fallback_restarts", fallback_restarts, 0, 100)
     check_flag("second_order", second_order)
-    outcomes = _solve_starts(model, speed, settings, starts, processes, second_order)
+    spring_layout(model, device)  # a bad device is an InputError before any solve
+    outcomes = _solve_starts(model, speed, settings, starts, processes, second_order, device)
     labels = [start_label(g) for g in starts]
     if fallback and _needs_fallback(outcomes):
-        outcomes += _solve_starts(model, speed, settings, fallback, processes, second_order)
+        outcomes += _solve_starts(model, speed, settings, fallback, processes, second_order, device)
         labels += [start_label(g) for g in fallback]
     best = _best_index(outcomes)
     if best is not None and fallback_restarts > restarts and _fails_validation(outcomes[best]):
@@ -583,9 +592,21 @@ def predict_best(model: HumanModel, speed: float, starts=DEFAULT_STARTS, *, fall
     if restarts and best is not None:
         seeds = range(1, restarts + 1)
         outcomes += _solve_starts(model, speed, settings, [perturbed_start(outcomes[best], k) for k in seeds],
-                                  processes, second_order)
+                                  processes, second_order, device)
         labels += [f"restart {k} from {labels[best]}" for k in seeds]
-    return select_best(outcomes, labels)
+    return select_best(outcomes, _distinct(labels))
+
+
+def _distinct(labels) -> list[str]:
+    """``labels`` with repeated ones numbered (two Gait starts at one speed are both
+    ``"gait at 1.3 m/s"``), so that ``solver["starts"]`` keeps every start."""
+    counts = {label: labels.count(label) for label in labels}
+    seen: dict = {}
+    out = []
+    for label in labels:
+        seen[label] = seen.get(label, 0) + 1
+        out.append(f"{label} ({seen[label]})" if counts[label] > 1 else label)
+    return out
 
 
 def _needs_fallback(outcomes) -> bool:

@@ -392,8 +392,9 @@ class CodesignResult:
 
 
 def pair_label(bands) -> str:
-    """``"thigh-pelvis"``: the body stems of a band pair."""
-    return "-".join(BANDS[b][0] for b in bands)
+    """``"thigh-pelvis"``: the body stems of a band pair, distal first (a spring is the same
+    from either end)."""
+    return "-".join(BANDS[b][0] for b in sorted(bands))
 
 
 def _bands_of(placement: dict) -> tuple[int, int]:
