@@ -15,6 +15,12 @@ Per speed, three designs are compared against the same unassisted predicted gait
 Each reduction is ``100 (1 - f / f0)`` with ``f`` Eq. 2 of the human's net joint moments with the
 exact spring law.
 
+With ``shared``, one device for all speeds: the paper's general design (Eq. 5) on the fixed and on
+re-predicted motions, and one design co-designed with the gaits of all speeds in one NLP
+(:func:`walkassist.gait.codesign.predict_codesign_shared`, the mean of the speeds' objectives).
+With ``band_pairs = N``, the per-speed co-design is repeated in the ``N - 1`` best other band pairs
+of :func:`~.placement.rank_band_pairs`.
+
 Co-design variables (one set per speed; both legs' springs share them, mirror images)
 ----------------------------------------------------------------------------------------
 Within the u bands of the placement (an end stays on its body): ``s_i = (u_i - u_b) / 0.2`` in
