@@ -168,6 +168,26 @@ def test_codesign_is_not_worse_than_the_two_step_design_with_the_gait_repredicte
         record["two_step_design"]["stiffness_N_per_m"] / 1e4)
 
 
+def test_the_devices_worn_by_the_normative_adult():
+    """Each device on the normative adult's gait at its speed: Eq. 2 reduction (exact law) against
+    that gait's own, and the transfer against the adult's own two-step design; zero stiffness
+    gives 0 % (the device does nothing on any gait)."""
+    from walkassist.gait import normative
+    from walkassist.optimize.codesign import normative_designs, on_normative
+
+    row = codesigned().speeds[SPEED]
+    worn = row.normative
+    adult = normative(row.baseline.model, SPEED)
+    assert worn["baseline_objective_W"] == pytest.approx(adult.objective)
+    assert worn["codesign_reduction_pct"] == pytest.approx(
+        100 * (1 - assist(adult, row.codesign_springs).objective / adult.objective))
+    gaits, own = normative_designs(row.baseline.model, [SPEED], SPEED)
+    assert worn["own_reduction_pct"] == pytest.approx(own.speed_specific[0].reduction_pct)
+    assert worn["two_step_transfer_pct"] == pytest.approx(100 * worn["two_step_reduction_pct"] / worn["own_reduction_pct"])
+    slack = replace(row, two_step_springs=tuple(replace(s, stiffness=0.0) for s in row.two_step_springs))
+    assert on_normative(slack, gaits[SPEED], 5.0)["two_step_reduction_pct"] == pytest.approx(0.0, abs=1e-12)
+
+
 @pytest.mark.parametrize("phase", [pytest.param(0.0, id="initial_contact"), pytest.param(0.25, id="mid_stance")])
 def test_forward_simulation_of_a_codesigned_gait_with_its_springs_follows_the_motion(phase):
     """Forward dynamics from initial contact and from mid-stance, driven by the human's net moments

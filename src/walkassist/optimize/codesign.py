@@ -50,7 +50,7 @@ from .._workers import fork_pool
 from ..device.design_space import BAND_WIDTH, DesignSpace, band_of, body_name
 from ..device.spring import FREE_LENGTH_SCALE, Spring, assist, initial_length
 from ..errors import InputError, SolverError
-from ..gait import Gait, PredictSettings, predict, predict_speeds, validate
+from ..gait import Gait, PredictSettings, normative, predict, predict_speeds, validate
 from ..gait.predict import check_speed
 from ..gait.codesign import predict_codesign, predict_codesign_shared
 from ..gait.collocation import SpringDesignVariables
@@ -204,6 +204,9 @@ class SpeedCodesign:
     codesign : dict
         The co-designed design (as ``two_step``, ``d_s`` on the co-designed gait) and its design variables.
     codesign_springs : tuple of Spring
+    normative : dict, optional
+        Both devices worn by the normative adult at this speed (:func:`on_normative`); None when
+        the speed is outside the normative data's range for the body.
     """
 
     speed: float
@@ -217,6 +220,7 @@ class SpeedCodesign:
     codesigned_W: float
     codesign: dict
     codesign_springs: tuple
+    normative: dict | None = None
 
     def reduction(self, objective: float) -> float:
         """``100 (1 - objective / f0)``, %."""
@@ -244,6 +248,7 @@ class SpeedCodesign:
             "two_step_design": self.two_step,
             "codesign_design": self.codesign,
             "stages": rows,
+            "normative": self.normative,
         }
 
 
@@ -354,6 +359,12 @@ class CodesignResult:
                          f"{r.reduction(r.repredicted_W):9.2f} {r.reduction(r.codesigned_W):11.2f}  "
                          f"{d['u1']:.3f}, {100 * d['v1_m']:.1f}, {d['u2']:.3f}, {100 * d['v2_m']:.1f}, "
                          f"{d['stiffness_N_per_m']:.0f}, {d['free_length_m']:.4f}")
+        for v, r in self.speeds.items():
+            if r.normative:
+                lines.append(f"{v:6.2f} m/s worn by the normative adult: paper's design "
+                             f"{r.normative['two_step_reduction_pct']:.2f} %, co-designed "
+                             f"{r.normative['codesign_reduction_pct']:.2f} % (the adult's own design "
+                             f"{r.normative['own_reduction_pct']:.2f} %)")
         shared = self.shared_summary()
         if shared is not None:
             d = shared["codesign_design"]
@@ -493,6 +504,54 @@ def _shared(model, speeds, gaits, placement, step2, stiffness_bounds, settings, 
     return rows
 
 
+def normative_designs(model: HumanModel, speeds, placement_speed: float):
+    """The normative adult's gaits at ``speeds`` and its own two-step design (steps 1 and 2 on
+    them, step 1 at the speed nearest ``placement_speed``): ``(gaits, StiffnessResult)``, or None
+    when a speed is outside the normative data's range for the body."""
+    try:
+        gaits = {v: normative(model, v) for v in speeds}
+    except InputError:
+        return None
+    nearest = min(speeds, key=lambda v: (abs(v - placement_speed), v))
+    own = optimize_stiffness([gaits[v] for v in speeds], optimize_placement(gaits[nearest]))
+    return gaits, own
+
+
+def on_normative(row: SpeedCodesign, gait: Gait, own_reduction_pct: float) -> dict:
+    """Both devices of ``row`` worn by the normative adult's ``gait`` at its speed.
+
+    The devices are the same physical springs (points, stiffness and free length in m) on the same
+    body; each reduction is Eq. 2 (exact law) against the normative gait's own, and its transfer
+    ``100 R / R_own`` against the reduction of the normative adult's own two-step design
+    (``own_reduction_pct``), as :mod:`.transfer` defines it.
+
+    Returns
+    -------
+    dict
+        ``baseline_objective_W``, ``own_reduction_pct``, and for ``two_step`` and ``codesign``
+        ``*_reduction_pct`` and ``*_transfer_pct`` (None if the own reduction is not positive).
+    """
+    baseline = gait.objective
+    record = {"baseline_objective_W": baseline, "own_reduction_pct": own_reduction_pct}
+    for name, springs in (("two_step", row.two_step_springs), ("codesign", row.codesign_springs)):
+        reduction = 100.0 * (1.0 - assist(gait, springs).objective / baseline)
+        record[f"{name}_reduction_pct"] = reduction
+        record[f"{name}_transfer_pct"] = 100.0 * reduction / own_reduction_pct if own_reduction_pct > 0 else None
+    return record
+
+
+def _worn_by_normative(rows: dict, designs, kind: str) -> None:
+    """Set each :class:`SpeedCodesign`'s ``normative`` (``kind``: the own design it is compared
+    with, ``"speed_specific"`` or ``"general"``)."""
+    if designs is None:
+        return
+    gaits, own = designs
+    reference = dict(zip(gaits, own.speed_specific if kind == "speed_specific" else own.general))
+    for v, row in rows.items():
+        if isinstance(row, SpeedCodesign):
+            row.normative = on_normative(row, gaits[v], reference[v].reduction_pct)
+
+
 def _in_workers(function, jobs, processes: int) -> list:
     """``[function(*job) for job in jobs]``, in a fork pool when there are several of each."""
     if processes > 1 and len(jobs) > 1:
@@ -607,6 +666,12 @@ def codesign(model: HumanModel, speeds, *, settings: PredictSettings | None = No
             pair_uv = _placement_dict(entry.placement)
             _, pair_rows = _in_pair(model, speeds, gaits, pair_uv, tuple(stiffness_bounds), settings, processes)
             search["pairs"][label] = ({**pair_uv, "source": "rank_band_pairs", "speed_m_s": nearest}, pair_rows)
+    say("the devices worn by the normative adult")
+    designs = normative_designs(model, speeds, placement_speed)
+    _worn_by_normative(outcomes, designs, "speed_specific")
+    _worn_by_normative(rows or {}, designs, "general")
+    for _, pair_rows in ((search or {}).get("pairs") or {}).values():
+        _worn_by_normative(pair_rows, designs, "speed_specific")
     return CodesignResult(model, {**uv, **where}, outcomes, _time.perf_counter() - start,
                           {"nodes": settings.collocation.nodes, "tracking_weight": settings.tracking_weight,
                            "stiffness_bounds_N_per_m": list(stiffness_bounds), "processes": processes,

@@ -83,6 +83,7 @@ def codesign_markdown(record: dict, files: dict | None = None) -> str:
             verdict = {True: "passed", False: "failed", None: "n/a"}[s["validation_passed"]]
             lines.append(f"| {label} | {s['objective_W']:.2f} | {reduction:.2f} | {_design_cell(design)} | "
                          f"{s['angles_rms_deg']:.2f} | {s['moments_rms_N_m_per_kg']:.3f} | {verdict} |")
+        lines += _normative_lines(row.get("normative"))
         for name in files.get(key, []):
             if name.endswith(".png"):
                 lines += ["", f"![{key} m/s]({name})"]
@@ -115,6 +116,21 @@ def codesign_markdown(record: dict, files: dict | None = None) -> str:
     return "\n".join(lines)
 
 
+def _percent(value) -> str:
+    return "n/a" if value is None else f"{value:.0f} %"
+
+
+def _normative_lines(worn: dict | None) -> list[str]:
+    """The devices worn by the normative adult (:func:`~walkassist.optimize.codesign.on_normative`)."""
+    if not worn:
+        return []
+    return ["", f"Worn by the normative adult (Bovi et al. 2011, the data's moments; Eq. 2 "
+                f"{worn['baseline_objective_W']:.2f} W): the paper's design {worn['two_step_reduction_pct']:.2f} % "
+                f"(transfer {_percent(worn['two_step_transfer_pct'])}), the co-designed device "
+                f"{worn['codesign_reduction_pct']:.2f} % (transfer {_percent(worn['codesign_transfer_pct'])}), "
+                f"against {worn['own_reduction_pct']:.2f} % of the adult's own two-step design."]
+
+
 def _shared_lines(shared: dict | None) -> list[str]:
     """The one-device-for-all-speeds section (:meth:`~walkassist.optimize.CodesignResult.shared_summary`)."""
     if not shared:
@@ -128,15 +144,18 @@ def _shared_lines(shared: dict | None) -> list[str]:
              f"- general design: {_design_cell(shared['general_design'])}",
              f"- co-designed: {_design_cell(shared['codesign_design'])}", "",
              "| speed (m/s) | fixed motion (%) | re-predicted (%) | co-designed (%) | angles re-predicted / "
-             "co-designed (RMS deg) | validation co-designed |", "|---|---|---|---|---|---|"]
+             "co-designed (RMS deg) | validation co-designed | normative adult: general / co-designed (%) |",
+             "|---|---|---|---|---|---|---|"]
     for key, row in shared["speeds"].items():
         stages = row["stages"]
+        worn = row.get("normative")
+        on_adult = "n/a" if not worn else f"{worn['two_step_reduction_pct']:.2f} / {worn['codesign_reduction_pct']:.2f}"
         lines.append(f"| {key} | {row['fixed_motion_reduction_pct']:.2f} | {row['repredicted_reduction_pct']:.2f} | "
                      f"{row['codesign_reduction_pct']:.2f} | {stages['repredicted']['angles_rms_deg']:.2f} / "
                      f"{stages['codesign']['angles_rms_deg']:.2f} | "
-                     f"{verdict[stages['codesign']['validation_passed']]} |")
+                     f"{verdict[stages['codesign']['validation_passed']]} | {on_adult} |")
     lines += [f"| mean | {shared['fixed_motion_mean_reduction_pct']:.2f} | "
-              f"{shared['repredicted_mean_reduction_pct']:.2f} | {shared['codesign_mean_reduction_pct']:.2f} | | |", ""]
+              f"{shared['repredicted_mean_reduction_pct']:.2f} | {shared['codesign_mean_reduction_pct']:.2f} | | | |", ""]
     return lines
 
 

@@ -443,6 +443,9 @@ def _codesign_summary(directory: Path) -> dict:
     data = _read_json(directory / "codesign.json")
     keys = ("fixed_motion_reduction_pct", "repredicted_reduction_pct", "codesign_reduction_pct")
     summary = {"codesign": {key: {k: row[k] for k in keys} for key, row in data["speeds"].items()}}
+    worn = {key: row["normative"] for key, row in data["speeds"].items() if row.get("normative")}
+    if worn:
+        summary["codesign_on_normative"] = worn
     if "shared" in data:
         summary["codesign_shared"] = {k: data["shared"][k] for k in (
             "fixed_motion_mean_reduction_pct", "repredicted_mean_reduction_pct", "codesign_mean_reduction_pct")}
