@@ -397,7 +397,7 @@ def test_predict_speeds_keeps_the_best_start_of_every_speed(monkeypatch):
     cost = {"normative": 2.0, "normative_free_trunk": 1.0}
     calls = []
 
-    def stand_in(model, speed, *, settings=None, initial_guess=None, second_order=False):
+    def stand_in(model, speed, *, settings=None, initial_guess=None, second_order=False, device=None):
         label = module.start_label(initial_guess)
         calls.append((speed, label))
         gait = synthetic_gait(model, speed=speed, seed=1)
@@ -409,7 +409,7 @@ def test_predict_speeds_keeps_the_best_start_of_every_speed(monkeypatch):
     monkeypatch.setattr(module, "predict", stand_in)
     monkeypatch.setattr(module, "validate", lambda gait: SimpleNamespace(passed=True))  # no fallback
     warmed = []  # nothing to build or track ahead for the stand-in
-    monkeypatch.setattr(module, "_prepare_solver", lambda model, speed, settings: warmed.append(speed))
+    monkeypatch.setattr(module, "_prepare_solver", lambda model, speed, settings, device=None: warmed.append(speed))
     monkeypatch.setattr(module, "_tracked_or_error", no_tracking)
     gaits = predict_speeds(model, [1.1, 1.3], processes=1)
     assert list(gaits) == [1.1, 1.3]
@@ -507,7 +507,7 @@ def _stand_in_solves(monkeypatch, objective, failing=frozenset()):
     module = importlib.import_module("walkassist.gait.predict")
     guesses = []
 
-    def stand_in(model, speed, *, settings=None, initial_guess=None, second_order=False):
+    def stand_in(model, speed, *, settings=None, initial_guess=None, second_order=False, device=None):
         guesses.append(initial_guess)
         if not isinstance(initial_guess, Gait) and initial_guess in failing:
             raise SolverError(f"start {initial_guess}", "Maximum_Iterations_Exceeded", "hint")

@@ -275,7 +275,7 @@ def test_force_recomputes_every_stage(study, monkeypatch):
     stored = {v: Gait.load(out / gait_stage_name(v)) for v in config.gait.speeds_m_s}
     calls = []
 
-    def solved(model, speed, *, settings=None, initial_guess=None, second_order=False):
+    def solved(model, speed, *, settings=None, initial_guess=None, second_order=False, device=None):
         calls.append((speed, initial_guess if isinstance(initial_guess, str) else initial_guess.speed,
                       settings.collocation.nodes))
         return stored[speed]
