@@ -166,6 +166,10 @@ def test_codesign_is_not_worse_than_the_two_step_design_with_the_gait_repredicte
     assert row.codesign_springs[0].stiffness == pytest.approx(design["stiffness_N_per_m"])
     assert row.codesigned.solver["design_start"]["kappa"] == pytest.approx(
         record["two_step_design"]["stiffness_N_per_m"] / 1e4)
+    # the joint design on the fixed motion starts from both designs: never worse than either there
+    assert row.joint_W <= row.fixed_motion_W
+    assert row.joint_W <= assist(row.baseline, row.codesign_springs).objective + 1e-9
+    assert record["stages"]["joint_fixed_motion"]["objective_W"] == pytest.approx(row.joint_W)
 
 
 def test_the_devices_worn_by_the_normative_adult():

@@ -12,6 +12,11 @@ Per speed, three designs are compared against the same unassisted predicted gait
 3. **Co-designed**: the gait and the design in one NLP (:func:`walkassist.gait.codesign.predict_codesign`),
    started from the re-predicted gait and the two-step design, so the search contains that point.
 
+And, to tell the co-design's two sources of gain apart, the **joint design on the fixed motion**:
+the co-design's variables optimized on the unassisted motion (:func:`~.joint.joint_design`, from the
+two-step and the co-designed designs): what designing placement, stiffness and free length
+together gives without any change of the gait.
+
 Each reduction is ``100 (1 - f / f0)`` with ``f`` Eq. 2 of the human's net joint moments with the
 exact spring law.
 
@@ -56,6 +61,7 @@ from ..gait.codesign import predict_codesign, predict_codesign_shared
 from ..gait.collocation import SpringDesignVariables
 from ..model import HumanModel
 from ..model.springs import mirrored_body
+from .joint import joint_design
 from .placement import BAND_PAIRS, BANDS, PlacementResult, optimize_placement, rank_band_pairs
 from .stiffness import STIFFNESS_BOUNDS_N_PER_M, optimize_stiffness
 
@@ -205,8 +211,15 @@ class SpeedCodesign:
         The co-designed design (as ``two_step``, ``d_s`` on the co-designed gait) and its design variables.
     codesign_springs : tuple of Spring
     normative : dict, optional
-        Both devices worn by the normative adult at this speed (:func:`on_normative`); None when
+        The devices worn by the normative adult at this speed (:func:`on_normative`); None when
         the speed is outside the normative data's range for the body.
+    joint : dict, optional
+        The design of placement, stiffness and free length optimized together on the unassisted
+        motion (:func:`~.joint.joint_design`, as ``codesign``), the gait's share of the co-design's
+        gain apart; None if not computed.
+    joint_W : float, optional
+        Its Eq. 2 on the unassisted motion, W.
+    joint_springs : tuple of Spring
     """
 
     speed: float
@@ -221,6 +234,9 @@ class SpeedCodesign:
     codesign: dict
     codesign_springs: tuple
     normative: dict | None = None
+    joint: dict | None = None
+    joint_W: float | None = None
+    joint_springs: tuple = ()
 
     def reduction(self, objective: float) -> float:
         """``100 (1 - objective / f0)``, %."""
@@ -229,16 +245,19 @@ class SpeedCodesign:
     def as_dict(self) -> dict:
         """JSON-ready summary (SI units in the keys)."""
         rows = {}
-        for name, gait, springs in (("fixed_motion", self.baseline, self.two_step_springs),
-                                    ("repredicted", self.repredicted, self.two_step_springs),
-                                    ("codesign", self.codesigned, self.codesign_springs)):
+        stages = [("fixed_motion", self.baseline, self.two_step_springs),
+                  ("repredicted", self.repredicted, self.two_step_springs),
+                  ("codesign", self.codesigned, self.codesign_springs)]
+        if self.joint is not None:
+            stages.insert(1, ("joint_fixed_motion", self.baseline, self.joint_springs))
+        for name, gait, springs in stages:
             row = {"objective_W": assist(gait, springs).objective,
                    **changes(gait, self.baseline, springs), "validation_passed": _passes(gait)}
-            if name != "fixed_motion":
+            if gait is not self.baseline:
                 row.update({"objective_nlp": gait.solver["objective_nlp"], "iterations": gait.solver["iterations"],
                             "time_s": gait.solver["time_s"], "stride_time_s": gait.stride_time})
             rows[name] = row
-        return {
+        record = {
             "speed_m_s": self.speed,
             "baseline_objective_W": self.baseline.objective,
             "baseline_objective_nlp": self.baseline.solver.get("objective_nlp"),
@@ -250,6 +269,9 @@ class SpeedCodesign:
             "stages": rows,
             "normative": self.normative,
         }
+        if self.joint is not None:
+            record.update({"joint_fixed_motion_reduction_pct": self.reduction(self.joint_W), "joint_design": self.joint})
+        return record
 
 
 def _passes(gait: Gait) -> bool | None:
@@ -315,6 +337,8 @@ class CodesignResult:
                 "fixed_motion_mean_reduction_pct": mean_reduction("fixed_motion_W"),
                 "repredicted_mean_reduction_pct": mean_reduction("repredicted_W"),
                 "codesign_mean_reduction_pct": mean_reduction("codesigned_W"),
+                "joint_fixed_motion_mean_reduction_pct": mean_reduction("joint_W"),
+                "joint_design": {k: v for k, v in first["joint_design"].items() if k != "d_s"},
                 "speeds": {speed_key(v): r.as_dict() for v, r in self.shared.items()}}
 
     def as_dict(self) -> dict:
@@ -351,24 +375,28 @@ class CodesignResult:
 
     def table(self) -> str:
         """Per speed: Eq. 2 unassisted and the three reductions, the co-designed springs."""
-        lines = [f"{'speed':>6} {'Eq.2 W':>7} {'fixed %':>8} {'re-pred %':>9} {'co-design %':>11}  co-designed "
-                 "(u1, v1 cm, u2, v2 cm, k N/m, l_s m)"]
+        lines = [f"{'speed':>6} {'Eq.2 W':>7} {'fixed %':>8} {'joint %':>8} {'re-pred %':>9} {'co-design %':>11}  "
+                 "co-designed (u1, v1 cm, u2, v2 cm, k N/m, l_s m)"]
         for v, r in self.speeds.items():
             d = r.codesign
-            lines.append(f"{v:6.2f} {r.baseline.objective:7.2f} {r.reduction(r.fixed_motion_W):8.2f} "
+            joint = f"{r.reduction(r.joint_W):8.2f}" if r.joint_W is not None else f"{'-':>8}"
+            lines.append(f"{v:6.2f} {r.baseline.objective:7.2f} {r.reduction(r.fixed_motion_W):8.2f} {joint} "
                          f"{r.reduction(r.repredicted_W):9.2f} {r.reduction(r.codesigned_W):11.2f}  "
                          f"{d['u1']:.3f}, {100 * d['v1_m']:.1f}, {d['u2']:.3f}, {100 * d['v2_m']:.1f}, "
                          f"{d['stiffness_N_per_m']:.0f}, {d['free_length_m']:.4f}")
         for v, r in self.speeds.items():
             if r.normative:
+                joint = (f"joint design {r.normative['joint_reduction_pct']:.2f} %, "
+                         if "joint_reduction_pct" in r.normative else "")
                 lines.append(f"{v:6.2f} m/s worn by the normative adult: paper's design "
-                             f"{r.normative['two_step_reduction_pct']:.2f} %, co-designed "
+                             f"{r.normative['two_step_reduction_pct']:.2f} %, {joint}co-designed "
                              f"{r.normative['codesign_reduction_pct']:.2f} % (the adult's own design "
                              f"{r.normative['own_reduction_pct']:.2f} %)")
         shared = self.shared_summary()
         if shared is not None:
             d = shared["codesign_design"]
             lines.append(f"one design for all speeds: mean reduction fixed {shared['fixed_motion_mean_reduction_pct']:.2f} %, "
+                         f"joint design on the fixed motions {shared['joint_fixed_motion_mean_reduction_pct']:.2f} %, "
                          f"re-predicted {shared['repredicted_mean_reduction_pct']:.2f} %, co-designed "
                          f"{shared['codesign_mean_reduction_pct']:.2f} % ({d['u1']:.3f}, {100 * d['v1_m']:.1f}, "
                          f"{d['u2']:.3f}, {100 * d['v2_m']:.1f}, {d['stiffness_N_per_m']:.0f}, {d['free_length_m']:.4f})")
@@ -451,9 +479,22 @@ def _one_speed(model, speed, gait, placement, stiffness, free_length, stiffness_
     except SolverError as error:
         return error
     chosen, co_springs = _codesigned(model, d, placement, free_length_0, codesigned)
+    joint = _joint(gait, springs, design, [start, d], placement, free_length_0, model)
     return SpeedCodesign(speed, gait, two_step, springs, assist(gait, springs).objective, repredicted,
                          assist(repredicted, springs).objective, codesigned, assist(codesigned, co_springs).objective,
-                         chosen, co_springs)
+                         chosen, co_springs, None, *joint)
+
+
+def _joint(gaits, springs, design, starts, placement, free_length_0, model) -> tuple[dict, float, tuple]:
+    """The joint design on the fixed motion(s) (:func:`~.joint.joint_design`) from ``starts``:
+    its design record (as :func:`_codesigned`, ``d_s`` on the first gait), Eq. 2 on the first
+    gait (W) and its springs."""
+    gaits = [gaits] if isinstance(gaits, Gait) else list(gaits)
+    lower, upper = np.array(design.lower), np.array(design.upper)
+    found = joint_design(gaits, [s.name for s in springs], [(s.body1, s.body2) for s in springs], design,
+                         [np.clip(x, lower, upper) for x in starts])
+    chosen, joint_springs = _codesigned(model, found.design, placement, free_length_0, gaits[0])
+    return chosen, assist(gaits[0], joint_springs).objective, joint_springs
 
 
 def _codesigned(model, d, placement, free_length_0, gait) -> tuple[dict, tuple]:
@@ -494,13 +535,18 @@ def _shared(model, speeds, gaits, placement, step2, stiffness_bounds, settings, 
                                             settings=settings)
     general = {"u1": placement["u1"], "v1_m": placement["v1"], "u2": placement["u2"], "v2_m": placement["v2"],
                "stiffness_N_per_m": stiffness, "free_length_m": length}
+    order = [gaits[v] for v in speeds]
+    found = joint_design(order, [s.name for s in springs], [(s.body1, s.body2) for s in springs], design,
+                         [start, np.clip(d, design.lower, design.upper)])
     rows = {}
     for v in speeds:
         chosen, co_springs = _codesigned(model, d, placement, length, codesigned[v])
+        joint, joint_springs = _codesigned(model, found.design, placement, length, gaits[v])
         rows[v] = SpeedCodesign(v, gaits[v], {**general, "d_s": _d_s(gaits[v], springs[0])}, springs,
                                 assist(gaits[v], springs).objective, repredicted[v],
                                 assist(repredicted[v], springs).objective, codesigned[v],
-                                assist(codesigned[v], co_springs).objective, chosen, co_springs)
+                                assist(codesigned[v], co_springs).objective, chosen, co_springs, None,
+                                joint, assist(gaits[v], joint_springs).objective, joint_springs)
     return rows
 
 
@@ -518,7 +564,7 @@ def normative_designs(model: HumanModel, speeds, placement_speed: float):
 
 
 def on_normative(row: SpeedCodesign, gait: Gait, own_reduction_pct: float) -> dict:
-    """Both devices of ``row`` worn by the normative adult's ``gait`` at its speed.
+    """The devices of ``row`` worn by the normative adult's ``gait`` at its speed.
 
     The devices are the same physical springs (points, stiffness and free length in m) on the same
     body; each reduction is Eq. 2 (exact law) against the normative gait's own, and its transfer
@@ -528,12 +574,16 @@ def on_normative(row: SpeedCodesign, gait: Gait, own_reduction_pct: float) -> di
     Returns
     -------
     dict
-        ``baseline_objective_W``, ``own_reduction_pct``, and for ``two_step`` and ``codesign``
-        ``*_reduction_pct`` and ``*_transfer_pct`` (None if the own reduction is not positive).
+        ``baseline_objective_W``, ``own_reduction_pct``, and for ``two_step``, ``joint`` (when
+        computed) and ``codesign`` ``*_reduction_pct`` and ``*_transfer_pct`` (None if the own
+        reduction is not positive).
     """
     baseline = gait.objective
     record = {"baseline_objective_W": baseline, "own_reduction_pct": own_reduction_pct}
-    for name, springs in (("two_step", row.two_step_springs), ("codesign", row.codesign_springs)):
+    devices = [("two_step", row.two_step_springs), ("codesign", row.codesign_springs)]
+    if row.joint_springs:
+        devices.insert(1, ("joint", row.joint_springs))
+    for name, springs in devices:
         reduction = 100.0 * (1.0 - assist(gait, springs).objective / baseline)
         record[f"{name}_reduction_pct"] = reduction
         record[f"{name}_transfer_pct"] = 100.0 * reduction / own_reduction_pct if own_reduction_pct > 0 else None
@@ -697,8 +747,8 @@ def sweep_rows(result: CodesignResult) -> dict:
         rows[speed_key(v)] = {
             "baseline_objective_W": record["baseline_objective_W"],
             "baseline_validation_passed": _passes(r.baseline),
-            **{k: record[k] for k in ("fixed_motion_reduction_pct", "repredicted_reduction_pct",
-                                      "codesign_reduction_pct")},
+            **{k: record[k] for k in ("fixed_motion_reduction_pct", "joint_fixed_motion_reduction_pct",
+                                      "repredicted_reduction_pct", "codesign_reduction_pct") if k in record},
             **{f"{stage}_angles_rms_deg": stages[stage]["angles_rms_deg"] for stage in ("repredicted", "codesign")},
             **{f"{stage}_validation_passed": stages[stage]["validation_passed"] for stage in ("repredicted", "codesign")},
             "codesign_stiffness_N_per_m": record["codesign_design"]["stiffness_N_per_m"],

@@ -23,6 +23,8 @@ from .figures import LEG_JOINTS, _cycle_axis, joint_angle_deg, joint_moment, sav
 
 #: The three stages (label in tables and legends, line style).
 STAGES = {"fixed_motion": ("paper's design, fixed motion", {"color": "0.15", "linestyle": "-", "linewidth": 2.4}),
+          "joint_fixed_motion": ("joint design, fixed motion", {"color": "tab:green", "linestyle": ":",
+                                                                "linewidth": 1.6}),
           "repredicted": ("paper's design, gait re-predicted", {"color": "tab:blue", "linestyle": "--",
                                                                  "linewidth": 1.6}),
           "codesign": ("co-designed device and gait", {"color": "tab:red", "linestyle": "-", "linewidth": 1.4})}
@@ -76,9 +78,12 @@ def codesign_markdown(record: dict, files: dict | None = None) -> str:
                   f"Unassisted Eq. 2: {row['baseline_objective_W']:.2f} W.", "",
                   "| method | Eq. 2 (W) | reduction (%) | design | angles (RMS deg) | moments (RMS N m/kg) | validation |",
                   "|---|---|---|---|---|---|---|"]
+        designs = {"codesign": row["codesign_design"], "joint_fixed_motion": row.get("joint_design")}
         for stage, (label, _) in STAGES.items():
+            if stage not in row["stages"]:
+                continue
             s = row["stages"][stage]
-            design = row["codesign_design"] if stage == "codesign" else row["two_step_design"]
+            design = designs.get(stage) or row["two_step_design"]
             reduction = row[f"{stage}_reduction_pct"]
             verdict = {True: "passed", False: "failed", None: "n/a"}[s["validation_passed"]]
             lines.append(f"| {label} | {s['objective_W']:.2f} | {reduction:.2f} | {_design_cell(design)} | "
@@ -124,9 +129,11 @@ def _normative_lines(worn: dict | None) -> list[str]:
     """The devices worn by the normative adult (:func:`~walkassist.optimize.codesign.on_normative`)."""
     if not worn:
         return []
+    joint = (f"the joint design {worn['joint_reduction_pct']:.2f} % (transfer {_percent(worn['joint_transfer_pct'])}), "
+             if "joint_reduction_pct" in worn else "")
     return ["", f"Worn by the normative adult (Bovi et al. 2011, the data's moments; Eq. 2 "
                 f"{worn['baseline_objective_W']:.2f} W): the paper's design {worn['two_step_reduction_pct']:.2f} % "
-                f"(transfer {_percent(worn['two_step_transfer_pct'])}), the co-designed device "
+                f"(transfer {_percent(worn['two_step_transfer_pct'])}), {joint}the co-designed device "
                 f"{worn['codesign_reduction_pct']:.2f} % (transfer {_percent(worn['codesign_transfer_pct'])}), "
                 f"against {worn['own_reduction_pct']:.2f} % of the adult's own two-step design."]
 
@@ -155,7 +162,10 @@ def _shared_lines(shared: dict | None) -> list[str]:
                      f"{stages['codesign']['angles_rms_deg']:.2f} | "
                      f"{verdict[stages['codesign']['validation_passed']]} | {on_adult} |")
     lines += [f"| mean | {shared['fixed_motion_mean_reduction_pct']:.2f} | "
-              f"{shared['repredicted_mean_reduction_pct']:.2f} | {shared['codesign_mean_reduction_pct']:.2f} | | | |", ""]
+              f"{shared['repredicted_mean_reduction_pct']:.2f} | {shared['codesign_mean_reduction_pct']:.2f} | | | |", "",
+              f"The same variables optimized together on the fixed motions (no change of the gaits): mean "
+              f"reduction {shared['joint_fixed_motion_mean_reduction_pct']:.2f} % "
+              f"({_design_cell(shared['joint_design'])}).", ""]
     return lines
 
 
