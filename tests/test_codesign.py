@@ -442,7 +442,8 @@ def test_prior_sweep_records_every_weight_and_each_keeps_the_codesign_at_or_belo
     from walkassist.optimize.codesign import prior_sweep
 
     model, _, gait = solved()
-    result = prior_sweep(model, [SPEED], (1000.0, 100.0), settings=SETTINGS, placement=PLACEMENT, processes=1)
+    result = prior_sweep(model, [SPEED], (1000.0, 100.0), settings=SETTINGS, gaits={SPEED: gait}, placement=PLACEMENT,
+                         processes=1)
     assert sorted(result.prior_sweep) == ["100", "1000"]
     first = result.prior_sweep["1000"]["1.30"]
     assert first["codesign_reduction_pct"] == pytest.approx(result.as_dict()["speeds"]["1.30"]["codesign_reduction_pct"])
