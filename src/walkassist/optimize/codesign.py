@@ -485,16 +485,13 @@ def _one_speed(model, speed, gait, placement, stiffness, free_length, stiffness_
                          chosen, co_springs, None, *joint)
 
 
-def _joint(gaits, springs, design, starts, placement, free_length_0, model) -> tuple[dict, float, tuple]:
-    """The joint design on the fixed motion(s) (:func:`~.joint.joint_design`) from ``starts``:
-    its design record (as :func:`_codesigned`, ``d_s`` on the first gait), Eq. 2 on the first
-    gait (W) and its springs."""
-    gaits = [gaits] if isinstance(gaits, Gait) else list(gaits)
-    lower, upper = np.array(design.lower), np.array(design.upper)
-    found = joint_design(gaits, [s.name for s in springs], [(s.body1, s.body2) for s in springs], design,
-                         [np.clip(x, lower, upper) for x in starts])
-    chosen, joint_springs = _codesigned(model, found.design, placement, free_length_0, gaits[0])
-    return chosen, assist(gaits[0], joint_springs).objective, joint_springs
+def _joint(gait, springs, design, starts, placement, free_length_0, model) -> tuple[dict, float, tuple]:
+    """The joint design on the fixed motion ``gait`` (:func:`~.joint.joint_design`) from ``starts``:
+    its design record (as :func:`_codesigned`), Eq. 2 on ``gait`` (W) and its springs."""
+    found = joint_design(gait, [s.name for s in springs], [(s.body1, s.body2) for s in springs], design,
+                         [np.clip(x, design.lower, design.upper) for x in starts])
+    chosen, joint_springs = _codesigned(model, found.design, placement, free_length_0, gait)
+    return chosen, found.objective_W, joint_springs
 
 
 def _codesigned(model, d, placement, free_length_0, gait) -> tuple[dict, tuple]:
