@@ -30,6 +30,7 @@ from .assisted import device_record, objective_with_device, spring_layout
 from .collocation import HalfCycleProblem, LastBuilt, SpringDesignVariables, body_key
 from .coupled import CoupledProblems
 from .predict import PredictSettings, _checked, prediction_objective, prior_targets, resample
+from .regularization import distinct_speeds, gait_per_speed
 from .result import Gait
 
 #: The co-design NLP last built in this process (one at a time, as the prediction's).
@@ -229,15 +230,9 @@ def predict_codesign_shared(model: HumanModel, speeds, start_springs, design: Sp
     SolverError
         If IPOPT does not converge.
     """
-    checked = [_checked(model, v, settings) for v in speeds]
-    speeds = [v for v, _ in checked]
-    if not speeds or len(set(speeds)) != len(speeds):
-        raise InputError("speeds", speeds, "at least one speed, each once")
-    settings = _with_mu_init(checked[0][1])
-    guesses = {float(v): g for v, g in dict(initial_guesses).items()}
-    for v in speeds:
-        if not isinstance(guesses.get(v), Gait):
-            raise InputError("initial_guesses", sorted(guesses), f"a Gait for every speed ({v:g} m/s missing)")
+    speeds = distinct_speeds(speeds)
+    settings = _with_mu_init(_checked(model, speeds[0], settings)[1])
+    guesses = gait_per_speed("initial_guesses", initial_guesses, speeds)
     bodies, start_design = _checked_design(model, start_springs, design, start_design)
     coupled, objective, terms, parameters = shared_codesign_nlp(model, speeds, settings, bodies, design)
     starts = [resample(guesses[v], settings.collocation.nodes, v) for v in speeds]

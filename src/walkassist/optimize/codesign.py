@@ -56,7 +56,7 @@ from ..device.design_space import BAND_WIDTH, DesignSpace, band_of, body_name
 from ..device.spring import FREE_LENGTH_SCALE, Spring, assist, initial_length
 from ..errors import InputError, SolverError
 from ..gait import Gait, PredictSettings, normative, predict, predict_speeds, validate
-from ..gait.predict import check_speed
+from ..gait.regularization import distinct_speeds, gait_per_speed
 from ..gait.codesign import predict_codesign, predict_codesign_shared
 from ..gait.collocation import SpringDesignVariables
 from ..model import HumanModel
@@ -667,9 +667,7 @@ def codesign(model: HumanModel, speeds, *, settings: PredictSettings | None = No
     settings = settings or PredictSettings()
     if not isinstance(settings, PredictSettings):
         raise InputError("settings", settings, "a walkassist.gait.PredictSettings")
-    speeds = [check_speed(v) for v in speeds]
-    if not speeds or len(set(speeds)) != len(speeds):
-        raise InputError("speeds", speeds, "at least one speed, each once")
+    speeds = distinct_speeds(speeds)
     if isinstance(processes, bool) or not isinstance(processes, int) or processes < 1:
         raise InputError("processes", processes, "an integer >= 1")
     if not isinstance(shared, bool):
@@ -680,10 +678,7 @@ def codesign(model: HumanModel, speeds, *, settings: PredictSettings | None = No
     if gaits is None:
         say("unassisted gaits")
         gaits = predict_speeds(model, speeds, settings=settings, processes=processes)
-    gaits = {float(v): g for v, g in dict(gaits).items()}
-    for v in speeds:
-        if not isinstance(gaits.get(v), Gait):
-            raise InputError("gaits", sorted(gaits), f"a Gait for every speed ({v:g} m/s missing)")
+    gaits = gait_per_speed("gaits", gaits, speeds)
     nearest = min(speeds, key=lambda v: (abs(v - placement_speed), v))
     if placement is None:
         say(f"step 1 placement at {nearest:g} m/s")
