@@ -54,7 +54,7 @@ class _Interrupted(Exception):
 
 
 def _interrupt_status(exc: KeyboardInterrupt) -> int:
-    from .study.stages import Terminated
+    from ..study.stages import Terminated
 
     return 128 + exc.signum if isinstance(exc, Terminated) else EXIT_SIGINT
 
@@ -69,8 +69,8 @@ class _Cli(click.Group):
             raise _Interrupted(_interrupt_status(exc)) from None
 
     def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
-        from .errors import InputError, NumericalError, SolverError
-        from .study.stages import terminate_as_exception
+        from ..errors import InputError, NumericalError, SolverError
+        from ..study.stages import terminate_as_exception
 
         code = 0
         try:
@@ -139,7 +139,7 @@ def _check_out(out: Path, marker: str, kind: str) -> None:
     The rule of :func:`walkassist._atomic.replace_directory`: ``out`` must be new, empty, or a
     previous result (holding ``marker``), which is then replaced.
     """
-    from .errors import InputError
+    from ..errors import InputError
 
     if out.is_dir() and any(out.iterdir()) and not (out / marker).is_file():
         raise InputError(f"--out {out}", f"a folder with files and no {marker}",
@@ -161,8 +161,8 @@ def cli() -> None:
 @_out("Directory for model.json and model.osim.")
 def model_command(height: float, mass: float, out: Path) -> None:
     """Write the body model: OUT/model.json (all parameters, units in the keys) and OUT/model.osim."""
-    from . import HumanModel
-    from .study import atomic_output, write_model_files
+    from .. import HumanModel
+    from ..study import atomic_output, write_model_files
 
     body = HumanModel(height, mass)
     with atomic_output(out) as tmp:
@@ -177,8 +177,8 @@ def model_command(height: float, mass: float, out: Path) -> None:
               help="The population-study configuration (`walkassist population`) instead of the study's.")
 def config_command(show: bool, check: str | None, population: bool) -> None:
     """Print the default study configuration, or validate a configuration file."""
-    from .study import config_hash, default_config_text, load_config
-    from .study.population_config import default_population_config_text, load_population_config
+    from ..study import config_hash, default_config_text, load_config
+    from ..study.population_config import default_population_config_text, load_population_config
 
     if show == (check is not None):
         raise click.UsageError("give exactly one of --show or --check FILE")
@@ -261,23 +261,23 @@ def gait_command(ctx, speed: float | None, height: float, mass: float, source: s
 
     Every route writes a gait folder (gait.json records the source) with validation.txt and
     validation.json (comparison with Bovi 2011, also printed)."""
-    from . import HumanModel
+    from .. import HumanModel
 
     _check_gait_options(ctx, speed, source, kinematics, grf, external_loads, moments)
     _check_out(out, "gait.json", "gait folder")
     body = HumanModel(height, mass)
     if kinematics is not None:
-        from .gait.data import from_data, hip_in_pelvis_of_osim
+        from ..gait.data import from_data, hip_in_pelvis_of_osim
 
         gait = from_data(body, kinematics, moments=moments, grf=grf, external_loads=external_loads, speed=speed,
                          start=start, cutoff_hz=cutoff_hz or None,
                          hip_in_pelvis=None if osim is None else hip_in_pelvis_of_osim(osim))
     elif source == "normative":
-        from .gait import normative
+        from ..gait import normative
 
         gait = normative(body, speed)
     else:
-        from .gait import CollocationSettings, PredictSettings, predict
+        from ..gait import CollocationSettings, PredictSettings, predict
 
         settings = None if nodes is None else PredictSettings(collocation=CollocationSettings(nodes=nodes))
         gait = predict(body, speed, settings=settings, restarts=restarts, second_order=second_order)
@@ -331,8 +331,8 @@ def _check_gait_options(ctx, speed, source, kinematics, grf, external_loads, mom
 def _predict_with_device(unassisted, device_file: Path, second_order: bool, settings=None):
     """The gait predicted with the device of ``device_file`` worn (from ``unassisted``), and the lines
     to print: Eq. 2 without it, with it on the unassisted motion, with it on the new motion."""
-    from .gait import predict
-    from .optimize import evaluate_design, load_placement
+    from ..gait import predict
+    from ..optimize import evaluate_design, load_placement
 
     fixed = evaluate_design(unassisted, load_placement(device_file))
     springs = fixed.assisted.springs
@@ -353,8 +353,8 @@ def _save_validated_gait(gait, out: Path):
     partial result (``gait.save`` into that temporary folder is itself atomic)."""
     import json
 
-    from ._atomic import replace_directory
-    from .gait import validate
+    from .._atomic import replace_directory
+    from ..gait import validate
 
     validation = validate(gait)
 
@@ -420,8 +420,8 @@ def track_command(data: Path, speed: float | None, height: float, mass: float, o
     printed). The kinetics of a tracked gait are the model's, not measured: angles alone leave
     them open (docs/gait.md, "Tracking"); with force plates or moments use `walkassist gait
     --from-data`."""
-    from . import HumanModel
-    from .gait import track
+    from .. import HumanModel
+    from ..gait import track
 
     _check_out(out, "gait.json", "gait folder")
     gait = track(HumanModel(height, mass), data, speed=speed)
@@ -438,8 +438,8 @@ def _validation_warning(gaits: dict) -> str | None:
     (2011) and the motion metrics that miss their targets
     (:attr:`walkassist.gait.validation.GaitValidation.failures`); None if all pass (a gait outside
     the reference's speeds and heights has no verdict). Printed after the command's result."""
-    from .errors import InputError
-    from .gait import validate
+    from ..errors import InputError
+    from ..gait import validate
 
     failing = []
     for folder, gait in gaits.items():
@@ -476,9 +476,9 @@ def _gait_line(gait, out: Path) -> str:
 @_out("Directory for placement.json, the assisted moments.csv/powers.csv, device.csv and model_with_device.osim.")
 def optimize_placement_command(gait_dir: Path, stiffness: float | None, seed: int | None, out: Path) -> None:
     """Step 1 (paper Eq. 3-4): the spring placement minimizing total positive joint power."""
-    from .gait import Gait
-    from .optimize import optimize_placement
-    from .study import default_config
+    from ..gait import Gait
+    from ..optimize import optimize_placement
+    from ..study import default_config
 
     defaults = default_config().placement
     _check_seed(seed, defaults.restarts)
@@ -502,7 +502,7 @@ def _echo_placement_bound_note(variables_on_bounds: list[str], label: str = "ste
 
 def _check_seed(seed: int | None, restarts: int) -> None:
     """Restart ``r`` of the global search uses ``seed + r``, which SciPy needs below 2**32."""
-    from .errors import InputError
+    from ..errors import InputError
 
     highest = 2**32 - restarts
     if seed is not None and seed > highest:
@@ -517,10 +517,10 @@ def _check_seed(seed: int | None, restarts: int) -> None:
 @_out("Directory for stiffness.json (speed-specific and general designs).")
 def optimize_stiffness_command(gait_dirs: tuple[Path, ...], placement_file: Path, out: Path) -> None:
     """Step 2 (paper Eq. 5): speed-specific and general stiffness and free length for a fixed placement."""
-    from .gait import Gait
-    from .optimize import load_placement, optimize_stiffness
-    from .optimize.stiffness import designs_at_bounds
-    from .study import default_config
+    from ..gait import Gait
+    from ..optimize import load_placement, optimize_stiffness
+    from ..optimize.stiffness import designs_at_bounds
+    from ..study import default_config
 
     _check_out(out, "stiffness.json", "stiffness folder")
     placement = load_placement(placement_file)
@@ -557,8 +557,8 @@ def evaluate_command(gait_dir: Path, placement_file: Path, stiffness_file: Path 
 
     The attachment points (u, v) are mapped on the gait's body; the free length follows the placement's
     d_s on this gait (paper Eq. 4), or a stiffness design's metres on its own body (docs/device.md)."""
-    from .gait import Gait
-    from .optimize import evaluate_design, load_placement, load_stiffness, stiffness_with_placement
+    from ..gait import Gait
+    from ..optimize import evaluate_design, load_placement, load_stiffness, stiffness_with_placement
 
     if (stiffness_file is None) != (design_kind is None):
         raise click.UsageError("give --stiffness and --design together (or neither, for the placement itself)")
@@ -605,12 +605,12 @@ def codesign_command(speeds: str, height: float, mass: float, placement_file: Pa
     against the same unassisted predicted gait are written to codesign.json and printed."""
     from dataclasses import replace
 
-    from . import HumanModel
-    from .errors import InputError
-    from .gait import PredictSettings
-    from .optimize import codesign, load_placement
-    from .optimize.codesign import prior_sweep
-    from .report.codesign import write_codesign_report
+    from .. import HumanModel
+    from ..errors import InputError
+    from ..gait import PredictSettings
+    from ..optimize import codesign, load_placement
+    from ..optimize.codesign import prior_sweep
+    from ..report.codesign import write_codesign_report
 
     try:
         values = [float(v) for v in speeds.split(",")]
@@ -651,7 +651,7 @@ def codesign_command(speeds: str, height: float, mass: float, placement_file: Pa
               help="Stages run at once, one process each (default: the number of CPUs); results do not depend on it.")
 def reproduce_command(config_file: str | None, out: Path, force: bool, quiet: bool, jobs: int | None) -> None:
     """Run (or resume) the paper's whole study and write OUT/summary.json and the stage folders."""
-    from .study import load_config, run
+    from ..study import load_config, run
 
     config = load_config(config_file) if config_file is not None else None
     summary = run(config, out, force=force, quiet=quiet, jobs=jobs)
@@ -686,8 +686,8 @@ def population_command(config_file: str | None, out: Path, scheduler: str | None
                        quiet: bool) -> int | None:
     """Design one device for many bodies: every body's gait and own optimum at every speed (one Dask task
     each), then one design for everyone and one per size; OUT/population.csv, summary.json, report/."""
-    from .study.population import run_population
-    from .study.population_config import default_population_config, load_population_config
+    from ..study.population import run_population
+    from ..study.population_config import default_population_config, load_population_config
 
     if scheduler is not None and workers is not None:
         raise click.UsageError("--workers is for the local cluster; a --scheduler's cluster has its own workers")
@@ -714,6 +714,3 @@ def main(argv: list[str] | None = None) -> int:
     """Console-script entry point (``walkassist``); returns the exit status."""
     return cli.main(args=argv, prog_name="walkassist", standalone_mode=False)
 
-
-if __name__ == "__main__":
-    sys.exit(main())
