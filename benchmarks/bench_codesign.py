@@ -22,7 +22,7 @@ import time
 
 from walkassist import HumanModel, codesign
 from walkassist.gait import CollocationSettings, PredictSettings, predict
-from walkassist.gait.predict import _normative_start
+from walkassist.gait.problems.starts import normative_start
 from walkassist.optimize import optimize_placement
 
 PAPER_SPEEDS = (0.9, 1.1, 1.3, 1.5)
@@ -40,7 +40,7 @@ def main():
     model = HumanModel()
     settings = PredictSettings(collocation=CollocationSettings(nodes=args.nodes))
     print(f"walkassist co-design benchmark: {model.height:.2f} m, {model.mass:.0f} kg, nodes = {args.nodes}")
-    start = _normative_start(model, 1.3, settings.collocation, "normative")
+    start = normative_start(model, 1.3, settings.collocation, "normative")
     t = time.perf_counter()
     plain = predict(model, 1.3, settings=settings, initial_guess=start)
     plain_wall = time.perf_counter() - t

@@ -31,8 +31,15 @@ from pathlib import Path
 
 from walkassist import HumanModel
 from walkassist.errors import SolverError
-from walkassist.gait import CollocationSettings, PredictSettings, predict_best, predict_speeds, validate
-from walkassist.gait.predict import DEFAULT_STARTS, FALLBACK_RESTARTS, FALLBACK_STARTS
+from walkassist.gait import (
+    CollocationSettings,
+    PredictSettings,
+    predict_best,
+    predict_speeds,
+    validate,
+)
+from walkassist.gait.problems.multistart import FALLBACK_RESTARTS
+from walkassist.gait.problems.starts import DEFAULT_STARTS, FALLBACK_STARTS
 
 
 def solve_case(case, processes, restarts=0):

@@ -2,7 +2,7 @@
 
 Run: ``python benchmarks/bench_device.py [--gait DIR] [--frames 101] [--designs 100000] [--optimize]``.
 Uses a saved gait folder if ``--gait`` is given, else the seeded synthetic Fourier-series gait of
-:mod:`walkassist.device.synthetic` with ``--frames`` frames. Prints designs per wall-clock second
+:mod:`walkassist.gait.synthetic` with ``--frames`` frames. Prints designs per wall-clock second
 and per CPU second of this process (one thread; the CPU figure is the per-core rate and is less
 disturbed by other processes on a shared machine), best of three runs.
 """
@@ -18,8 +18,8 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 
 from walkassist import HumanModel  # noqa: E402
-from walkassist.device.synthetic import synthetic_gait  # noqa: E402
 from walkassist.gait import Gait  # noqa: E402
+from walkassist.gait.data.synthetic import synthetic_gait
 from walkassist.optimize import BatchObjective, optimize_placement, optimize_stiffness  # noqa: E402
 
 

@@ -22,7 +22,12 @@ import time
 
 from walkassist import HumanModel
 from walkassist.errors import SolverError
-from walkassist.gait import CollocationSettings, PredictSettings, predict_speeds, validate
+from walkassist.gait import (
+    CollocationSettings,
+    PredictSettings,
+    predict_speeds,
+    validate,
+)
 
 PAPER_SPEEDS = (0.9, 1.1, 1.3, 1.5)
 

@@ -2,7 +2,7 @@
 
 Run: ``python benchmarks/bench_landscape.py [--gait DIR] [--resolution 40] [--cells 35] [--compare]``.
 Uses a saved gait folder if ``--gait`` is given, else the seeded synthetic Fourier-series gait of
-:mod:`walkassist.device.synthetic`. One thread. Prints the wall and CPU time, evaluations per CPU
+:mod:`walkassist.gait.synthetic`. One thread. Prints the wall and CPU time, evaluations per CPU
 second and the best design; ``--cells N`` compares the maximum of N random cells and of the best
 cell with a brute force (a grid of 5 x 5 points of (u1, u2) in the cell, edges included, times
 21 x 21 x 41 of (v1, v2, d_s), then Nelder-Mead on the exact objective from five of its best 200
@@ -24,8 +24,8 @@ from scipy.optimize import minimize  # noqa: E402
 
 from walkassist import HumanModel  # noqa: E402
 from walkassist.device.design_space import V_RANGE  # noqa: E402
-from walkassist.device.synthetic import synthetic_gait  # noqa: E402
 from walkassist.gait import Gait  # noqa: E402
+from walkassist.gait.data.synthetic import synthetic_gait
 from walkassist.optimize import BatchObjective, optimize_placement, placement_landscape  # noqa: E402
 from walkassist.optimize.landscape import DEFAULT_RESOLUTION  # noqa: E402
 

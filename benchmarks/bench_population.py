@@ -26,10 +26,23 @@ import numpy as np
 
 from walkassist.gait import normative
 from walkassist.optimize import BatchObjective
-from walkassist.optimize.population import LocalShards, optimize_population_design, polish_design
-from walkassist.study.population import (DaskShards, dask_client, population_bodies, run_population, solve_task,
-                                        task_tables)
-from walkassist.study.population_config import default_population_config_text, parse_population_config
+from walkassist.optimize.population import (
+    LocalShards,
+    optimize_population_design,
+    polish_design,
+)
+from walkassist.study.population import (
+    DaskShards,
+    dask_client,
+    population_bodies,
+    run_population,
+    solve_task,
+    task_tables,
+)
+from walkassist.study.population_config import (
+    default_population_config_text,
+    parse_population_config,
+)
 
 
 class PerGaitShards:

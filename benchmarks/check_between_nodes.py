@@ -23,7 +23,7 @@ import numpy as np
 
 from walkassist import HumanModel
 from walkassist.gait import CollocationSettings, Gait, PredictSettings, predict
-from walkassist.gait.collocation import spline_midpoint
+from walkassist.gait.nlp.collocation import spline_midpoint
 
 
 def spline_midpoints(gait: Gait):

@@ -23,7 +23,7 @@ from walkassist import HumanModel
 from walkassist.errors import SolverError
 from walkassist.gait import CollocationSettings, PredictSettings, predict_best, validate
 
-predict_module = importlib.import_module("walkassist.gait.predict")  # the package's `predict` is the function
+predict_module = importlib.import_module("walkassist.gait.problems.multistart")
 
 
 def main():

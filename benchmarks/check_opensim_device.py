@@ -37,7 +37,9 @@ import sys
 
 import numpy as np
 import opensim as osim
-from check_opensim import speed_index_map  # same folder: the exact-state helper is shared
+from check_opensim import (
+    speed_index_map,  # same folder: the exact-state helper is shared
+)
 
 
 def read_csv_table(path: str) -> dict[str, np.ndarray]:

@@ -29,9 +29,10 @@ import time
 import numpy as np
 
 from walkassist import HumanModel
+from walkassist.core.workers import map_in_workers
 from walkassist.gait import CollocationSettings, Gait, PredictSettings, predict_best
 
-predict_module = importlib.import_module("walkassist.gait.predict")  # the package's `predict` is the function
+predict_module = importlib.import_module("walkassist.gait.problems.multistart")
 
 PAPER_SPEEDS = (0.9, 1.1, 1.3, 1.5)
 JOINTS = [name for name in HumanModel().coordinate_names[3:]]
@@ -88,7 +89,7 @@ def main():
                             second_order=args.second_order)
         perturb = predict_module.perturbed_start if args.smooth else perturbed
         jobs = [(model, speed, settings, perturb(gait, seed, args.degrees), args.second_order) for seed in args.seeds]
-        outcomes = predict_module._map_in_workers(predict_module.predict_or_error, jobs, args.processes)
+        outcomes = map_in_workers(predict_module.predict_or_error, jobs, args.processes)
         rows = []
         print(f"\n=== {speed:.2f} m/s: Eq. 2 {gait.objective_per_kg:.4f} W/kg, J {gait.solver['objective_nlp']:.4f} "
               f"(kept {gait.solver['start']}){second_order_text(gait)} ===")

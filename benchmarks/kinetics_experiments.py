@@ -25,8 +25,9 @@ from pathlib import Path
 
 from walkassist import HumanModel
 from walkassist.gait import Gait, normative, validate
-from walkassist.gait.predict import (DEFAULT_STARTS, FALLBACK_RESTARTS, FALLBACK_STARTS, PredictSettings,
-                                     predict_best)
+from walkassist.gait.problems.multistart import FALLBACK_RESTARTS, predict_best
+from walkassist.gait.problems.settings import PredictSettings
+from walkassist.gait.problems.starts import DEFAULT_STARTS, FALLBACK_STARTS
 from walkassist.optimize import optimize_placement, optimize_stiffness
 from walkassist.optimize.transfer import transfer_table
 

@@ -18,6 +18,7 @@ def midstance_offsets(folder: Path) -> tuple[float, float, float]:
     (extension / plantarflexion positive), of the gait saved in ``folder``, and its largest pelvis
     residual (N or N m)."""
     import numpy as np
+
     from walkassist.gait import Gait, validate
 
     gait = Gait.load(folder)
@@ -34,8 +35,9 @@ def hat_com(speed: float, model_options: dict, settings: dict) -> float:
     cm (forward positive), in the posture the prior aims at: Bovi's mean pelvis tilt at ``speed``
     (+ the prior's pelvis offset), the trunk at the upright term's target, the head level."""
     import numpy as np
+
     from walkassist import HumanModel
-    from walkassist.gait.reference import reference_at
+    from walkassist.gait.data.reference import reference_at
     from walkassist.model import COORDINATE_NAMES
 
     options = {k: v for k, v in model_options.items() if k != "contact"}

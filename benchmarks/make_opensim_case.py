@@ -21,28 +21,15 @@ from __future__ import annotations
 
 import argparse
 import os
-from dataclasses import dataclass
 
 import numpy as np
 
 from walkassist import HumanModel, PointForce
+from walkassist.device import Spring
 from walkassist.formats import write_table
 from walkassist.gait import Gait
-from walkassist.gait.storage import save_gait
+from walkassist.gait.data.storage import save_gait
 from walkassist.model.opensim import write_osim
-
-
-@dataclass(frozen=True)
-class Spring:
-    """A two-point tension spring (the attributes ``write_osim`` reads), SI units."""
-
-    name: str
-    body1: str
-    point1: tuple
-    body2: str
-    point2: tuple
-    stiffness: float
-    resting_length: float
 
 
 def test_motion(model: HumanModel, frames: int, stride_time: float = 1.1, speed: float = 1.3, seed: int = 0):
@@ -75,7 +62,7 @@ def spring_case(model: HumanModel, gait: Gait, directory: str) -> None:
     pull = tension[:, None] * (p2 - p1) / length[:, None]  # on body1, towards body2
     tau = model.inverse_dynamics(gait.q, gait.qd, gait.qdd, ground_contact=True,
                                  external_forces=[PointForce(body1, point1, pull), PointForce(body2, point2, -pull)])
-    write_osim(model, os.path.join(directory, "model_spring.osim"), springs=[spring])
+    write_osim(model, os.path.join(directory, "model_spring.osim"), devices=[spring])
     names = model.coordinate_names
     write_table(os.path.join(directory, "moments_spring.csv"), gait.time, dict(zip(names, tau.T)),
                 {n: "N" if n in ("pelvis_tx", "pelvis_ty") else "N m" for n in names},

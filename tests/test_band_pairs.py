@@ -5,9 +5,15 @@ import pytest
 
 from walkassist import HumanModel
 from walkassist.device.design_space import BAND_WIDTH, BANDS, band_of
-from walkassist.device.synthetic import synthetic_gait
 from walkassist.errors import InputError
-from walkassist.optimize import BatchObjective, band_pair_table, load_placement, optimize_placement, rank_band_pairs
+from walkassist.gait.data.synthetic import synthetic_gait
+from walkassist.optimize import (
+    BatchObjective,
+    band_pair_table,
+    load_placement,
+    optimize_placement,
+    rank_band_pairs,
+)
 from walkassist.optimize.placement import BAND_PAIRS, band_bounds, placement_at_bounds
 
 STIFFNESS = 5000.0

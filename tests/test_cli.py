@@ -131,12 +131,12 @@ def test_solver_failure_is_one_line_exit_1_and_writes_nothing(tmp_path, monkeypa
     predict's starts inherit the failure): the first start's error is reported."""
     import importlib
 
-    def failing_predict(model, speed, **kwargs):
+    def failing_predict(model, speed, initial_guess, **kwargs):
         raise SolverError("gait prediction at 1.3 m/s", "Maximum_Iterations_Exceeded", "raise gait.max_iterations")
 
-    module = importlib.import_module("walkassist.gait.predict")
-    monkeypatch.setattr(module, "predict", failing_predict)
-    monkeypatch.setattr(module, "_prepare_solver", lambda *args: None)  # nothing to build or track ahead
+    module = importlib.import_module("walkassist.gait.problems.multistart")
+    monkeypatch.setattr(module, "solve_prediction", failing_predict)
+    monkeypatch.setattr(module, "prepare_solver", lambda *args: None)  # nothing to build or track ahead
     monkeypatch.setattr(module, "_tracked_or_error", no_tracking)
     result = invoke("gait", "--speed", "1.3", "--out", str(tmp_path / "g"))
     assert_one_line_error(result, 1, "Maximum_Iterations_Exceeded", "raise gait.max_iterations")
@@ -147,7 +147,7 @@ def test_solver_failure_is_one_line_exit_1_and_writes_nothing(tmp_path, monkeypa
 def test_gait_second_order_flag_checks_and_reports_the_kept_optimum(tmp_path, monkeypatch, passed):
     """``--second-order`` asks predict for the check, prints its verdict on a second line and
     keeps it in gait.json (a stand-in solver returns a seeded synthetic gait)."""
-    from walkassist.device.synthetic import synthetic_gait
+    from walkassist.gait.data.synthetic import synthetic_gait
 
     asked = {}
 
@@ -291,7 +291,7 @@ def test_interrupted_gait_prediction_stops_its_workers_and_writes_nothing(tmp_pa
 
 def test_optimize_placement_then_stiffness_on_a_saved_gait(tmp_path):
     """The two device commands chain through their files (on a seeded synthetic gait, not a prediction)."""
-    synthetic = pytest.importorskip("walkassist.device.synthetic")
+    synthetic = pytest.importorskip("walkassist.gait.data.synthetic")
     for speed, seed in ((1.1, 1), (1.3, 0)):
         synthetic.synthetic_gait(HumanModel(), speed, seed=seed).save(tmp_path / f"gait{speed}")
     result = invoke("optimize-placement", "--gait", str(tmp_path / "gait1.3"), "--out", str(tmp_path / "p"))
@@ -380,8 +380,8 @@ def test_track_saves_and_prints_the_validation_and_says_what_its_kinetics_are(tm
     """`walkassist track` writes validation.json/.txt beside the gait, prints the table and the
     largest tracking error, and notes on stderr that the kinetics are the model's (a stand-in
     tracking returns a seeded synthetic gait: the command's bookkeeping, not the solve)."""
-    from walkassist.device.synthetic import synthetic_gait
-    from walkassist.gait.track import TRACKED_KINETICS
+    from walkassist.gait.data.synthetic import synthetic_gait
+    from walkassist.gait.problems.track import TRACKED_KINETICS
 
     def stand_in(model, data, *, speed=None, settings=None):
         gait = synthetic_gait(model, 1.3, seed=0)

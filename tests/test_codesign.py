@@ -13,27 +13,27 @@ import casadi as ca
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
+from test_gait import NODES, SPEED, assert_simulation_follows, solved
 
-from walkassist.device import Design, assist, springs_for_design
+from walkassist.device import Attachment, Design, assist, springs_for_design
+from walkassist.device.spring import SMOOTH_WIDTH_M
+from walkassist.device.variables import design_map, design_values
 from walkassist.errors import InputError
 from walkassist.gait import CollocationSettings, PredictSettings, predict
-from walkassist.gait.codesign import codesign_nlp
-from walkassist.gait.collocation import HalfCycleProblem, Trajectory
+from walkassist.gait.nlp.collocation import HalfCycleProblem, Trajectory
+from walkassist.gait.problems.codesign import codesign_nlp
 from walkassist.model import PointForce
-from walkassist.model.springs import SMOOTH_WIDTH_M
-from walkassist.optimize.codesign import codesign, design_map, design_values
-
-from test_gait import NODES, SPEED, assert_simulation_follows, solved
+from walkassist.optimize.codesign import codesign
 
 pytestmark = pytest.mark.slow
 
 #: A hip-flexion spring (front of the thigh to the front of the pelvis), stretched in late stance.
-PLACEMENT = {"u1": 0.45, "v1": 0.03, "u2": 0.7, "v2": 0.03}
+PLACEMENT = Attachment(0.45, 0.03, 0.7, 0.03)
 SETTINGS = PredictSettings(collocation=CollocationSettings(nodes=NODES))
 
 
 def _springs(gait, stiffness=5000.0, d_s=-0.5):
-    return springs_for_design(gait, Design(PLACEMENT["u1"], PLACEMENT["v1"], PLACEMENT["u2"], PLACEMENT["v2"],
+    return springs_for_design(gait, Design(PLACEMENT.u1, PLACEMENT.v1, PLACEMENT.u2, PLACEMENT.v2,
                                            d_s, stiffness))
 
 
@@ -83,7 +83,7 @@ def test_spring_forces_in_the_nlp_equal_the_device_packages_assisted_moments():
 
 def test_predict_best_with_a_device_keeps_the_lowest_j_of_its_starts_with_the_springs_on():
     from walkassist.gait import predict_best
-    from walkassist.gait.predict import perturbed_start
+    from walkassist.gait.problems.starts import perturbed_start
 
     model, _, gait = solved()
     springs = _springs(gait)
@@ -116,7 +116,7 @@ def test_derivatives_with_respect_to_the_design_variables_match_finite_differenc
     model, _, gait = solved()
     right = _springs(gait)[0]
     l0 = right.resting_length / (1 - 0.05)
-    design = design_map(model, {**PLACEMENT}, (0.0, 5e4), l0)
+    design = design_map(model, PLACEMENT, (0.0, 5e4), l0)
     start = design_values(PLACEMENT, 5000.0, 0.95 * l0, l0)
     problem, objective, _, parameters = codesign_nlp(model, SPEED, SETTINGS, ((right.body1, right.body2),
                                                                               ("thigh_l", "pelvis")), design)
@@ -262,7 +262,10 @@ def _fixed_design(gaits, stiffness=5000.0):
 
 def test_a_coupled_set_of_one_speed_is_the_per_speed_codesign():
     """The coupled NLP over one speed is the per-speed co-design NLP: same J and design to rounding."""
-    from walkassist.gait.codesign import predict_codesign, predict_codesign_shared
+    from walkassist.gait.problems.codesign import (
+        predict_codesign,
+        predict_codesign_shared,
+    )
 
     model, gaits = two_speeds()
     design, start, springs = _fixed_design(gaits)
@@ -280,7 +283,7 @@ def test_with_the_design_held_fixed_each_coupled_gait_is_its_own_speeds_predicti
     stays there. At IPOPT's default tolerance (1e-6) the coupled solve ends 5e-5 apart in J at
     1.1 m/s, as far as that tolerance leaves J itself undetermined (2e-5 between tolerances 1e-6
     and 1e-8, measured 2026-12-17); at 1e-8 the two agree to 2e-7, hence 1e-6 here."""
-    from walkassist.gait.codesign import predict_codesign_shared
+    from walkassist.gait.problems.codesign import predict_codesign_shared
 
     model, gaits = two_speeds()
     design, start, springs = _fixed_design(gaits)
@@ -299,8 +302,8 @@ def test_with_the_design_held_fixed_each_coupled_gait_is_its_own_speeds_predicti
 def test_coupled_derivatives_in_the_design_directions_match_finite_differences():
     """Gradient of the coupled objective (the mean of the speeds' J) in the design variables
     against central differences, and equal to the mean of the speeds' own gradients."""
-    from walkassist.gait.codesign import codesign_nlp, shared_codesign_nlp
-    from walkassist.gait.coupled import CoupledProblems
+    from walkassist.gait.nlp.coupled import CoupledProblems
+    from walkassist.gait.problems.codesign import codesign_nlp, shared_codesign_nlp
 
     model, gaits = two_speeds()
     design, start, springs = _fixed_design(gaits)
@@ -378,7 +381,7 @@ def test_band_pair_search_codesigns_in_the_next_best_pair_and_keeps_the_lowest_p
     ranking = search["ranking"]
     assert len(ranking) == 10
     assert [e["objective_assisted_W"] for e in ranking] == sorted(e["objective_assisted_W"] for e in ranking)
-    given = {int(band_of(PLACEMENT["u1"])), int(band_of(PLACEMENT["u2"]))}
+    given = {int(band_of(PLACEMENT.u1)), int(band_of(PLACEMENT.u2))}
     expected = next(e for e in ranking if set(e["bands"]) != given)
     (label, (placement, rows)), = result.band_search["pairs"].items()
     assert label == "-".join(expected["bodies"])
@@ -474,7 +477,7 @@ def test_the_codesign_stage_is_off_by_default_and_runs_on_the_studys_gaits(tmp_p
     gait.save(tmp_path / "gait_1.30")
     (tmp_path / "placement").mkdir()
     (tmp_path / "placement" / "placement.json").write_text(json.dumps(
-        {"u1": PLACEMENT["u1"], "v1_m": PLACEMENT["v1"], "u2": PLACEMENT["u2"], "v2_m": PLACEMENT["v2"]}))
+        PLACEMENT.as_record()))
     (tmp_path / "codesign").mkdir()
     _codesign_stage(StageContext("codesign", tmp_path / "codesign", config,
                                  {"gait_1.30": tmp_path / "gait_1.30", "placement": tmp_path / "placement"}, {}))

@@ -8,8 +8,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from walkassist.errors import InputError
-from walkassist.study.config import (ConfigError, config_hash, default_config, default_config_text, load_config,
-                                     parse_config, to_toml)
+from walkassist.study.config import (
+    ConfigError,
+    config_hash,
+    default_config,
+    default_config_text,
+    load_config,
+    parse_config,
+    to_toml,
+)
 
 BASE = default_config_text()
 

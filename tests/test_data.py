@@ -23,7 +23,7 @@ from walkassist import HumanModel
 from walkassist.cli import main
 from walkassist.formats import grf_labels, write_external_loads, write_mot
 from walkassist.gait import Gait, from_data, normative, reference_at
-from walkassist.gait.reference import MOMENT_SIGNS
+from walkassist.gait.data.reference import MOMENT_SIGNS
 
 NAMES = list(HumanModel().coordinate_names)
 TRANSLATIONS = ("pelvis_tx", "pelvis_ty")
@@ -341,7 +341,7 @@ def test_cli_osim_moves_the_pelvis_to_the_hip_centres(tmp_path, capsys):
 def test_cli_interrupted_save_leaves_no_folder(tmp_path, capsys, lab, monkeypatch):
     """The gait files and validation files are renamed into place together: an interrupt while
     writing validation.txt (after gait.save) leaves no --out folder."""
-    from walkassist.gait.validation import GaitValidation
+    from walkassist.gait.data.validation import GaitValidation
 
     def interrupted(self):
         raise KeyboardInterrupt
@@ -563,7 +563,7 @@ def test_the_tutorials_sample_angle_file_is_its_generators_output_and_reads_as_o
     import runpy
     from pathlib import Path
 
-    from walkassist.gait.track import read_angle_data
+    from walkassist.gait.problems.track import read_angle_data
 
     examples = Path(__file__).parents[1] / "examples"
     generator = runpy.run_path(str(examples / "make_sample_angles.py"))

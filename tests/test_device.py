@@ -4,12 +4,21 @@ import numpy as np
 import pytest
 
 from walkassist import HumanModel
-from walkassist.device import (Design, DesignSpace, Spring, assist, assist_design, external_force_pair,
-                               spring_state, springs_for_design, tension)
+from walkassist.device import (
+    Design,
+    DesignSpace,
+    Spring,
+    assist,
+    assist_design,
+    external_force_pair,
+    spring_state,
+    springs_for_design,
+    tension,
+)
 from walkassist.device.design_space import BANDS, band_of
-from walkassist.device.synthetic import synthetic_gait
 from walkassist.errors import InputError
-from walkassist.objective import positive_power
+from walkassist.gait.data.synthetic import synthetic_gait
+from walkassist.model.power import positive_power
 
 
 @pytest.fixture(scope="module")

@@ -12,10 +12,10 @@ import walkassist.optimize.files as files
 from walkassist import HumanModel
 from walkassist.cli import cli
 from walkassist.device import assist, external_force_pair
-from walkassist.device.synthetic import synthetic_gait
 from walkassist.errors import InputError
 from walkassist.formats import read_table
 from walkassist.gait import Gait
+from walkassist.gait.data.synthetic import synthetic_gait
 from walkassist.optimize import load_placement, optimize_placement, optimize_stiffness
 
 #: A hip-spanning design (pelvis, 4 cm anterior, to the thigh near the knee); only d_s is searched.

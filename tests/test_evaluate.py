@@ -8,11 +8,18 @@ from test_cli import assert_one_line_error, invoke
 
 from walkassist import HumanModel
 from walkassist.device import Design, DesignSpace, Spring, assist, springs_for_design
-from walkassist.device.synthetic import synthetic_gait
 from walkassist.errors import InputError
+from walkassist.gait.data.synthetic import synthetic_gait
 from walkassist.model import JOINT_NAMES
-from walkassist.optimize import (BatchObjective, evaluate_design, load_placement, load_stiffness, optimize_placement,
-                                 optimize_stiffness, stiffness_with_placement)
+from walkassist.optimize import (
+    BatchObjective,
+    evaluate_design,
+    load_placement,
+    load_stiffness,
+    optimize_placement,
+    optimize_stiffness,
+    stiffness_with_placement,
+)
 
 DESIGN = Design(0.5, 0.04, 0.72, 0.03, -0.3, 6000.0)
 

@@ -10,11 +10,18 @@ import pytest
 
 from walkassist import HumanModel, PointForce
 from walkassist.errors import InputError
-from walkassist.formats import (read_external_loads, read_mot, read_motion, read_table, write_external_loads,
-                                write_mot, write_table)
+from walkassist.formats import (
+    read_external_loads,
+    read_mot,
+    read_motion,
+    read_table,
+    write_external_loads,
+    write_mot,
+    write_table,
+)
 from walkassist.gait import Gait
-from walkassist.gait import storage
-from walkassist.gait.storage import FILES, foot_loads, save_gait
+from walkassist.gait.data import storage
+from walkassist.gait.data.storage import FILES, foot_loads, save_gait
 
 
 def sine_motion(model, rng, frames=41, stride_time=1.1, speed=1.3):

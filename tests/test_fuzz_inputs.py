@@ -25,10 +25,11 @@ import walkassist.optimize.placement
 import walkassist.optimize.stiffness
 from walkassist import HumanModel
 from walkassist.cli import cli
-from walkassist.device.synthetic import synthetic_gait
 from walkassist.errors import InputError
-from walkassist.gait import collocation, track
-from walkassist.gait.track import MIN_DATA_FRAMES, TRACKABLE
+from walkassist.gait import track
+from walkassist.gait.data.synthetic import synthetic_gait
+from walkassist.gait.nlp import collocation
+from walkassist.gait.problems.track import MIN_DATA_FRAMES, TRACKABLE
 
 MODEL = HumanModel()
 REQUIRED = ("hip_flexion_r", "knee_angle_r", "ankle_angle_r")

@@ -14,11 +14,19 @@ from scipy.integrate import solve_ivp
 
 from walkassist import HumanModel
 from walkassist.errors import InputError, SolverError
-from walkassist.gait import (CollocationSettings, Gait, PredictSettings, predict, predict_best, predict_speeds,
-                             track_reference, validate)
-from walkassist.gait.collocation import HalfCycleProblem, Trajectory
-from walkassist.gait.result import CONTACT_THRESHOLD_N
-from walkassist.objective import positive_power
+from walkassist.gait import (
+    CollocationSettings,
+    Gait,
+    PredictSettings,
+    predict,
+    predict_best,
+    predict_speeds,
+    track_reference,
+    validate,
+)
+from walkassist.gait.data.result import CONTACT_THRESHOLD_N
+from walkassist.gait.nlp.collocation import HalfCycleProblem, Trajectory
+from walkassist.model.power import positive_power
 
 pytestmark = pytest.mark.slow
 
@@ -390,14 +398,14 @@ def test_predict_speeds_keeps_the_best_start_of_every_speed(monkeypatch):
     with continuation every speed after the first also gets the nearest solved speed's gait."""
     import importlib
 
-    from walkassist.device.synthetic import synthetic_gait
+    from walkassist.gait.data.synthetic import synthetic_gait
 
-    module = importlib.import_module("walkassist.gait.predict")
+    module = importlib.import_module("walkassist.gait.problems.multistart")
     model = HumanModel()
     cost = {"normative": 2.0, "normative_free_trunk": 1.0}
     calls = []
 
-    def stand_in(model, speed, *, settings=None, initial_guess=None, second_order=False, device=None):
+    def stand_in(model, speed, initial_guess, *, settings=None, second_order=False, device=None, cache=None):
         label = module.start_label(initial_guess)
         calls.append((speed, label))
         gait = synthetic_gait(model, speed=speed, seed=1)
@@ -406,10 +414,10 @@ def test_predict_speeds_keeps_the_best_start_of_every_speed(monkeypatch):
         gait.solver.update({"objective_nlp": j, "status": "Solve_Succeeded"})
         return gait
 
-    monkeypatch.setattr(module, "predict", stand_in)
+    monkeypatch.setattr(module, "solve_prediction", stand_in)
     monkeypatch.setattr(module, "validate", lambda gait: SimpleNamespace(passed=True))  # no fallback
     warmed = []  # nothing to build or track ahead for the stand-in
-    monkeypatch.setattr(module, "_prepare_solver", lambda model, speed, settings, device=None: warmed.append(speed))
+    monkeypatch.setattr(module, "prepare_solver", lambda model, speed, settings, cache, device=None: warmed.append(speed))
     monkeypatch.setattr(module, "_tracked_or_error", no_tracking)
     gaits = predict_speeds(model, [1.1, 1.3], processes=1)
     assert list(gaits) == [1.1, 1.3]
@@ -439,12 +447,12 @@ def test_a_normative_start_is_tracked_coarse_then_on_the_full_mesh_if_that_fails
     converge is it repeated on the prediction's mesh, and that failure is raised."""
     import importlib
 
-    from walkassist.device.synthetic import synthetic_gait
+    from walkassist.gait.data.synthetic import synthetic_gait
 
-    module = importlib.import_module("walkassist.gait.predict")
+    module = importlib.import_module("walkassist.gait.problems.starts")
     meshes, failing = [], set()
 
-    def stand_in(model, speed, *, collocation=None, pelvis_tilt=True, upright=True):
+    def stand_in(model, speed, *, collocation=None, pelvis_tilt=True, upright=True, cache=None):
         meshes.append(collocation.nodes)
         assert collocation.max_iterations == module.TRACKING_START_MAX_ITERATIONS
         if collocation.nodes in failing:
@@ -453,18 +461,18 @@ def test_a_normative_start_is_tracked_coarse_then_on_the_full_mesh_if_that_fails
 
     monkeypatch.setattr(module, "track_reference", stand_in)  # the tracking prediction imports
     model, fine = HumanModel(), CollocationSettings(nodes=50)
-    module._normative_start(model, SPEED, fine, "normative")
+    module.normative_start(model, SPEED, fine, "normative")
     assert meshes == [module.TRACKING_START_NODES]
     failing.add(module.TRACKING_START_NODES)
     meshes.clear()
-    module._normative_start(model, SPEED, fine, "normative")
+    module.normative_start(model, SPEED, fine, "normative")
     assert meshes == [module.TRACKING_START_NODES, 50]
     failing.add(50)
     with pytest.raises(SolverError):
-        module._normative_start(model, SPEED, fine, "normative")
+        module.normative_start(model, SPEED, fine, "normative")
     meshes.clear()
     with pytest.raises(SolverError):
-        module._normative_start(model, SPEED, CollocationSettings(nodes=module.TRACKING_START_NODES), "normative")
+        module.normative_start(model, SPEED, CollocationSettings(nodes=module.TRACKING_START_NODES), "normative")
     assert meshes == [module.TRACKING_START_NODES]
 
 
@@ -474,9 +482,9 @@ def test_a_perturbed_start_is_a_smooth_seeded_consistent_motion():
     central differences on a fine grid), leaves the pelvis alone and repeats for a seed."""
     import importlib
 
-    from walkassist.device.synthetic import synthetic_gait
+    from walkassist.gait.data.synthetic import synthetic_gait
 
-    module = importlib.import_module("walkassist.gait.predict")
+    module = importlib.import_module("walkassist.gait.problems.starts")
     base = synthetic_gait(HumanModel(), speed=SPEED, frames=2001, seed=2)
     moved = module.perturbed_start(base, 7, degrees=1.5)
     dq, dqd, dqdd = moved.q - base.q, moved.qd - base.qd, moved.qdd - base.qdd
@@ -499,15 +507,15 @@ def test_a_perturbed_start_is_a_smooth_seeded_consistent_motion():
 def _stand_in_solves(monkeypatch, objective, failing=frozenset()):
     """Replace the IPOPT solve of ``predict_best`` by a synthetic gait whose NLP objective is
     ``objective(initial_guess, number of solves so far)``; a start named in ``failing`` (read at
-    each call) raises SolverError. Returns the predict module and the list of starts solved."""
+    each call) raises SolverError. Returns the multi-start module and the list of starts solved."""
     import importlib
 
-    from walkassist.device.synthetic import synthetic_gait
+    from walkassist.gait.data.synthetic import synthetic_gait
 
-    module = importlib.import_module("walkassist.gait.predict")
+    module = importlib.import_module("walkassist.gait.problems.multistart")
     guesses = []
 
-    def stand_in(model, speed, *, settings=None, initial_guess=None, second_order=False, device=None):
+    def stand_in(model, speed, initial_guess, *, settings=None, second_order=False, device=None, cache=None):
         guesses.append(initial_guess)
         if not isinstance(initial_guess, Gait) and initial_guess in failing:
             raise SolverError(f"start {initial_guess}", "Maximum_Iterations_Exceeded", "hint")
@@ -515,7 +523,7 @@ def _stand_in_solves(monkeypatch, objective, failing=frozenset()):
         gait.solver.update({"objective_nlp": objective(initial_guess, len(guesses)), "status": "Solve_Succeeded"})
         return gait
 
-    monkeypatch.setattr(module, "predict", stand_in)
+    monkeypatch.setattr(module, "solve_prediction", stand_in)
     return module, guesses
 
 

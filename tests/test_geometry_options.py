@@ -8,8 +8,9 @@ import pytest
 
 from walkassist import HumanModel
 from walkassist.errors import InputError
-from walkassist.gait.predict import PredictSettings, prior_targets
-from walkassist.gait.storage import _model_from_dict
+from walkassist.gait.data.storage import _model_from_dict
+from walkassist.gait.problems.predict import prior_targets
+from walkassist.gait.problems.settings import PredictSettings
 
 
 def test_zero_angles_give_the_simple_chain_and_records_without_them_mean_zero():

@@ -11,12 +11,12 @@ from click.testing import CliRunner
 
 import walkassist.study
 from walkassist import HumanModel
-from walkassist._guards import check_finite, check_output_files
 from walkassist.cli import cli
-from walkassist.device.synthetic import synthetic_gait
+from walkassist.core.guards import check_finite, check_output_files
 from walkassist.errors import InputError, NumericalError, WalkassistError
 from walkassist.formats import read_table, write_table
 from walkassist.gait import Gait
+from walkassist.gait.data.synthetic import synthetic_gait
 from walkassist.study.stages import MARKER, Stage, run_stages
 
 COLUMNS = ["pelvis_tx", "hip_flexion_r", "knee_angle_r"]

@@ -10,21 +10,20 @@ import numpy as np
 import pytest
 
 from walkassist import HumanModel
-from walkassist.device import Design, assist, springs_for_design
-from walkassist.device.synthetic import synthetic_gait
+from walkassist.device import Attachment, Design, assist, springs_for_design
+from walkassist.device.variables import design_map, design_values, springs_at
 from walkassist.errors import InputError
-from walkassist.gait.codesign import springs_at
-from walkassist.optimize.codesign import design_map, design_values
+from walkassist.gait.data.synthetic import synthetic_gait
 from walkassist.optimize.joint import joint_design
 
 #: A hip-flexion spring (front of the thigh to the front of the pelvis).
-PLACEMENT = {"u1": 0.45, "v1": 0.03, "u2": 0.7, "v2": 0.03}
+PLACEMENT = Attachment(0.45, 0.03, 0.7, 0.03)
 
 
 @pytest.fixture(scope="module")
 def problem():
     gait = synthetic_gait(HumanModel(), speed=1.3, seed=1)
-    springs = springs_for_design(gait, Design(PLACEMENT["u1"], PLACEMENT["v1"], PLACEMENT["u2"], PLACEMENT["v2"],
+    springs = springs_for_design(gait, Design(PLACEMENT.u1, PLACEMENT.v1, PLACEMENT.u2, PLACEMENT.v2,
                                               0.0, 5000.0))
     l0 = springs[0].resting_length
     design = design_map(gait.model, PLACEMENT, (0.0, 5e4), l0)
@@ -36,7 +35,7 @@ def problem():
 
 def test_the_design_map_reproduces_the_springs_of_its_start(problem):
     gait, names, bodies, design, start = problem
-    springs = springs_for_design(gait, Design(PLACEMENT["u1"], PLACEMENT["v1"], PLACEMENT["u2"], PLACEMENT["v2"],
+    springs = springs_for_design(gait, Design(PLACEMENT.u1, PLACEMENT.v1, PLACEMENT.u2, PLACEMENT.v2,
                                               0.0, 5000.0))
     rebuilt = springs_at(names, bodies, design.values(start))
     assert assist(gait, rebuilt).objective == pytest.approx(assist(gait, springs).objective, rel=1e-9, abs=1e-6)

@@ -9,8 +9,8 @@ import pytest
 
 from walkassist import HumanModel
 from walkassist.device import Design, assist_design
-from walkassist.device.synthetic import synthetic_gait
 from walkassist.errors import InputError
+from walkassist.gait.data.synthetic import synthetic_gait
 from walkassist.optimize import BatchObjective, optimize_placement, placement_landscape
 from walkassist.report.figures import fig_landscape
 

@@ -12,10 +12,15 @@ import pytest
 
 from walkassist import HumanModel
 from walkassist.errors import InputError
-from walkassist.gait import CollocationSettings, PredictSettings, TrackSettings
-from walkassist.gait.lifted import lifted_hessian
-from walkassist.gait.predict import _prediction
-from walkassist.gait.track import _tracking_nlp
+from walkassist.gait import (
+    CollocationSettings,
+    NLPCache,
+    PredictSettings,
+    TrackSettings,
+)
+from walkassist.gait.nlp.lifted import lifted_hessian
+from walkassist.gait.problems.predict import prediction
+from walkassist.gait.problems.track import tracking_nlp
 
 
 def dense(matrix) -> np.ndarray:
@@ -94,7 +99,7 @@ def test_the_prediction_hessian_equals_casadis():
     """Every term of the prediction objective (slacks, effort, rates, between-node residuals,
     normative prior, upright posture) and every constraint, 10 intervals."""
     settings = PredictSettings(collocation=CollocationSettings(nodes=10))
-    problem, objective, _, _ = _prediction(HumanModel(), 1.2, settings)
+    problem, objective, _, _ = prediction(HumanModel(), 1.2, settings, NLPCache())
     assert_same_hessian(problem, objective)
 
 
@@ -102,13 +107,13 @@ def test_the_tracking_hessian_equals_casadis():
     settings = TrackSettings(collocation=CollocationSettings(nodes=10))
     tracked = ("pelvis_tilt", "hip_flexion_r", "hip_flexion_l", "knee_angle_r", "knee_angle_l",
                "ankle_angle_r", "ankle_angle_l")
-    problem, objective = _tracking_nlp(HumanModel(), 1.2, settings, tracked, (True, True))
+    problem, objective = tracking_nlp(HumanModel(), 1.2, settings, tracked, (True, True), NLPCache())
     assert_same_hessian(problem, objective)
 
 
 def test_the_solver_uses_the_assembled_hessian():
     settings = PredictSettings(collocation=CollocationSettings(nodes=10))
-    problem, objective, _, _ = _prediction(HumanModel(), 1.2, settings)
+    problem, objective, _, _ = prediction(HumanModel(), 1.2, settings, NLPCache())
     solver_hessian = problem.prepare(objective).get_function("nlp_hess_l")
     assert solver_hessian.is_a("MXFunction")  # the assembly; CasADi's own is an SXFunction
     assert_matches_casadi(solver_hessian, problem, objective, seeds=(3,))

@@ -3,25 +3,14 @@ from the XML alone (OpenSim joint semantics) against the model's own forward kin
 
 import math
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
 
 import numpy as np
 import pytest
 
 from walkassist import HumanModel
+from walkassist.device import Spring
 from walkassist.errors import InputError
 from walkassist.model.opensim import write_osim
-
-
-@dataclass
-class Spring:
-    name: str
-    body1: str
-    point1: tuple
-    body2: str
-    point2: tuple
-    stiffness: float
-    resting_length: float
 
 
 def _floats(text):
@@ -118,7 +107,7 @@ def test_xml_kinematics_match_model_forward_kinematics(model, osim, rng):
 
 def test_springs_become_path_springs(model, tmp_path):
     spring = Spring("spring_r", "pelvis", (0.05, 0.1), "shank_r", (0.04, -0.1), 1234.5, 0.321)
-    write_osim(model, tmp_path / "m.osim", springs=[spring])
+    write_osim(model, tmp_path / "m.osim", devices=[spring])
     s = ET.parse(tmp_path / "m.osim").getroot().find("Model/ForceSet/objects/PathSpring")
     assert s.get("name") == "spring_r"
     assert float(s.findtext("stiffness")) == 1234.5 and float(s.findtext("resting_length")) == 0.321
@@ -129,18 +118,29 @@ def test_springs_become_path_springs(model, tmp_path):
 
 
 @pytest.mark.parametrize("change, field", [
-    ({"body2": "arm_r"}, "springs[0].body2"),
-    ({"stiffness": -1.0}, "springs[0].stiffness"),
-    ({"resting_length": 0.0}, "springs[0].resting_length"),
-    ({"point1": (0.0, float("nan"))}, "springs[0].point1"),
+    ({"body2": "arm_r"}, "devices[0].body2"),
+    ({"stiffness": -1.0}, "s.stiffness"),
+    ({"resting_length": 0.0}, "devices[0].resting_length"),
+    ({"point1": (0.0, float("nan"))}, "s.point1"),
 ])
 def test_bad_springs_are_rejected(model, tmp_path, change, field):
     args = dict(name="s", body1="pelvis", point1=(0.0, 0.1), body2="shank_r", point2=(0.0, -0.1),
                 stiffness=100.0, resting_length=0.3)
     args.update(change)
     with pytest.raises(InputError) as err:
-        write_osim(model, tmp_path / "m.osim", springs=[Spring(**args)])
+        write_osim(model, tmp_path / "m.osim", devices=[Spring(**args)])
     assert err.value.field == field
+
+
+def test_devices_need_an_opensim_force_and_distinct_names(model, tmp_path):
+    spring = Spring("s", "pelvis", (0.0, 0.1), "shank_r", (0.0, -0.1), 100.0, 0.3)
+    with pytest.raises(InputError) as err:
+        write_osim(model, tmp_path / "m.osim", devices=[spring, "a band"])
+    assert err.value.field == "devices[1]"
+    with pytest.raises(InputError) as err:
+        write_osim(model, tmp_path / "m.osim", devices=[spring, spring])
+    assert err.value.field == "devices[1].name"
+    assert not (tmp_path / "m.osim").exists()
 
 
 def test_other_body_sizes_export_their_own_parameters(tmp_path):

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from walkassist.errors import InputError
-from walkassist.gait.collocation import HalfCycleProblem
-from walkassist.gait.optimality import second_order_check
+from walkassist.gait.nlp.collocation import HalfCycleProblem
+from walkassist.gait.nlp.optimality import second_order_check
 
 OPTIONS = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-10}
 

@@ -5,13 +5,18 @@ import pytest
 
 from walkassist import HumanModel
 from walkassist.device import Design, assist, assist_design, springs_for_design
-from walkassist.device.synthetic import synthetic_gait
 from walkassist.errors import InputError
-from walkassist.optimize import (BatchObjective, optimize_placement, optimize_stiffness, placement_table,
-                                 stiffness_sensitivity)
+from walkassist.gait.data.synthetic import synthetic_gait
+from walkassist.model.power import positive_part_integral
+from walkassist.optimize import (
+    BatchObjective,
+    optimize_placement,
+    optimize_stiffness,
+    placement_table,
+    stiffness_sensitivity,
+)
 from walkassist.optimize.batch import positive_part_mean
 from walkassist.optimize.stiffness import _grid_then_simplex
-from walkassist.objective import positive_part_integral
 
 LOW = np.array([0.0, -0.05, 0.0, -0.05, -1.0])
 HIGH = np.array([1.0, 0.05, 1.0, 0.05, 1.0])

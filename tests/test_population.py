@@ -23,12 +23,26 @@ from walkassist.cli import main
 from walkassist.errors import InputError
 from walkassist.gait import normative
 from walkassist.optimize import BatchObjective
-from walkassist.optimize.population import LocalShards, optimize_population_design, shard_size, shard_slices
+from walkassist.optimize.population import (
+    LocalShards,
+    optimize_population_design,
+    shard_size,
+    shard_slices,
+)
 from walkassist.optimize.population_objective import PopulationObjective
 from walkassist.study.config import to_toml
 from walkassist.study.lock import HOLDER_NAME, OutputLocked, output_lock
-from walkassist.study.population import TASKS, DaskShards, dask_client, population_bodies, run_population
-from walkassist.study.population_config import default_population_config_text, parse_population_config
+from walkassist.study.population import (
+    TASKS,
+    DaskShards,
+    dask_client,
+    population_bodies,
+    run_population,
+)
+from walkassist.study.population_config import (
+    default_population_config_text,
+    parse_population_config,
+)
 
 #: Columns whose values are wall times (differ run to run); everything else must be identical.
 TIMING_COLUMNS = ("solve_s", "design_s")

@@ -7,8 +7,13 @@ import numpy as np
 import pytest
 
 from walkassist.errors import InputError
-from walkassist.gait.reference import (
-    CURVE_COLUMNS, GaitReference, bovi2011_speeds, reference_at, reference_node_speeds, speed_range,
+from walkassist.gait.data.reference import (
+    CURVE_COLUMNS,
+    GaitReference,
+    bovi2011_speeds,
+    reference_at,
+    reference_node_speeds,
+    speed_range,
 )
 
 

@@ -3,18 +3,24 @@
 from __future__ import annotations
 
 import dataclasses
-import re
 import json
+import re
 
 import numpy as np
 import pytest
 
 from walkassist import HumanModel
-from walkassist.device.synthetic import synthetic_gait
 from walkassist.errors import InputError
-from walkassist.gait.validation import ANGLE_CURVES
+from walkassist.gait.data.synthetic import synthetic_gait
+from walkassist.gait.data.validation import ANGLE_CURVES
 from walkassist.optimize import optimize_placement, optimize_stiffness
-from walkassist.report import PAPER_FINDINGS, StudyResults, compare_findings, window_integral, write_report
+from walkassist.report import (
+    PAPER_FINDINGS,
+    StudyResults,
+    compare_findings,
+    window_integral,
+    write_report,
+)
 from walkassist.report.figures import joint_angle_deg, joint_moment
 
 SPEEDS = (0.9, 1.3, 1.5)

@@ -12,7 +12,14 @@ from pathlib import Path
 import pytest
 
 from walkassist.errors import InputError
-from walkassist.study.stages import MARKER, Stage, atomic_output, atomic_write_text, read_marker, run_stages
+from walkassist.study.stages import (
+    MARKER,
+    Stage,
+    atomic_output,
+    atomic_write_text,
+    read_marker,
+    run_stages,
+)
 
 CONFIG = {"a": {"n": 5}, "b": {"scale": 3.0, "offset": 1.0}}
 
@@ -279,7 +286,7 @@ def test_real_interruption_resumes_to_the_uninterrupted_result(tmp_path, signum,
 
 WORKER_INTERRUPTED_AT_FORK = textwrap.dedent('''
     import os, signal
-    from walkassist._workers import fork_pool
+    from walkassist.core.workers import fork_pool
     from walkassist.study.stages import terminate_as_exception
 
     real_fork, forks = os.fork, [0]

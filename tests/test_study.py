@@ -17,11 +17,20 @@ import walkassist
 from walkassist.errors import InputError
 from walkassist.formats import read_table
 from walkassist.model import JOINT_NAMES
-from walkassist.objective import positive_power
+from walkassist.model.power import positive_power
 from walkassist.optimize.stiffness import designs_at_bounds
 from walkassist.report import PAPER_FINDINGS
-from walkassist.study import (build_stages, continuation_plan, default_config, gait_stage_name, load_config,
-                              predict_settings, run, speed_key, validate_config)
+from walkassist.study import (
+    build_stages,
+    continuation_plan,
+    default_config,
+    gait_stage_name,
+    load_config,
+    predict_settings,
+    run,
+    speed_key,
+    validate_config,
+)
 from walkassist.study.stages import MARKER, fingerprint, read_marker
 
 #: The coarsest setting found to converge at both speeds (IPOPT Solve_Succeeded) in about 40 s;
@@ -269,18 +278,18 @@ def test_force_recomputes_every_stage(study, monkeypatch):
 
     from walkassist.gait import Gait
 
-    predict_module = importlib.import_module("walkassist.gait.predict")  # the package's `predict` is the function
+    multistart = importlib.import_module("walkassist.gait.problems.multistart")
 
     out, config, summary = study
     stored = {v: Gait.load(out / gait_stage_name(v)) for v in config.gait.speeds_m_s}
     calls = []
 
-    def solved(model, speed, *, settings=None, initial_guess=None, second_order=False, device=None):
+    def solved(model, speed, initial_guess, *, settings=None, second_order=False, device=None, cache=None):
         calls.append((speed, initial_guess if isinstance(initial_guess, str) else initial_guess.speed,
                       settings.collocation.nodes))
         return stored[speed]
 
-    monkeypatch.setattr(predict_module, "predict", solved)
+    monkeypatch.setattr(multistart, "solve_prediction", solved)
     before = {name: read_marker(out / name)["finished_utc"] for name in summary["timing_s"]}
     marker_before = {name: read_marker(out / name)["compute_s"] for name in summary["timing_s"]}
     again = run(config, out, force=True, quiet=True, jobs=1)

@@ -17,10 +17,16 @@ from scipy.integrate import solve_ivp
 
 from walkassist import HumanModel
 from walkassist.errors import InputError
-from walkassist.gait import CollocationSettings, Gait, PredictSettings, predict, track_reference
-from walkassist.gait.result import CONTACT_THRESHOLD_N
+from walkassist.gait import (
+    CollocationSettings,
+    Gait,
+    PredictSettings,
+    predict,
+    track_reference,
+)
+from walkassist.gait.data.result import CONTACT_THRESHOLD_N
 from walkassist.model import JOINT_NAMES
-from walkassist.objective import positive_power
+from walkassist.model.power import positive_power
 
 NODES = 30
 SPEED = 1.3

@@ -3,14 +3,13 @@ consistent gait; bad data files are input errors naming what is wrong."""
 
 import numpy as np
 import pytest
+from test_gait import NODES, SPEED, assert_small_between_the_nodes, solved
 
 from walkassist import HumanModel
 from walkassist.errors import InputError
 from walkassist.formats import write_mot
 from walkassist.gait import CollocationSettings, TrackSettings, track
-from walkassist.gait.track import TRACKABLE, TRACKED_KINETICS
-
-from test_gait import NODES, SPEED, assert_small_between_the_nodes, solved
+from walkassist.gait.problems.track import TRACKABLE, TRACKED_KINETICS
 
 NAMES = list(HumanModel().coordinate_names)
 
@@ -80,23 +79,19 @@ def test_tracked_gait_is_dynamically_consistent_between_the_nodes(tracked):
     assert_small_between_the_nodes(tracked)
 
 
-def test_an_nlp_built_at_another_speed_gives_the_same_solution_bit_for_bit(model, monkeypatch):
+def test_an_nlp_built_at_another_speed_gives_the_same_solution_bit_for_bit(model):
     """Speed, reference curves and stride time are NLP parameters, so one tracking NLP serves every
     speed (and likewise one prediction NLP): solving at 1.1 m/s with the NLP built for 1.3 m/s
     gives exactly the solution of an NLP built for 1.1 m/s (the result does not depend on the
     order of the solves). 20 intervals: the cheapest mesh on which both converge."""
-    import importlib
+    from walkassist.gait import NLPCache
+    from walkassist.gait.problems.track import track_reference
 
-    from walkassist.gait.collocation import LastBuilt
-    from walkassist.gait.track import track_reference
-
-    module = importlib.import_module("walkassist.gait.track")
     collocation = CollocationSettings(nodes=20)
-    monkeypatch.setattr(module, "_TRACKING_NLP", LastBuilt())
-    track_reference(model, 1.3, collocation=collocation)
-    reused = track_reference(model, 1.1, collocation=collocation)
-    monkeypatch.setattr(module, "_TRACKING_NLP", LastBuilt())
-    fresh = track_reference(model, 1.1, collocation=collocation)
+    cache = NLPCache()
+    track_reference(model, 1.3, collocation=collocation, cache=cache)
+    reused = track_reference(model, 1.1, collocation=collocation, cache=cache)
+    fresh = track_reference(model, 1.1, collocation=collocation, cache=NLPCache())
     assert fresh.solver["iterations"] == reused.solver["iterations"]
     np.testing.assert_array_equal(fresh.q, reused.q)
     assert fresh.stride_time == reused.stride_time

@@ -5,9 +5,14 @@ import copy
 import pytest
 
 from walkassist import HumanModel
-from walkassist.device.synthetic import synthetic_gait
 from walkassist.errors import InputError
-from walkassist.optimize import load_placement, load_stiffness, optimize_placement, optimize_stiffness
+from walkassist.gait.data.synthetic import synthetic_gait
+from walkassist.optimize import (
+    load_placement,
+    load_stiffness,
+    optimize_placement,
+    optimize_stiffness,
+)
 from walkassist.optimize.transfer import transfer_table
 
 SPEEDS = (1.1, 1.3)

@@ -9,8 +9,8 @@ import pytest
 from walkassist import HumanModel
 from walkassist.errors import InputError
 from walkassist.gait import Gait
-from walkassist.gait.reference import reference_at
-from walkassist.gait.validation import ValidationTargets, validate
+from walkassist.gait.data.reference import reference_at
+from walkassist.gait.data.validation import ValidationTargets, validate
 
 FRAMES = 2001  # pct step 0.05 %, so the GRF knots below are samples
 

@@ -136,7 +136,7 @@ def _out_path(ctx, param, value: str | None) -> Path | None:
 def _check_out(out: Path, marker: str, kind: str) -> None:
     """Refuse, before any computation, an output folder that saving the result would refuse.
 
-    The rule of :func:`walkassist._atomic.replace_directory`: ``out`` must be new, empty, or a
+    The rule of :func:`walkassist.core.atomic.replace_directory`: ``out`` must be new, empty, or a
     previous result (holding ``marker``), which is then replaced.
     """
     from ..errors import InputError
@@ -178,7 +178,10 @@ def model_command(height: float, mass: float, out: Path) -> None:
 def config_command(show: bool, check: str | None, population: bool) -> None:
     """Print the default study configuration, or validate a configuration file."""
     from ..study import config_hash, default_config_text, load_config
-    from ..study.population_config import default_population_config_text, load_population_config
+    from ..study.population_config import (
+        default_population_config_text,
+        load_population_config,
+    )
 
     if show == (check is not None):
         raise click.UsageError("give exactly one of --show or --check FILE")
@@ -267,7 +270,7 @@ def gait_command(ctx, speed: float | None, height: float, mass: float, source: s
     _check_out(out, "gait.json", "gait folder")
     body = HumanModel(height, mass)
     if kinematics is not None:
-        from ..gait.data import from_data, hip_in_pelvis_of_osim
+        from ..gait.data.lab import from_data, hip_in_pelvis_of_osim
 
         gait = from_data(body, kinematics, moments=moments, grf=grf, external_loads=external_loads, speed=speed,
                          start=start, cutoff_hz=cutoff_hz or None,
@@ -353,7 +356,7 @@ def _save_validated_gait(gait, out: Path):
     partial result (``gait.save`` into that temporary folder is itself atomic)."""
     import json
 
-    from .._atomic import replace_directory
+    from ..core.atomic import replace_directory
     from ..gait import validate
 
     validation = validate(gait)
@@ -558,7 +561,12 @@ def evaluate_command(gait_dir: Path, placement_file: Path, stiffness_file: Path 
     The attachment points (u, v) are mapped on the gait's body; the free length follows the placement's
     d_s on this gait (paper Eq. 4), or a stiffness design's metres on its own body (docs/device.md)."""
     from ..gait import Gait
-    from ..optimize import evaluate_design, load_placement, load_stiffness, stiffness_with_placement
+    from ..optimize import (
+        evaluate_design,
+        load_placement,
+        load_stiffness,
+        stiffness_with_placement,
+    )
 
     if (stiffness_file is None) != (design_kind is None):
         raise click.UsageError("give --stiffness and --design together (or neither, for the placement itself)")
@@ -687,7 +695,10 @@ def population_command(config_file: str | None, out: Path, scheduler: str | None
     """Design one device for many bodies: every body's gait and own optimum at every speed (one Dask task
     each), then one design for everyone and one per size; OUT/population.csv, summary.json, report/."""
     from ..study.population import run_population
-    from ..study.population_config import default_population_config, load_population_config
+    from ..study.population_config import (
+        default_population_config,
+        load_population_config,
+    )
 
     if scheduler is not None and workers is not None:
         raise click.UsageError("--workers is for the local cluster; a --scheduler's cluster has its own workers")

@@ -1,264 +1,222 @@
-"""The passive device: one tension-only linear spring per leg, and its effect on a gait.
+"""The tension spring: a linear, tension-only spring between two body-fixed points, its law and
+geometry written once for NumPy and CasADi, and its OpenSim equivalent (``PathSpring``).
 
-The spring itself (:class:`Spring`, the law :func:`tension`, its length and generalized forces)
-is defined in :mod:`walkassist.model.springs`, which the gait prediction with a device uses too.
-
-Sign conventions
-----------------
 A spring between ground points ``p1`` (on ``body1``) and ``p2`` (on ``body2``) with length
 ``l = |p2 - p1|`` and unit vector ``e = (p2 - p1) / l`` pulls its ends together: it applies
 ``+F e`` at ``p1`` and ``-F e`` at ``p2``. Its generalized force is
 
     Q = J1^T (F e) - J2^T (F e) = -F (dl/dq)^T,      dl/dq = e^T (J2 - J1),
 
-with ``J1``, ``J2`` the point Jacobians (``HumanModel.point_jacobian``). The inverse dynamics
-reads ``tau = M qdd + h - J_c^T F_c - Q``, so for the same motion the human must produce
+with ``J1``, ``J2`` the point Jacobians. The human's share of the inverse dynamics of a motion
+with springs is ``tau_human = tau - sum Q = tau + sum F dl/dq``. A rigid motion of the whole
+body does not change ``l``, so ``dl/dq`` vanishes for the three pelvis coordinates.
 
-    tau_human = tau_gait - Q = tau_gait + F dl/dq,
-
-which is exactly ``HumanModel.inverse_dynamics(..., external_forces=[the pair], ground_contact=True)``.
-A rigid motion of the whole body does not change ``l``, so ``dl/dq`` vanishes for the three
-pelvis coordinates and the pelvis residuals are unchanged. The power the spring delivers to the
-body is ``Q . qd = -F dl/dt = -dE/dt`` with the stored energy ``E = k max(0, l - l_s)^2 / 2``.
+The functions here are written once on :mod:`walkassist.core.backend` and the multibody recursion,
+so the device's evaluation on a fixed motion (:mod:`walkassist.device.assist`, NumPy columns over
+frames) and the gait prediction with springs (:mod:`walkassist.gait.nlp`, CasADi symbols)
+evaluate the same equations.
 """
 
 from __future__ import annotations
 
+import math
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..core import backend as B
 from ..errors import InputError
-from ..model import JOINT_NAMES, PointForce
-from ..model.springs import Spring, spring_geometry, tension
-from ..objective import positive_power
-from .design_space import SIDES, DesignSpace, check_uv, validate_scalar
+from ..model import multibody as mb
+from ..model.opensim import fmt, vec
 
-#: Free length range of the paper's Eq. 4: l_s = l_initial (1 + FREE_LENGTH_SCALE d_s), d_s in [-1, 1].
-FREE_LENGTH_SCALE = 0.1
-D_S_RANGE = (-1.0, 1.0)
+#: Default softplus width of the smooth spring law, m (force error at most k w ln 2).
+SMOOTH_WIDTH_M = 1e-3
+#: The numbers that describe one spring given its two bodies, in this order (units m, m, m, m,
+#: N/m, m): :func:`spring_parameters`.
+SPRING_PARAMETERS = ("point1_x", "point1_y", "point2_x", "point2_y", "stiffness", "free_length")
+
+
+def _finite(field: str, value, low: float, unit: str) -> float:
+    """A finite real number >= ``low``, else :class:`InputError` naming ``field``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise InputError(field, value, f"a finite number >= {low:g}{unit}")
+    value = float(value)
+    if not (math.isfinite(value) and value >= low):
+        raise InputError(field, value, f"a finite number >= {low:g}{unit}")
+    return value
 
 
 @dataclass(frozen=True)
-class Design:
-    """A device design in the paper's variables.
+class Spring:
+    """One spring, as OpenSim's PathSpring sees it (``model.to_opensim(path, devices=[...])``).
 
     Attributes
     ----------
-    u1, u2 : float
-        Design-space coordinate of each end, in [0, 1].
-    v1, v2 : float
-        Perpendicular offsets, m, in [-0.05, 0.05].
-    d_s : float
-        Free-length variable in [-1, 1]: ``l_s = l_initial (1 + 0.1 d_s)`` (paper Eq. 4).
+    name : str
+    body1, body2 : str
+        Model bodies of the two ends.
+    point1, point2 : tuple of float
+        Attachment points in the body frames, m.
     stiffness : float
-        ``k`` >= 0, N/m.
+        ``k``, N/m.
+    resting_length : float
+        Free length ``l_s``, m (OpenSim: tension = k max(0, l - l_s)).
     """
 
-    u1: float
-    v1: float
-    u2: float
-    v2: float
-    d_s: float
+    name: str
+    body1: str
+    point1: tuple[float, float]
+    body2: str
+    point2: tuple[float, float]
     stiffness: float
+    resting_length: float
 
     def __post_init__(self):
-        check_uv(validate_scalar("u1", self.u1), validate_scalar("v1", self.v1), "u1", "v1")
-        check_uv(validate_scalar("u2", self.u2), validate_scalar("v2", self.v2), "u2", "v2")
-        validate_scalar("d_s", self.d_s, *D_S_RANGE)
-        validate_scalar("stiffness", self.stiffness, 0.0, np.inf, " N/m")
+        _finite(f"{self.name}.stiffness", self.stiffness, 0.0, " N/m")
+        _finite(f"{self.name}.resting_length", self.resting_length, 0.0, " m")
+        for field in ("point1", "point2"):
+            p = np.asarray(getattr(self, field), dtype=float)
+            if p.shape != (2,) or not np.all(np.isfinite(p)):
+                raise InputError(f"{self.name}.{field}", getattr(self, field), "two finite numbers (m)")
+
+    @property
+    def parameters(self) -> np.ndarray:
+        """The spring's numbers in the order of :data:`SPRING_PARAMETERS` (m, N/m)."""
+        return np.array([*self.point1, *self.point2, self.stiffness, self.resting_length], dtype=float)
+
+    def opensim_force(self, model, field: str = "spring") -> ET.Element:
+        """The spring as an OpenSim ``PathSpring`` on ``model``'s bodies: tension
+        ``K max(0, l - l0)``, dissipation 0 (:func:`walkassist.model.opensim.write_osim`).
+
+        Raises
+        ------
+        InputError
+            Naming ``field``, if a body is not one of ``model``'s or the free length is not > 0.
+        """
+        for attr in ("body1", "body2"):
+            if getattr(self, attr) not in model.body_names:
+                raise InputError(f"{field}.{attr}", getattr(self, attr), f"one of {', '.join(model.body_names)}")
+        if not self.resting_length > 0.0:
+            raise InputError(f"{field}.resting_length", self.resting_length, "a finite length > 0 m")
+        element = ET.Element("PathSpring", name=self.name)
+        path = ET.SubElement(element, "GeometryPath", name="path")
+        point_set = ET.SubElement(path, "PathPointSet")
+        points = ET.SubElement(point_set, "objects")
+        for k, (body, p) in enumerate(((self.body1, self.point1), (self.body2, self.point2)), start=1):
+            point = ET.SubElement(points, "PathPoint", name=f"{self.name}_point{k}")
+            ET.SubElement(point, "socket_parent_frame").text = f"/bodyset/{body}"
+            ET.SubElement(point, "location").text = vec(p[0], p[1], 0.0)
+        ET.SubElement(point_set, "groups")
+        ET.SubElement(element, "resting_length").text = fmt(self.resting_length)
+        ET.SubElement(element, "stiffness").text = fmt(self.stiffness)
+        ET.SubElement(element, "dissipation").text = "0"
+        return element
 
 
-def initial_contact_time(gait, side: str) -> float:
-    """Initial contact of leg ``side``: t = 0 (right) or T/2 (left, half a cycle later), s."""
-    if side not in SIDES:
-        raise InputError("side", side, "'r' or 'l'")
-    return float(gait.time[0]) if side == "r" else float(gait.time[0] + 0.5 * gait.stride_time)
+def mirrored_body(name: str) -> str:
+    """The other leg's body (``thigh_r`` <-> ``thigh_l``); pelvis, trunk and head are their own."""
+    if name.endswith("_r"):
+        return name[:-2] + "_l"
+    if name.endswith("_l"):
+        return name[:-2] + "_r"
+    return name
 
 
-@dataclass
-class SpringState:
-    """A spring over a gait cycle (arrays over the gait's frames).
-
-    Attributes
-    ----------
-    length : ndarray (frames,)
-        ``l``, m.
-    lengthening_speed : ndarray (frames,)
-        ``dl/dt``, m/s.
-    force : ndarray (frames,)
-        Tension ``F`` >= 0, N.
-    energy : ndarray (frames,)
-        Stored energy ``k max(0, l - l_s)^2 / 2``, J.
-    power : ndarray (frames,)
-        Power the spring delivers to the body, ``-F dl/dt``, W.
-    dl_dq : ndarray (frames, 11)
-        ``e^T (J2 - J1)``, m per unit coordinate.
-    generalized_forces : ndarray (frames, 11)
-        ``Q = -F dl/dq``, N or N m per coordinate.
-    """
-
-    spring: Spring
-    length: np.ndarray
-    lengthening_speed: np.ndarray
-    force: np.ndarray
-    energy: np.ndarray
-    power: np.ndarray
-    dl_dq: np.ndarray
-    generalized_forces: np.ndarray
-
-
-def spring_length(gait, body1: str, point1, body2: str, point2) -> np.ndarray:
-    """Distance between two body-fixed points over the gait, (frames,), m."""
-    p1, _, _ = gait.model.point_kinematics(body1, point1, gait.q)
-    p2, _, _ = gait.model.point_kinematics(body2, point2, gait.q)
-    return np.linalg.norm(p2 - p1, axis=1)
-
-
-def initial_length(gait, body1: str, point1, body2: str, point2, side: str) -> float:
-    """``l_initial``: the spring length at leg ``side``'s initial contact, m.
-
-    The left leg's contact at T/2 may fall between frames; the length is then interpolated
-    linearly in time between the two neighbouring frames.
-    """
-    length = spring_length(gait, body1, point1, body2, point2)
-    return float(np.interp(initial_contact_time(gait, side), gait.time, length))
-
-
-def spring_state(gait, spring: Spring, width: float | None = None) -> SpringState:
-    """Length, force, energy, power and generalized forces of ``spring`` over ``gait``.
+def tension(stretch, stiffness, width: float | None = None):
+    """Spring force for a stretch ``l - l_s``, N (NumPy arrays or CasADi expressions).
 
     Parameters
     ----------
-    gait : walkassist.gait.Gait
-    spring : Spring
+    stretch : array_like or casadi expression
+        ``l - l_s``, m.
+    stiffness : float, array_like or casadi expression
+        ``k``, N/m.
     width : float, optional
-        Softplus width (m) for the smooth law; None (default) for the exact law.
-    """
-    length, speed, dl_dq = spring_geometry(gait.model, spring.body1, spring.point1, spring.body2, spring.point2,
-                                           list(gait.q.T), list(gait.qd.T))
-    frames = len(gait.time)
-    dl_dq = np.column_stack([np.broadcast_to(d, (frames,)) for d in dl_dq])
-    stretch = length - spring.resting_length
-    force = tension(stretch, spring.stiffness, width)
-    energy = 0.5 * spring.stiffness * np.maximum(stretch, 0.0) ** 2
-    return SpringState(spring, length, speed, force, energy, -force * speed, dl_dq, -force[:, None] * dl_dq)
-
-
-def springs_for_design(gait, design: Design, space: DesignSpace | None = None,
-                       free_length: float | None = None) -> tuple[Spring, Spring]:
-    """The right and left springs of ``design`` on ``gait``'s model.
-
-    Parameters
-    ----------
-    gait : walkassist.gait.Gait
-    design : Design
-    space : DesignSpace, optional
-        Reused if given (built from ``gait.model`` otherwise).
-    free_length : float, optional
-        One physical free length (m) for both legs, overriding ``design.d_s``; by default each
-        leg has ``l_s = l_initial (1 + 0.1 d_s)`` with its own ``l_initial``.
-    """
-    space = space or DesignSpace(gait.model)
-    springs = []
-    for side in SIDES:
-        body1, point1 = space.point(design.u1, design.v1, side)
-        body2, point2 = space.point(design.u2, design.v2, side)
-        if free_length is None:
-            rest = initial_length(gait, body1, point1, body2, point2, side) * (1.0 + FREE_LENGTH_SCALE * design.d_s)
-        else:
-            rest = validate_scalar("free_length", free_length, 0.0, np.inf, " m")
-        springs.append(Spring(f"device_{side}", body1, point1, body2, point2, float(design.stiffness), float(rest)))
-    return springs[0], springs[1]
-
-
-def external_force_pair(gait, spring: Spring) -> list[PointForce]:
-    """The spring as two external point forces (ground frame), for ``HumanModel.inverse_dynamics``."""
-    state = spring_state(gait, spring)
-    p1, _, _ = gait.model.point_kinematics(spring.body1, spring.point1, gait.q)
-    p2, _, _ = gait.model.point_kinematics(spring.body2, spring.point2, gait.q)
-    f = state.force[:, None] * (p2 - p1) / state.length[:, None]
-    return [PointForce(spring.body1, spring.point1, f), PointForce(spring.body2, spring.point2, -f)]
-
-
-@dataclass
-class AssistedGait:
-    """A gait with the device: the moments the human must still produce, and Eq. 2.
-
-    Attributes
-    ----------
-    gait : Gait
-        The unassisted gait (kinematics are assumed unchanged by the device).
-    springs : tuple of Spring
-    states : tuple of SpringState
-    moments : ndarray (frames, 11)
-        ``tau_human = tau_gait - sum Q``: pelvis residuals (N, N, N m) and joint moments (N m).
-    """
-
-    gait: object
-    springs: tuple
-    states: tuple
-    moments: np.ndarray
-
-    @property
-    def time(self) -> np.ndarray:
-        return self.gait.time
-
-    @property
-    def joint_moments(self) -> np.ndarray:
-        """Human joint moments with the device, (frames, 8), N m, columns ``JOINT_NAMES``."""
-        return self.moments[:, list(self.gait.model.joint_columns)]
-
-    @property
-    def powers(self) -> np.ndarray:
-        """Human joint powers with the device, (frames, 8), W."""
-        return self.joint_moments * self.gait.joint_velocities
-
-    @property
-    def objective_per_joint(self) -> dict[str, float]:
-        """Time-averaged positive power per joint with the device, W."""
-        return dict(zip(JOINT_NAMES, positive_power(self.gait.time, self.powers).tolist()))
-
-    @property
-    def objective(self) -> float:
-        """Paper Eq. 2 with the device, W."""
-        return float(sum(self.objective_per_joint.values()))
-
-    @property
-    def objective_per_kg(self) -> float:
-        """Paper Eq. 2 with the device per body mass, W/kg."""
-        return self.objective / self.gait.model.mass
-
-    @property
-    def reduction_pct(self) -> float:
-        """Reduction of Eq. 2 by the device, % of the unassisted value."""
-        return 100.0 * (1.0 - self.objective / self.gait.objective)
-
-
-def assist(gait, springs, width: float | None = None) -> AssistedGait:
-    """Add springs to a gait's inverse dynamics.
-
-    Parameters
-    ----------
-    gait : walkassist.gait.Gait
-    springs : sequence of Spring
-    width : float, optional
-        Softplus width (m) of the smooth law; None for the exact law.
+        Smoothing width ``w`` (m) of the smooth law; None for the exact law.
 
     Notes
     -----
-    ``tau_human = tau_gait - sum_s Q_s`` with ``Q_s = -F_s (dl_s/dq)^T`` (see module notes).
+    Exact: ``F = k max(0, s)``. Smooth: ``F = k w ln(1 + exp(s / w))`` (softplus), which is
+    C-infinity, exceeds the exact force by at most ``k w ln 2`` (at ``s = 0``) and has
+    ``dF/ds = k sigmoid(s / w)``.
     """
-    springs = tuple(springs)
-    for i, s in enumerate(springs):
-        if not isinstance(s, Spring):
-            raise InputError(f"springs[{i}]", s, "a walkassist.device.Spring")
-    states = tuple(spring_state(gait, s, width) for s in springs)
-    moments = gait.moments - sum((st.generalized_forces for st in states), np.zeros_like(gait.moments))
-    return AssistedGait(gait, springs, states, moments)
+    if not B.is_symbolic(stretch):
+        stretch = np.asarray(stretch, dtype=float)
+    if width is None:
+        return stiffness * B.fmax(stretch, 0.0)
+    return stiffness * width * B.softplus(stretch / width)
 
 
-def assist_design(gait, design: Design, free_length: float | None = None,
-                  width: float | None = None) -> AssistedGait:
-    """:func:`assist` with the two springs of ``design`` (see :func:`springs_for_design`)."""
-    return assist(gait, springs_for_design(gait, design, free_length=free_length), width)
+def spring_geometry(model, body1: str, point1, body2: str, point2, q, qd=None):
+    """Length, lengthening speed and ``dl/dq`` of the line between two body-fixed points.
+
+    Parameters
+    ----------
+    model : HumanModel
+    body1, body2 : str
+        Bodies of the two ends.
+    point1, point2 : pair of float, array or expression
+        Points in the body frames, m (may be CasADi expressions, e.g. design variables).
+    q : sequence of columns
+        The 11 coordinates (m, rad), each a NumPy array over frames or a CasADi expression.
+    qd : sequence of columns, optional
+        Their rates; without them the speed is None.
+
+    Returns
+    -------
+    length : column
+        ``l``, m.
+    speed : column or None
+        ``dl/dt = e . (v2 - v1)``, m/s.
+    dl_dq : list of columns
+        ``e^T (J2 - J1)`` per coordinate (0.0 where neither end depends on it), m per m or rad.
+    """
+    for field, name in (("body1", body1), ("body2", body2)):
+        if name not in model.body_names:
+            raise InputError(field, name, f"one of {', '.join(model.body_names)}")
+    states = mb.forward_kinematics(model.tree, q, qd)
+    i1, i2 = model.body_names.index(body1), model.body_names.index(body2)
+    pos1, vel1, _ = mb.point_kinematics(states[i1], point1)
+    pos2, vel2, _ = mb.point_kinematics(states[i2], point2)
+    dx, dy = pos2[0] - pos1[0], pos2[1] - pos1[1]
+    length = B.sqrt(dx * dx + dy * dy)
+    ex, ey = dx / length, dy / length
+    speed = None if qd is None else ex * (vel2[0] - vel1[0]) + ey * (vel2[1] - vel1[1])
+    jac1, _ = mb.point_jacobian(model.tree, states, i1, point1)
+    jac2, _ = mb.point_jacobian(model.tree, states, i2, point2)
+    dl_dq = [ex * (b[0] - a[0]) + ey * (b[1] - a[1]) for a, b in zip(jac1, jac2)]
+    return length, speed, dl_dq
+
+
+def spring_share(model, bodies, parameters, q, width: float | None = SMOOTH_WIDTH_M) -> list:
+    """``sum_s F_s dl_s/dq``: what springs take off the generalized forces of a motion.
+
+    ``tau_human = tau + spring_share(...)`` (module Notes), per coordinate.
+
+    Parameters
+    ----------
+    model : HumanModel
+    bodies : sequence of (str, str)
+        ``(body1, body2)`` of each spring.
+    parameters : sequence
+        The numbers of :data:`SPRING_PARAMETERS`, six per spring in the order of ``bodies``
+        (NumPy values or CasADi expressions).
+    q : sequence of columns
+        The 11 coordinates (m, rad).
+    width : float, optional
+        Softplus width, m; None for the exact law.
+
+    Returns
+    -------
+    list of columns
+        One per coordinate, N or N m.
+    """
+    total = [0.0] * len(q)
+    n = len(SPRING_PARAMETERS)
+    for s, (body1, body2) in enumerate(bodies):
+        p1x, p1y, p2x, p2y, stiffness, free_length = (parameters[n * s + i] for i in range(n))
+        length, _, dl_dq = spring_geometry(model, body1, (p1x, p1y), body2, (p2x, p2y), q)
+        force = tension(length - free_length, stiffness, width)
+        total = [t + force * d for t, d in zip(total, dl_dq)]
+    return total

@@ -5,7 +5,13 @@ the file, the line and column, the value and what is allowed."""
 import os
 
 from ..errors import InputError
-from .loads import ExternalForceSpec, grf_labels, read_external_loads, read_xml_root, write_external_loads
+from .loads import (
+    ExternalForceSpec,
+    grf_labels,
+    read_external_loads,
+    read_xml_root,
+    write_external_loads,
+)
 from .mot import check_declared_degrees, read_mot, write_mot
 from .tables import DEGREE_UNITS, Table, read_table, write_table
 

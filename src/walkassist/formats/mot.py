@@ -28,8 +28,16 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from ..errors import InputError
-from .tables import (MIN_FRAMES, TRANSLATIONS, Table, check_labels, format_rows, parse_rows,
-                     read_file_text, table_columns)
+from .tables import (
+    MIN_FRAMES,
+    TRANSLATIONS,
+    Table,
+    check_labels,
+    format_rows,
+    parse_rows,
+    read_file_text,
+    table_columns,
+)
 
 #: With ``inDegrees=yes``, a file whose every angle column moves less than this (and stays
 #: within +-2 pi) is taken for radians: no human motion moves all joints by under 3.2 degrees.

@@ -1,16 +1,37 @@
-"""Gait: predictive gait generation, tracking of users' data, gaits from lab files and the
-normative adult, the Gait result and its validation."""
+"""The gait layer: gait problems transcribed into NLPs and their data.
 
-from .collocation import CollocationSettings
-from .data import from_data, hip_in_pelvis_of_osim, normative
-from .predict import (DEFAULT_STARTS, FALLBACK_RESTARTS, FALLBACK_STARTS, NORMATIVE_STARTS, PredictSettings,
-                      perturbed_start, predict, predict_best, predict_speeds)
-from .reference import reference_at
-from .result import Gait
-from .track import TrackSettings, track, track_reference
-from .validation import validate
+- :mod:`.nlp` — the transcription: the half-cycle collocation NLP built from cost terms
+  (:mod:`.nlp.terms`) and an actuation (:mod:`.nlp.actuation`), its exact Hessian, the coupling
+  of several speeds, the second-order check and the cache of built NLPs.
+- :mod:`.problems` — the problems: prediction (one solve, :mod:`.problems.predict`; the
+  multi-start policy, :mod:`.problems.multistart`), tracking, co-design with the device.
+- :mod:`.data` — the :class:`Gait` result and its files, gaits from lab files and the normative
+  adult, the reference data and the validation against them.
+"""
 
-__all__ = ["CollocationSettings", "DEFAULT_STARTS", "FALLBACK_RESTARTS", "FALLBACK_STARTS", "Gait",
+from .data.lab import from_data, hip_in_pelvis_of_osim, normative
+from .data.reference import reference_at
+from .data.result import Gait
+from .data.synthetic import synthetic_gait
+from .data.validation import validate
+from .nlp.cache import NLPCache
+from .nlp.collocation import CollocationSettings
+from .problems.multistart import (
+           FALLBACK_RESTARTS,
+           predict,
+           predict_best,
+           predict_speeds,
+)
+from .problems.settings import PredictSettings
+from .problems.starts import (
+           DEFAULT_STARTS,
+           FALLBACK_STARTS,
+           NORMATIVE_STARTS,
+           perturbed_start,
+)
+from .problems.track import TrackSettings, track, track_reference
+
+__all__ = ["CollocationSettings", "DEFAULT_STARTS", "FALLBACK_RESTARTS", "FALLBACK_STARTS", "Gait", "NLPCache",
            "NORMATIVE_STARTS", "PredictSettings", "TrackSettings", "from_data", "hip_in_pelvis_of_osim", "normative",
-           "perturbed_start", "predict", "predict_best", "predict_speeds", "reference_at", "track",
+           "perturbed_start", "predict", "predict_best", "predict_speeds", "reference_at", "synthetic_gait", "track",
            "track_reference", "validate"]

@@ -1,6 +1,6 @@
 """Foot-ground contact: smooth point forces at points on each foot sole.
 
-The law is written once with :mod:`walkassist._backend` and serves NumPy and CasADi alike.
+The law is written once with :mod:`walkassist.core.backend` and serves NumPy and CasADi alike.
 
 Notes
 -----
@@ -31,7 +31,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from .. import _backend as B
+from ..core import backend as B
 from ..errors import InputError
 
 

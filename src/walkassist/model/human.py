@@ -13,6 +13,7 @@ from ..errors import InputError
 from . import multibody as mb
 from .anthropometry import Anthropometry, de_leva_1996
 from .contact import ContactParameters, contact_force
+from .opensim import write_osim
 
 COORDINATE_NAMES = (
     "pelvis_tx", "pelvis_ty", "pelvis_tilt", "lumbar_extension", "neck_flexion",
@@ -586,13 +587,12 @@ class HumanModel:
             vel += [v[0], v[1]]
         return ca.Function("points", [q, qd], [ca.vertcat(*pos), ca.vertcat(*vel)], ["q", "qd"], ["pos", "vel"])
 
-    def to_opensim(self, path, springs: Sequence = ()) -> None:
+    def to_opensim(self, path, devices: Sequence = ()) -> None:
         """Write the model as an OpenSim 4.x ``.osim`` file (see :mod:`walkassist.model.opensim`).
 
-        ``springs`` (e.g. ``walkassist.device.Spring``) become ``PathSpring`` forces.
+        ``devices`` (e.g. ``walkassist.device.Spring``) add their OpenSim forces (a ``PathSpring``).
         """
-        from .opensim import write_osim
-        write_osim(self, path, springs=springs)
+        write_osim(self, path, devices=devices)
 
     def to_dict(self) -> dict:
         """All parameters, with units in the keys (for ``model.json``)."""

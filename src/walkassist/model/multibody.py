@@ -2,7 +2,7 @@
 
 Every routine here takes coordinates as *columns* (one entry per coordinate, each a NumPy array
 of shape ``(frames,)`` or a CasADi scalar expression) and uses only arithmetic and the functions
-of :mod:`walkassist._backend`, so the same code serves the vectorized NumPy path and the CasADi
+of :mod:`walkassist.core.backend`, so the same code serves the vectorized NumPy path and the CasADi
 symbolic path of the trajectory optimization.
 
 Conventions
@@ -20,7 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Sequence
 
-from .. import _backend as B
+from ..core import backend as B
 
 
 @dataclass(frozen=True)

@@ -22,8 +22,9 @@ dynamics on it gives our generalized forces:
   rotation axis ``0 0 -1`` (so the generalized force is the moment about -z, as ours).
 * Gravity ``0 -g 0`` (ground y up); no contact geometry: ground reaction forces come in through
   an ``ExternalLoads`` file (:mod:`walkassist.formats.loads`).
-* Optional springs become ``PathSpring`` forces: tension ``K max(0, l - l0)`` (dissipation 0)
-  along a two-point ``GeometryPath``.
+* Optional devices add their own OpenSim forces: each object's ``opensim_force(model, field)``
+  returns the element (the tension spring of :mod:`walkassist.device.spring` a ``PathSpring``,
+  tension ``K max(0, l - l0)``, dissipation 0, along a two-point ``GeometryPath``).
 
 Floats are written with ``repr`` (the shortest string that reads back to the same double).
 """
@@ -34,8 +35,6 @@ import math
 import os
 import xml.etree.ElementTree as ET
 from typing import Sequence
-
-import numpy as np
 
 from ..errors import InputError
 
@@ -61,33 +60,38 @@ def vec(*values: float) -> str:
     return " ".join(fmt(v) for v in values)
 
 
-def write_osim(model, path, springs: Sequence = ()) -> None:
-    """Write ``model`` (and optional springs) as an OpenSim 4.x ``.osim`` model.
+def write_osim(model, path, devices: Sequence = ()) -> None:
+    """Write ``model`` (and optional devices) as an OpenSim 4.x ``.osim`` model.
 
     Parameters
     ----------
     model : HumanModel
     path : str or path-like
         Output file (conventionally ``model.osim``).
-    springs : sequence
-        Objects with attributes ``name`` (str), ``body1``, ``body2`` (body names), ``point1``,
-        ``point2`` (body-frame attachment points, m), ``stiffness`` (N/m) and ``resting_length``
-        (m); each becomes a ``PathSpring``.
+    devices : sequence
+        Objects with a method ``opensim_force(model, field)`` returning their OpenSim force
+        element (e.g. :class:`walkassist.device.Spring`, a ``PathSpring``) and a ``name`` unique
+        among them.
+
+    Raises
+    ------
+    InputError
+        Naming ``devices[i]``, if an element has no ``opensim_force`` or repeats a name.
 
     Notes
     -----
     See the module docstring for frames, joints and the inertia choice.
     """
-    root = osim_tree(model, springs)
+    root = osim_tree(model, devices)
     ET.indent(root, space="\t")
     tmp = f"{os.fspath(path)}.tmp"
     ET.ElementTree(root).write(tmp, encoding="UTF-8", xml_declaration=True)
     os.replace(tmp, path)
 
 
-def osim_tree(model, springs: Sequence = ()) -> ET.Element:
+def osim_tree(model, devices: Sequence = ()) -> ET.Element:
     """The ``OpenSimDocument`` element of :func:`write_osim`."""
-    springs = list(springs)
+    devices = list(devices)
     doc = ET.Element("OpenSimDocument", Version=OSIM_DOCUMENT_VERSION)
     m = ET.SubElement(doc, "Model", name="walkassist_9body")
     ET.SubElement(m, "credits").text = (
@@ -121,8 +125,16 @@ def osim_tree(model, springs: Sequence = ()) -> ET.Element:
     forceset = ET.SubElement(m, "ForceSet", name="forceset")
     objects = ET.SubElement(forceset, "objects")
     seen = set()
-    for i, spring in enumerate(springs):
-        _path_spring(objects, spring, i, model, seen)
+    for i, device in enumerate(devices):
+        field = f"devices[{i}]"
+        if not callable(getattr(device, "opensim_force", None)):
+            raise InputError(field, device, "a device with an opensim_force(model, field) method "
+                             "(e.g. walkassist.device.Spring)")
+        name = getattr(device, "name", None)
+        if not isinstance(name, str) or not name or name in seen:
+            raise InputError(f"{field}.name", name, "a non-empty string, unique among the devices")
+        seen.add(name)
+        objects.append(device.opensim_force(model, field))
     for coordinate in model.passive_coordinate_names:
         _passive_joint_spring(objects, coordinate, model.mtp_stiffness, model.mtp_damping)
     ET.SubElement(forceset, "groups")
@@ -200,40 +212,3 @@ def _spatial_transform(joint: ET.Element, coordinate: str, sign: float) -> None:
         else:
             fn = ET.SubElement(ta, "Constant", name="function")
             ET.SubElement(fn, "value").text = "0"
-
-
-def _path_spring(objects: ET.Element, spring, index: int, model, seen: set) -> None:
-    field = f"springs[{index}]"
-    for attr in ("name", "body1", "point1", "body2", "point2", "stiffness", "resting_length"):
-        if not hasattr(spring, attr):
-            raise InputError(field, spring, f"an object with attribute {attr!r}")
-    name = spring.name
-    if not isinstance(name, str) or not name or name in seen:
-        raise InputError(f"{field}.name", name, "a non-empty string, unique among the springs")
-    seen.add(name)
-    for attr in ("body1", "body2"):
-        if getattr(spring, attr) not in model.body_names:
-            raise InputError(f"{field}.{attr}", getattr(spring, attr), f"one of {', '.join(model.body_names)}")
-    points = []
-    for attr in ("point1", "point2"):
-        p = np.asarray(getattr(spring, attr), dtype=float)
-        if p.shape != (2,) or not np.all(np.isfinite(p)):
-            raise InputError(f"{field}.{attr}", getattr(spring, attr), "a finite (x, y) point in the body frame, m")
-        points.append(p)
-    stiffness, rest = float(spring.stiffness), float(spring.resting_length)
-    if not (math.isfinite(stiffness) and stiffness >= 0.0):
-        raise InputError(f"{field}.stiffness", spring.stiffness, "a finite stiffness >= 0 N/m")
-    if not (math.isfinite(rest) and rest > 0.0):
-        raise InputError(f"{field}.resting_length", spring.resting_length, "a finite length > 0 m")
-    s = ET.SubElement(objects, "PathSpring", name=name)
-    path = ET.SubElement(s, "GeometryPath", name="path")
-    pps = ET.SubElement(path, "PathPointSet")
-    pobjects = ET.SubElement(pps, "objects")
-    for k, (body, p) in enumerate(((spring.body1, points[0]), (spring.body2, points[1])), start=1):
-        pp = ET.SubElement(pobjects, "PathPoint", name=f"{name}_point{k}")
-        ET.SubElement(pp, "socket_parent_frame").text = f"/bodyset/{body}"
-        ET.SubElement(pp, "location").text = vec(p[0], p[1], 0.0)
-    ET.SubElement(pps, "groups")
-    ET.SubElement(s, "resting_length").text = fmt(rest)
-    ET.SubElement(s, "stiffness").text = fmt(stiffness)
-    ET.SubElement(s, "dissipation").text = "0"

@@ -36,13 +36,20 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..device.design_space import (BANDS, JOINTS_BETWEEN_BANDS, DesignSpace, body_name, check_uv,
-                                   joint_name, validate_scalar)
-from ..device.spring import D_S_RANGE, FREE_LENGTH_SCALE, initial_contact_time
+from ..device.design import D_S_RANGE, FREE_LENGTH_SCALE, initial_contact_time
+from ..device.design_space import (
+    BANDS,
+    JOINTS_BETWEEN_BANDS,
+    DesignSpace,
+    body_name,
+    check_uv,
+    joint_name,
+    validate_scalar,
+)
+from ..device.spring import SMOOTH_WIDTH_M
 from ..errors import InputError
 from ..model import JOINT_NAMES
-from ..model.springs import SMOOTH_WIDTH_M
-from ..objective import positive_power
+from ..model.power import positive_power
 
 #: Designs per block: 256 keeps a block's arrays (~1.6 MB) in cache (fastest in benchmarks/bench_device.py).
 _CHUNK = 256

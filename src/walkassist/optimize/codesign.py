@@ -49,112 +49,37 @@ from pathlib import Path
 
 import numpy as np
 
-from .._atomic import replace_directory
-from .._labels import speed_key, speed_label
-from .._workers import fork_pool
-from ..device.design_space import BAND_WIDTH, DesignSpace, band_of, body_name
-from ..device.spring import FREE_LENGTH_SCALE, Spring, assist, initial_length
+from ..core.atomic import replace_directory
+from ..core.labels import speed_key, speed_label
+from ..core.workers import fork_pool
+from ..device.assist import assist
+from ..device.design import FREE_LENGTH_SCALE, Attachment, initial_length
+from ..device.design_space import DesignSpace, band_of
+from ..device.spring import Spring, mirrored_body
+from ..device.variables import (
+    DESIGN_VARIABLES,
+    design_map,
+    design_of,
+    design_values,
+)
 from ..errors import InputError, SolverError
 from ..gait import Gait, PredictSettings, normative, predict, predict_speeds, validate
-from ..gait.regularization import distinct_speeds, gait_per_speed
-from ..gait.codesign import predict_codesign, predict_codesign_shared
-from ..gait.collocation import SpringDesignVariables
+from ..gait.data.speeds import distinct_speeds, gait_per_speed
+from ..gait.problems.codesign import predict_codesign, predict_codesign_shared
 from ..model import HumanModel
-from ..model.springs import mirrored_body
 from .joint import joint_design
-from .placement import BAND_PAIRS, BANDS, PlacementResult, optimize_placement, rank_band_pairs
+from .placement import (
+    BAND_PAIRS,
+    BANDS,
+    optimize_placement,
+    rank_band_pairs,
+)
 from .stiffness import STIFFNESS_BOUNDS_N_PER_M, optimize_stiffness
 
-#: Design variables of the co-design (module Notes).
-DESIGN_VARIABLES = ("s1", "w1", "s2", "w2", "kappa", "lambda")
-#: Scale of the stiffness variable, N/m; of the offset variables, m.
-STIFFNESS_SCALE_N_PER_M = 1e4
-V_SCALE_M = 0.05
-#: Range of ``lambda = l_s / l_0`` (paper Eq. 4: ``l_s = l_0 (1 + 0.1 d_s)``, ``|d_s| <= 1``).
-FREE_LENGTH_RATIO = (1.0 - FREE_LENGTH_SCALE, 1.0 + FREE_LENGTH_SCALE)
 #: Phase samples over the cycle for the angle and moment changes (RMS).
 PHASE_SAMPLES = 101
 #: Name of the result file of :meth:`CodesignResult.save`.
 CODESIGN_FILE = "codesign.json"
-
-
-def design_map(model: HumanModel, placement: dict, stiffness_bounds, free_length_0: float,
-               free_length_ratio=FREE_LENGTH_RATIO) -> SpringDesignVariables:
-    """The springs' numbers of both legs as an affine function of :data:`DESIGN_VARIABLES`.
-
-    Parameters
-    ----------
-    model : HumanModel
-    placement : dict
-        ``u1``, ``v1`` (m), ``u2``, ``v2`` (m): fixes the two bands.
-    stiffness_bounds : pair of float
-        N/m.
-    free_length_0 : float
-        ``l_0``, m (module Notes).
-    free_length_ratio : pair of float
-        Bounds of ``lambda = l_s / l_0``; default :data:`FREE_LENGTH_RATIO`.
-    """
-    space = DesignSpace(model)
-    bands = [int(band_of(placement["u1"])), int(band_of(placement["u2"]))]
-    columns = len(DESIGN_VARIABLES)
-    block = np.zeros((6, columns))
-    offset = np.zeros(6)
-    for end, band in enumerate(bands):
-        rows = slice(2 * end, 2 * end + 2)
-        offset[rows] = space.start[band]
-        block[rows, 2 * end] = space.end[band] - space.start[band]
-        block[rows, 2 * end + 1] = V_SCALE_M * space.normal[band]
-    block[4, 4] = STIFFNESS_SCALE_N_PER_M
-    block[5, 5] = free_length_0
-    low, high = stiffness_bounds
-    lower = (0.0, -1.0, 0.0, -1.0, low / STIFFNESS_SCALE_N_PER_M, free_length_ratio[0])
-    upper = (1.0, 1.0, 1.0, 1.0, high / STIFFNESS_SCALE_N_PER_M, free_length_ratio[1])
-    return SpringDesignVariables(DESIGN_VARIABLES, np.vstack([block, block]), np.concatenate([offset, offset]),
-                                 lower, upper)
-
-
-def design_values(placement: dict, stiffness: float, free_length: float, free_length_0: float) -> np.ndarray:
-    """:data:`DESIGN_VARIABLES` of a placement (u, v in m) with a stiffness (N/m) and free length (m)."""
-    d = []
-    for u, v in ((placement["u1"], placement["v1"]), (placement["u2"], placement["v2"])):
-        band = int(band_of(u))
-        d += [(u - band * BAND_WIDTH) / BAND_WIDTH, v / V_SCALE_M]
-    return np.array(d + [stiffness / STIFFNESS_SCALE_N_PER_M, free_length / free_length_0])
-
-
-def design_of(d, placement: dict, free_length_0: float, model: HumanModel) -> dict:
-    """The paper's variables of co-design variables ``d``: u1, v1_m, u2, v2_m, stiffness, free length,
-    and each end's right-leg body and body-frame point (m).
-
-    An end at the upper end of its band (``s = 1``) has the next band's ``u`` (e.g. 0.4, the knee,
-    for the shank), which the design space maps to the proximal body; ``body`` and ``point_m`` name
-    the point the co-design found.
-    """
-    space = DesignSpace(model)
-    out = {}
-    for end, u in enumerate((placement["u1"], placement["u2"])):
-        band = int(band_of(u))
-        s, w = float(d[2 * end]), float(d[2 * end + 1])
-        out[f"u{end + 1}"] = float(band * BAND_WIDTH + BAND_WIDTH * s)
-        out[f"v{end + 1}_m"] = V_SCALE_M * w
-        out[f"body{end + 1}"] = body_name(band, "r")
-        point = space.start[band] + s * (space.end[band] - space.start[band]) + V_SCALE_M * w * space.normal[band]
-        out[f"point{end + 1}_m"] = [float(x) for x in point]
-    # IPOPT may end a bound's relaxation (1e-8) below k = 0
-    out["stiffness_N_per_m"] = max(float(STIFFNESS_SCALE_N_PER_M * d[4]), 0.0)
-    out["free_length_m"] = float(free_length_0 * d[5])
-    return out
-
-
-def symmetric_springs(model: HumanModel, placement: dict, stiffness: float, free_length: float) -> tuple[Spring, Spring]:
-    """Right and left springs of a placement, both with ``free_length`` (m)."""
-    space = DesignSpace(model)
-    springs = []
-    for side in ("r", "l"):
-        body1, point1 = space.point(placement["u1"], placement["v1"], side)
-        body2, point2 = space.point(placement["u2"], placement["v2"], side)
-        springs.append(Spring(f"device_{side}", body1, point1, body2, point2, float(stiffness), float(free_length)))
-    return springs[0], springs[1]
 
 
 def changes(gait: Gait, reference: Gait, springs=(), reference_springs=()) -> dict:
@@ -427,7 +352,7 @@ class CodesignResult:
 
     def save(self, directory, extra=None):
         """Write :meth:`write`'s files, and ``extra(folder)``'s if given, to ``directory`` atomically
-        (:func:`walkassist._atomic.replace_directory`)."""
+        (:func:`walkassist.core.atomic.replace_directory`)."""
         def write(tmp):
             self.write(tmp)
             if extra is not None:
@@ -442,32 +367,18 @@ def pair_label(bands) -> str:
     return "-".join(BANDS[b][0] for b in sorted(bands))
 
 
-def _bands_of(placement: dict) -> tuple[int, int]:
-    return int(band_of(placement["u1"])), int(band_of(placement["u2"]))
-
-
-def _placement_dict(placement) -> dict:
-    """u1, v1 (m), u2, v2 (m) of a PlacementResult or a dict (``v1_m``/``v2_m`` accepted)."""
-    if isinstance(placement, PlacementResult):
-        return {"u1": placement.u1, "v1": placement.v1, "u2": placement.u2, "v2": placement.v2}
-    if isinstance(placement, dict):
-        try:
-            return {k: float(placement[k] if k in placement else placement[f"{k}_m"]) for k in ("u1", "v1", "u2", "v2")}
-        except KeyError as missing:
-            raise InputError("placement", sorted(placement),
-                             f"keys u1, v1 (or v1_m), u2, v2 (or v2_m) (missing {missing})") from None
-    raise InputError("placement", placement, "a PlacementResult or a dict with u1, v1, u2, v2")
+def _bands_of(placement: Attachment) -> tuple[int, int]:
+    return int(band_of(placement.u1)), int(band_of(placement.u2))
 
 
 def _one_speed(model, speed, gait, placement, stiffness, free_length, stiffness_bounds, settings):
     """The three designs at one speed (:class:`SpeedCodesign`), or the SolverError of a failed solve."""
     space = DesignSpace(model)
-    body1, point1 = space.point(placement["u1"], placement["v1"], "r")
-    body2, point2 = space.point(placement["u2"], placement["v2"], "r")
+    body1, point1 = space.point(placement.u1, placement.v1, "r")
+    body2, point2 = space.point(placement.u2, placement.v2, "r")
     free_length_0 = initial_length(gait, body1, point1, body2, point2, "r")
-    springs = symmetric_springs(model, placement, stiffness, free_length)
-    two_step = {"u1": placement["u1"], "v1_m": placement["v1"], "u2": placement["u2"], "v2_m": placement["v2"],
-                "stiffness_N_per_m": stiffness, "free_length_m": free_length,
+    springs = placement.springs(space, stiffness, (free_length, free_length))
+    two_step = {**placement.as_record(), "stiffness_N_per_m": stiffness, "free_length_m": free_length,
                 "d_s": (free_length / free_length_0 - 1.0) / FREE_LENGTH_SCALE}
     try:
         repredicted = predict(model, speed, settings=settings, initial_guess=gait, device=springs)
@@ -519,7 +430,7 @@ def _shared(model, speeds, gaits, placement, step2, stiffness_bounds, settings, 
     re-predicted, and one design co-designed with the gaits of all speeds (module Method):
     :class:`SpeedCodesign` per speed."""
     stiffness, length = step2.general_stiffness, step2.general_free_length
-    springs = symmetric_springs(model, placement, stiffness, length)
+    springs = placement.springs(DesignSpace(model), stiffness, (length, length))
     jobs = [(model, v, settings, gaits[v], springs) for v in speeds]
     repredicted = dict(zip(speeds, _in_workers(_continued, jobs, processes)))
     for outcome in repredicted.values():
@@ -530,8 +441,7 @@ def _shared(model, speeds, gaits, placement, step2, stiffness_bounds, settings, 
     start = np.clip(design_values(placement, stiffness, length, length), design.lower, design.upper)
     codesigned, d = predict_codesign_shared(model, speeds, springs, design, start, initial_guesses=repredicted,
                                             settings=settings)
-    general = {"u1": placement["u1"], "v1_m": placement["v1"], "u2": placement["u2"], "v2_m": placement["v2"],
-               "stiffness_N_per_m": stiffness, "free_length_m": length}
+    general = {**placement.as_record(), "stiffness_N_per_m": stiffness, "free_length_m": length}
     order = [gaits[v] for v in speeds]
     found = joint_design(order, [s.name for s in springs], [(s.body1, s.body2) for s in springs], design,
                          [start, np.clip(d, design.lower, design.upper)])
@@ -686,7 +596,7 @@ def codesign(model: HumanModel, speeds, *, settings: PredictSettings | None = No
         where = {"source": "optimize_placement", "speed_m_s": nearest}
     else:
         found, where = placement, {"source": "given"}
-    uv = _placement_dict(found)
+    uv = Attachment.of(found)
     say("step 2 stiffness; re-predicted and co-designed gaits")
     step2, outcomes = _in_pair(model, speeds, gaits, uv, tuple(stiffness_bounds), settings, processes)
     for outcome in outcomes.values():
@@ -705,7 +615,7 @@ def codesign(model: HumanModel, speeds, *, settings: PredictSettings | None = No
         for entry in others:
             label = pair_label(entry.bands)
             say(f"co-design in the band pair {label}")
-            pair_uv = _placement_dict(entry.placement)
+            pair_uv = Attachment.of(entry.placement)
             _, pair_rows = _in_pair(model, speeds, gaits, pair_uv, tuple(stiffness_bounds), settings, processes)
             search["pairs"][label] = ({**pair_uv, "source": "rank_band_pairs", "speed_m_s": nearest}, pair_rows)
     say("the devices worn by the normative adult")

@@ -38,9 +38,15 @@ from pathlib import Path
 
 import numpy as np
 
+from ..device.assist import AssistedGait, assist
+from ..device.design import (
+    FREE_LENGTH_SCALE,
+    Design,
+    initial_length,
+    springs_for_design,
+)
 from ..device.design_space import SIDES
-from ..device.spring import (FREE_LENGTH_SCALE, AssistedGait, Design, Spring, assist, initial_length,
-                             springs_for_design)
+from ..device.spring import Spring
 from ..errors import InputError
 from ..gait import Gait
 from ..model import JOINT_NAMES

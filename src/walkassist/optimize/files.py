@@ -46,9 +46,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core.atomic import replace_directory
+from ..device.assist import assist
+from ..device.design import D_S_RANGE
 from ..device.design_space import U_RANGE, V_RANGE, DesignSpace
-from ..device.spring import D_S_RANGE, assist
-from .._atomic import replace_directory
 from ..errors import InputError
 from ..formats import write_table
 from ..formats.tables import TRANSLATIONS
@@ -155,7 +156,7 @@ def save_placement(result, directory) -> Path:
                 columns[f"{state.spring.name}_{key}"] = getattr(state, key)
                 units[f"{state.spring.name}_{key}"] = unit
         write_table(out / "device.csv", gait.time, columns, units, "spring length, speed, tension, power, energy")
-        write_osim(gait.model, out / "model_with_device.osim", springs=springs)
+        write_osim(gait.model, out / "model_with_device.osim", devices=springs)
         (out / "placement.json").write_text(text, encoding="utf-8")
 
     return replace_directory(directory, "placement.json", write)
@@ -248,7 +249,7 @@ def load_placement(path) -> dict:
         stiffness, a non-positive free length; model parameters this walkassist does not
         rebuild; bodies or body-frame points that are not the u-v map of that model.
     """
-    from ..gait.storage import _model_from_dict
+    from ..gait.data.storage import _model_from_dict
 
     p, data = _read_record(path, "placement", "placement.json", "walkassist optimize-placement", PLACEMENT_KEYS,
                            PLACEMENT_FORMAT)

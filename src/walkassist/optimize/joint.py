@@ -30,12 +30,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize
 
-from ..device.spring import assist
+from ..device.assist import assist
+from ..device.spring import SMOOTH_WIDTH_M
+from ..device.variables import SpringDesignVariables, springs_at
 from ..errors import InputError
-from ..gait.codesign import springs_at
-from ..gait.collocation import SpringDesignVariables
-from ..gait.result import Gait
-from ..model.springs import SMOOTH_WIDTH_M
+from ..gait.data.result import Gait
 
 #: Forward-difference step of the smooth objective's gradient, in design-variable units (order one).
 GRADIENT_STEP = 1e-6

@@ -52,8 +52,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..device.design import D_S_RANGE
 from ..device.design_space import BANDS, V_RANGE, band_of, validate_scalar
-from ..device.spring import D_S_RANGE
 from ..errors import InputError
 from ..gait import Gait
 from .batch import BatchObjective

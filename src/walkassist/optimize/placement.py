@@ -45,9 +45,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import differential_evolution, minimize
 
+from ..core.workers import fork_pool
+from ..device.assist import assist_design
+from ..device.design import D_S_RANGE, Design
 from ..device.design_space import BAND_WIDTH, BANDS, V_RANGE, band_of, validate_scalar
-from ..device.spring import D_S_RANGE, Design, Spring, assist_design
-from .._workers import fork_pool
+from ..device.spring import Spring
 from ..errors import InputError
 from .batch import SMOOTH_WIDTH_M, BatchObjective
 
@@ -252,7 +254,7 @@ class PlacementResult:
         return self.free_length_r
 
     def springs(self) -> tuple[Spring, Spring]:
-        """Right and left springs (``write_osim(model, path, springs=result.springs())``)."""
+        """Right and left springs (``model.to_opensim(path, devices=result.springs())``)."""
         body_l = tuple(b[:-2] + "_l" if b.endswith("_r") else b for b in (self.body1, self.body2))
         return (Spring("device_r", self.body1, self.point1, self.body2, self.point2, self.stiffness, self.free_length_r),
                 Spring("device_l", body_l[0], self.point1, body_l[1], self.point2, self.stiffness, self.free_length_l))

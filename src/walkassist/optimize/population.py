@@ -38,8 +38,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import differential_evolution
 
+from ..device.design import D_S_RANGE, Design
 from ..device.design_space import V_RANGE, validate_scalar
-from ..device.spring import D_S_RANGE, Design
 from ..errors import InputError
 from .batch import BatchObjective
 from .population_objective import PopulationObjective, _nelder_mead

@@ -31,8 +31,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import minimize
 
+from ..device.design import D_S_RANGE, FREE_LENGTH_SCALE
 from ..device.design_space import BAND_WIDTH, BANDS, band_of, check_uv
-from ..device.spring import D_S_RANGE, FREE_LENGTH_SCALE
 from ..errors import InputError
 from .batch import BatchObjective
 

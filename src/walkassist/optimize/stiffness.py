@@ -23,10 +23,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import minimize
 
+from ..device.design import D_S_RANGE, FREE_LENGTH_SCALE, initial_length
 from ..device.design_space import SIDES, DesignSpace, check_uv, validate_scalar
-from ..device.spring import D_S_RANGE, FREE_LENGTH_SCALE, Spring, initial_length
+from ..device.spring import Spring
 from ..errors import InputError
-from ..gait.result import Gait
+from ..gait.data.result import Gait
 from .batch import BatchObjective
 from .files import check_model
 

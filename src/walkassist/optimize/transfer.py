@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 from typing import Mapping
 
-from .._labels import speed_key
+from ..core.labels import speed_key
 from ..errors import InputError
 from .evaluate import evaluate_design, stiffness_with_placement
 
@@ -60,7 +60,7 @@ def transfer_table(gaits: Mapping[str, Mapping[float, object]], designs: Mapping
         ``definition``; ``step1`` with ``predicted_on_normative`` and ``normative_on_predicted``
         (each ``reduction_pct`` of the worn design, ``own_reduction_pct`` of the gait's own
         design, ``transfer_pct``), ``same_bodies`` and ``same_v_signs``; ``speed_specific`` and
-        ``general``: per speed key (``"1.30"``, :func:`walkassist._labels.speed_key`) the same two entries.
+        ``general``: per speed key (``"1.30"``, :func:`walkassist.core.labels.speed_key`) the same two entries.
     """
     if sorted(gaits) != sorted(SOURCES) or sorted(designs) != sorted(SOURCES):
         raise InputError("gaits / designs", sorted(gaits), f"one entry for each of {', '.join(SOURCES)}")

@@ -5,7 +5,13 @@
 """
 
 from .figures import make_figures
-from .markdown import PAPER_FINDINGS, Finding, compare_findings, render_report, write_report
+from .markdown import (
+           PAPER_FINDINGS,
+           Finding,
+           compare_findings,
+           render_report,
+           write_report,
+)
 from .results import CASES, StudyResults, cycle_percent, window_integral
 
 __all__ = ["CASES", "Finding", "PAPER_FINDINGS", "StudyResults", "compare_findings", "cycle_percent",

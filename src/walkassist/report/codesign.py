@@ -17,7 +17,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import matplotlib.pyplot as plt
-from .._labels import speed_key, speed_label
+
+from ..core.labels import speed_key, speed_label
 from ..device import assist
 from .figures import LEG_JOINTS, _cycle_axis, joint_angle_deg, joint_moment, save_figure
 

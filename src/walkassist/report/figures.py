@@ -425,7 +425,7 @@ def make_figures(results: StudyResults, directory, formats=("png", "pdf"), anima
     dict of str to list of str
         Figure name -> file names written (relative to ``directory``).
     """
-    from .._labels import speed_label
+    from ..core.labels import speed_label
 
     formats = tuple(formats)
     if not formats or any(f not in FORMATS for f in formats):

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._labels import speed_key
+from ..core.labels import speed_key
 from ..device.design_space import JOINTS_BETWEEN_BANDS, band_of
 from ..optimize.placement import placement_at_bounds
 from ..optimize.stiffness import designs_at_bounds
@@ -445,7 +445,7 @@ def normative_section(results: StudyResults, findings: list[Finding], files: dic
 
 def render_report(results: StudyResults, findings: list[Finding], files: dict, version: str) -> str:
     """The text of ``report.md`` (figures referenced by the file names in ``files``)."""
-    from .._labels import speed_label
+    from ..core.labels import speed_label
 
     model = results.model
     speeds = results.speeds

@@ -16,7 +16,7 @@ from typing import Mapping
 import numpy as np
 
 from ..errors import InputError
-from ..objective import positive_part_integral
+from ..model.power import positive_part_integral
 
 #: Device cases of the report: none, the step-1 placement design, and the two step-2 designs.
 CASES = ("none", "placement", "speed_specific", "general")

@@ -38,9 +38,9 @@ import json
 from dataclasses import fields
 from pathlib import Path
 
-from .._labels import speed_key, speed_label
+from ..core.labels import speed_key, speed_label
 from ..errors import InputError
-from ..gait.predict import continuation_plan
+from ..gait.problems.multistart import continuation_plan
 from ..optimize.stiffness import design_springs, stiffness_design_springs
 from .stages import Stage, StageContext
 
@@ -112,7 +112,7 @@ def _read_json(path: Path):
 # ------------------------------------------------------------------------------------- gaits
 def _gait_stage(context: StageContext) -> None:
     from ..gait import Gait, predict_best, validate
-    from ..gait.predict import DEFAULT_STARTS
+    from ..gait.problems.starts import DEFAULT_STARTS
 
     config = context.config
     speed, source = context.params["speed_m_s"], context.params["initial_guess"]

@@ -50,12 +50,16 @@ from typing import Iterator
 
 import numpy as np
 
-from .._atomic import replace_directory
-from .._labels import speed_label
+from ..core.atomic import replace_directory
+from ..core.labels import speed_label
 from ..errors import InputError, SolverError
-from .lock import output_lock
 from .config import to_toml
-from .population_config import PopulationModelConfig, PopulationStudyConfig, load_population_config
+from .lock import output_lock
+from .population_config import (
+    PopulationModelConfig,
+    PopulationStudyConfig,
+    load_population_config,
+)
 from .stages import atomic_write_text
 
 #: The configuration tables a task depends on (with its body and speed).
@@ -175,7 +179,7 @@ def _sample(sample, seed: int) -> list[tuple[float, float, str]]:
 
 
 def _check_speeds(config: PopulationStudyConfig, bodies: list[Body]) -> None:
-    from ..gait.reference import speed_range
+    from ..gait.data.reference import speed_range
 
     for body in bodies:
         low, high = speed_range(body.height_m)
@@ -511,8 +515,8 @@ class DaskShards:
 def _finish(config, out: Path, bodies, speeds, tasks, solved: dict, solve_wall: float, version: str,
             client) -> dict:
     """Population designs from the saved tasks, every design on every gait, and the files."""
+    from ..device.design import D_S_RANGE
     from ..device.design_space import V_RANGE
-    from ..device.spring import D_S_RANGE
     from ..gait import Gait
     from ..optimize.population import LocalShards, optimize_population_design
 

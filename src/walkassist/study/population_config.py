@@ -47,9 +47,16 @@ import numpy as np
 from pydantic import Field, ValidationError, field_validator, model_validator
 
 from ..errors import InputError
-from .config import (MISSING, BodyOptions, ConfigError, GaitConfig, ReportConfig, StiffnessConfig, _convert,
-                     _Section)
-
+from .config import (
+    MISSING,
+    BodyOptions,
+    ConfigError,
+    GaitConfig,
+    ReportConfig,
+    StiffnessConfig,
+    _convert,
+    _Section,
+)
 
 #: Name of the shipped default population configuration inside this package.
 DEFAULT_POPULATION_CONFIG_NAME = "population.toml"

@@ -31,8 +31,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterator, Literal, Mapping, Sequence, TextIO
 
-from .._guards import check_output_files
-from .._workers import fork_pool
+from ..core.guards import check_output_files
+from ..core.workers import fork_pool
 from ..errors import InputError
 
 #: Completion marker inside each finished stage directory.

@@ -6,9 +6,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import InputError
-from ..model import JOINT_NAMES, HumanModel
-from ..objective import positive_power
+from ...errors import InputError
+from ...model import JOINT_NAMES, HumanModel
+from ...model.power import positive_power
 from .storage import CONTACT_MODEL_SOURCES, SOURCES, read_gait_fields, save_gait
 
 #: Vertical contact force above which a foot counts as on the ground, N.

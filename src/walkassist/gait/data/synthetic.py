@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..gait import Gait
+from .result import Gait
 
 #: (mean, cos 1, sin 1, cos 2, sin 2) of each right-leg / trunk angle, rad: hip flexed at heel
 #: strike, knee (negative in flexion) flexing in swing, ankle plantarflexing at push-off.

@@ -18,7 +18,7 @@ objective, slacks ``s_k`` (one per joint). With ``h = T / (2 N)``:
   ground reaction forces vanish at every node, ``ID(q_k, v_k, a_k)[pelvis] = 0`` (no residual
   actuators); the joint moments ``tau_k`` are the other 8 rows; the toe model's passive
   metatarsophalangeal rows equal their passive moment, ``tau_mtp = -k q_mtp - d v_mtp``; with
-  springs (:mod:`walkassist.model.springs`) ``tau_k`` is the human's share,
+  springs (:mod:`walkassist.device.spring`) ``tau_k`` is the human's share,
   ``ID + sum_s F_s dl_s/dq`` (the springs' pelvis rows vanish), their numbers NLP parameters or
   design variables;
 * symmetry: ``q_N = S q_0 + (step, 0, ...)``, ``v_N = S v_0``, ``a_N = S a_0`` with ``S`` the
@@ -44,22 +44,23 @@ mean, ``f = (1/N) sum_k w_k sum_j s_kj`` with trapezoidal weights ``w``.
 
 from __future__ import annotations
 
-import json
 import os
 import time as _time
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Mapping
 
 import casadi as ca
 import numpy as np
 
-from ..errors import InputError, SolverError
-from ..model import COORDINATE_NAMES, JOINT_NAMES, HumanModel
-from ..model.springs import SMOOTH_WIDTH_M, SPRING_PARAMETERS, spring_share
+from ...device.spring import SMOOTH_WIDTH_M, SPRING_PARAMETERS, spring_share
+from ...device.variables import SpringDesignVariables
+from ...errors import InputError, SolverError
+from ...model import COORDINATE_NAMES, JOINT_NAMES, HumanModel
+from ..data.result import CONTACT_THRESHOLD_N, Gait
+from .actuation import Actuation, JointTorques
 from .lifted import lifted_hessian
 from .optimality import second_order_check
-from .result import CONTACT_THRESHOLD_N, Gait
 
 #: Joint ranges of motion, rad (OpenSim sign conventions; knee_angle negative in flexion).
 #: Generous adult limits (e.g. AAOS normal ranges): the optimizer should rarely touch them.
@@ -195,7 +196,7 @@ def check_flag(field: str, value) -> None:
 def _stacked_dynamics(model: HumanModel, spring_bodies=()) -> ca.Function:
     """``z = (q; qd; qdd; theta) -> (tau; grf)``: :meth:`HumanModel.casadi_dynamics` on one
     stacked column, with the springs' share added to ``tau`` (``theta`` their numbers, six per
-    spring, :data:`~walkassist.model.springs.SPRING_PARAMETERS`; no ``theta`` without springs)."""
+    spring, :data:`~walkassist.device.spring.SPRING_PARAMETERS`; no ``theta`` without springs)."""
     dynamics = model.casadi_dynamics()
     n_q = len(model.coordinate_names)
     n_theta = len(SPRING_PARAMETERS) * len(spring_bodies)
@@ -209,51 +210,6 @@ def _stacked_dynamics(model: HumanModel, spring_bodies=()) -> ca.Function:
     return ca.Function("dynamics", [z], [ca.vertcat(tau, grf)], ["z"], ["tau_grf"])
 
 
-@dataclass(frozen=True)
-class SpringDesignVariables:
-    """Spring numbers that are decision variables of the NLP: ``theta = matrix d + offset``.
-
-    Attributes
-    ----------
-    names : tuple of str
-        One per design variable ``d`` (dimensionless, chosen by the caller to be of order 1).
-    matrix : tuple of tuple of float
-        ``(6 n_springs) x len(names)``: rows in the order of the springs and, per spring,
-        :data:`~walkassist.model.springs.SPRING_PARAMETERS` (m, N/m per unit ``d``).
-    offset : tuple of float
-        ``6 n_springs`` numbers, m and N/m.
-    lower, upper : tuple of float
-        Bounds of ``d``.
-    """
-
-    names: tuple
-    matrix: tuple
-    offset: tuple
-    lower: tuple
-    upper: tuple
-
-    def __post_init__(self):
-        matrix = np.asarray(self.matrix, dtype=float)
-        m = len(self.names)
-        if matrix.ndim != 2 or matrix.shape[1] != m or matrix.shape[0] % len(SPRING_PARAMETERS):
-            raise InputError("design.matrix", f"shape {matrix.shape}",
-                             f"(6 per spring) x {m} numbers, one column per design variable")
-        for name in ("offset", "lower", "upper"):
-            size = matrix.shape[0] if name == "offset" else m
-            value = np.asarray(getattr(self, name), dtype=float)
-            if value.shape != (size,) or np.any(np.isnan(value)):
-                raise InputError(f"design.{name}", getattr(self, name), f"{size} numbers")
-            object.__setattr__(self, name, tuple(value.tolist()))
-        if np.any(np.array(self.lower) > np.array(self.upper)):
-            raise InputError("design.lower", self.lower, "bounds not above design.upper")
-        object.__setattr__(self, "names", tuple(self.names))
-        object.__setattr__(self, "matrix", tuple(tuple(row) for row in matrix.tolist()))
-
-    def values(self, d) -> np.ndarray:
-        """``theta = matrix d + offset`` (m, N/m)."""
-        return np.asarray(self.matrix) @ np.asarray(d, dtype=float) + np.asarray(self.offset)
-
-
 def _check_float(name, value, low, high):
     if (isinstance(value, bool) or not isinstance(value, (int, float, np.floating))
             or not np.isfinite(value) or not (low <= value <= high)):
@@ -262,14 +218,38 @@ def _check_float(name, value, low, high):
 
 @dataclass
 class Trajectory:
-    """Values of the half-cycle decision variables (nodes along axis 0), and of the spring design
-    variables when the springs' numbers are variables (:class:`SpringDesignVariables`)."""
+    """Values of the half-cycle decision variables (nodes along axis 0), of the spring design
+    variables when the springs' numbers are variables (:class:`SpringDesignVariables`), and of the
+    actuation's variables by name (``extra``, each rows x nodes in physical units)."""
 
     q: np.ndarray
     qd: np.ndarray
     qdd: np.ndarray
     half_period: float
     design: np.ndarray | None = None
+    extra: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class VariableBlock:
+    """Decision variables declared by an actuation (:meth:`HalfCycleProblem.add_variables`).
+
+    Attributes
+    ----------
+    name : str
+    symbol : casadi.SX
+        The scaled variables, rows x columns (one column per node).
+    scale : ndarray
+        Physical units per unit of the scaled variable, one per row.
+    lower, upper : ndarray
+        Physical bounds, one per row.
+    """
+
+    name: str
+    symbol: ca.SX
+    scale: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
 
 
 class CollocationNLP(ABC):
@@ -403,10 +383,14 @@ class HalfCycleProblem(CollocationNLP):
         ``settings.stride_time_bounds``.
     spring_bodies : sequence of (str, str)
         ``(body1, body2)`` of each spring in the dynamics (none by default). Their numbers
-        (:data:`~walkassist.model.springs.SPRING_PARAMETERS`, six per spring) are the NLP parameter
+        (:data:`~walkassist.device.spring.SPRING_PARAMETERS`, six per spring) are the NLP parameter
         ``"springs"``, or, with ``spring_design``, expressions of design variables.
     spring_design : SpringDesignVariables, optional
         Makes the springs' numbers decision variables (co-design of device and gait).
+    design_symbol : casadi.SX, optional
+        The design variables' symbol, shared by several problems (:mod:`.coupled`).
+    actuation : Actuation, optional
+        What produces the joint moments (:mod:`.actuation`); ideal joint torques by default.
 
     Attributes
     ----------
@@ -422,8 +406,10 @@ class HalfCycleProblem(CollocationNLP):
 
     def __init__(self, model: HumanModel, speed: float, settings: CollocationSettings,
                  stride_time: float | None = None, spring_bodies=(), spring_design: SpringDesignVariables | None = None,
-                 design_symbol: ca.SX | None = None):
+                 design_symbol: ca.SX | None = None, actuation: Actuation | None = None):
         self.spring_bodies = tuple((str(a), str(b)) for a, b in spring_bodies)
+        self.actuation = JointTorques() if actuation is None else actuation
+        self._blocks: list[VariableBlock] = []
         super().__init__(settings, _stacked_dynamics(model, self.spring_bodies))
         self.model = model
         self.stride_time = stride_time
@@ -475,6 +461,29 @@ class HalfCycleProblem(CollocationNLP):
         joints = list(model.joint_columns)
         self.joint_power = self.tau[joints, :] * self.v[joints, :]
         self._constraints()
+        self.actuation.add_to(self)
+
+    def add_variables(self, name: str, rows: int, scale, lower, upper, cols: int | None = None) -> ca.SX:
+        """Declare decision variables of the actuation: ``rows`` x ``cols`` (default: one per node),
+        scaled by ``scale`` (physical units per unit, one per row), with physical bounds ``lower``,
+        ``upper`` (one per row). Returns the physical expression (rows x cols).
+
+        The blocks follow the kinematic variables in the packed vector, in the order declared.
+        """
+        if any(block.name == name for block in self._blocks):
+            raise ValueError(f"variables {name!r} are already declared")
+        cols = self.n_nodes if cols is None else cols
+        scale, lower, upper = (np.broadcast_to(np.asarray(x, dtype=float), (rows,)).copy() for x in (scale, lower, upper))
+        block = VariableBlock(name, ca.SX.sym(name, rows, cols), scale, lower, upper)
+        self._blocks.append(block)
+        return block.symbol * block.scale[:, None]
+
+    def variable(self, name: str) -> ca.SX:
+        """The physical expression of the actuation's variables ``name``."""
+        for block in self._blocks:
+            if block.name == name:
+                return block.symbol * block.scale[:, None]
+        raise KeyError(f"no variables {name!r}; declared are {[block.name for block in self._blocks]}")
 
     def _coordinate_scale(self, speed) -> list:
         """Scale of each coordinate (m or rad per unit decision variable), symbolic or numeric in
@@ -586,13 +595,18 @@ class HalfCycleProblem(CollocationNLP):
         self.add_constraint(vertical / self.weight, st.min_support, np.inf)
 
     # ------------------------------------------------------------------ variables
-    def _pack(self, q, qd, qdd, s, half, design=None):
+    def _pack(self, q, qd, qdd, s, half, design=None, extra=None):
         parts = [
             (np.asarray(q).T / self.scale_q[:, None]).ravel(order="F"),
             (np.asarray(qd).T / self.scale_v[:, None]).ravel(order="F"),
             (np.asarray(qdd).T / self.scale_a[:, None]).ravel(order="F"),
             [half],
         ]
+        for block in self._blocks:
+            values = np.asarray((extra or {}).get(block.name), dtype=float)
+            if values.shape != block.symbol.shape:
+                raise InputError(f"trajectory.extra[{block.name!r}]", values.shape, f"{block.symbol.shape} values")
+            parts.append((values / block.scale[:, None]).ravel(order="F"))
         if self.S is not None:
             parts.append((np.asarray(s).T / self.scale_s).ravel(order="F"))
         if self.D is not None:
@@ -602,7 +616,7 @@ class HalfCycleProblem(CollocationNLP):
         return np.concatenate(parts)
 
     def variables(self):
-        parts = [ca.vec(self.Q), ca.vec(self.V), ca.vec(self.A), self.half]
+        parts = [ca.vec(self.Q), ca.vec(self.V), ca.vec(self.A), self.half, *[ca.vec(b.symbol) for b in self._blocks]]
         if self.S is not None:
             parts.append(ca.vec(self.S))
         if self.D is not None:
@@ -627,6 +641,10 @@ class HalfCycleProblem(CollocationNLP):
             t_lo = t_hi = self.stride_time
         lbx = [lo_qs, lo_v, lo_a, [t_lo / 2]]
         ubx = [hi_qs, hi_v, hi_a, [t_hi / 2]]
+        for block in self._blocks:
+            cols = block.symbol.shape[1]
+            lbx.append(np.tile(block.lower / block.scale, cols))
+            ubx.append(np.tile(block.upper / block.scale, cols))
         if self.S is not None:
             n_s = len(JOINT_NAMES) * n
             lbx.append(np.zeros(n_s))
@@ -640,7 +658,9 @@ class HalfCycleProblem(CollocationNLP):
         """The packed variables of ``traj``, slacks at ``max(0, power) + 1e-3`` (W); with springs
         as parameters, their values are read from ``parameters["springs"]``."""
         power = self._numeric_power(traj, parameters)
-        return self._pack(traj.q, traj.qd, traj.qdd, np.maximum(power, 0.0) + 1e-3, traj.half_period, traj.design)
+        extra = {**self.actuation.initial_values(self, traj), **traj.extra} if self._blocks else {}
+        return self._pack(traj.q, traj.qd, traj.qdd, np.maximum(power, 0.0) + 1e-3, traj.half_period, traj.design,
+                          extra)
 
     def spring_numbers(self, traj: Trajectory, parameters: Mapping | None = None) -> np.ndarray | None:
         """The springs' numbers (six per spring; m, N/m) at ``traj`` and ``parameters``; None without springs."""
@@ -668,7 +688,13 @@ class HalfCycleProblem(CollocationNLP):
         v = x[block:2 * block].reshape((nq, n), order="F") * self.scale_v[:, None]
         a = x[2 * block:3 * block].reshape((nq, n), order="F") * self.scale_a[:, None]
         design = None if self.D is None else np.array(x[-self.D.shape[0]:], dtype=float)
-        return Trajectory(q.T.copy(), v.T.copy(), a.T.copy(), float(x[3 * block]), design)
+        extra, start = {}, 3 * block + 1
+        for variables in self._blocks:
+            rows, cols = variables.symbol.shape
+            values = x[start:start + rows * cols].reshape((rows, cols), order="F")
+            extra[variables.name] = values * variables.scale[:, None]
+            start += rows * cols
+        return Trajectory(q.T.copy(), v.T.copy(), a.T.copy(), float(x[3 * block]), design, extra)
 
     # ------------------------------------------------------------------ objectives
     def midpoint_pelvis_residuals(self):
@@ -736,28 +762,6 @@ class HalfCycleProblem(CollocationNLP):
         qdd = np.vstack([traj.qdd, traj.qdd[1:, perm]])
         time = np.arange(2 * n + 1) * h
         return Gait.from_motion(self.model, self.speed, time, q, qd, qdd, solver)
-
-
-class LastBuilt:
-    """The value last built for a key, kept per process: one large NLP (and its IPOPT solver) of
-    a kind at a time, rebuilt only when the key changes."""
-
-    def __init__(self):
-        self._key = None
-        self._value = None
-
-    def get(self, key, build):
-        """The value for ``key``, from ``build()`` if the last key differs."""
-        if self._value is None or key != self._key:
-            self._key = self._value = None  # free the old NLP before building the next
-            self._value = build()
-            self._key = key
-        return self._value
-
-
-def body_key(model: HumanModel) -> str:
-    """A key identifying the body (all model parameters) for caches of built NLPs."""
-    return json.dumps(model.to_dict(), sort_keys=True)
 
 
 _IPOPT_LOADED = False

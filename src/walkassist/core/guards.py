@@ -22,7 +22,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .errors import NumericalError
+from ..errors import NumericalError
 
 #: Suffixes of the files that hold numbers, scanned by :func:`check_output_files`.
 NUMBER_FILES = (".csv", ".mot", ".sto", ".json")

@@ -44,15 +44,22 @@ from pathlib import Path
 
 import numpy as np
 
-from .._atomic import replace_directory
-from .._guards import first_non_finite
-from ..errors import InputError
-from ..formats import (grf_labels, read_external_loads, read_mot, read_table, write_external_loads,
-                       write_mot, write_table)
-from ..formats.tables import TRANSLATIONS
-from ..model.human import MODEL_OPTIONS
-from ..model import ContactParameters, HumanModel
-from ..model.opensim import write_osim
+from ...core.atomic import replace_directory
+from ...core.guards import first_non_finite
+from ...errors import InputError
+from ...formats import (
+    grf_labels,
+    read_external_loads,
+    read_mot,
+    read_table,
+    write_external_loads,
+    write_mot,
+    write_table,
+)
+from ...formats.tables import TRANSLATIONS
+from ...model import ContactParameters, HumanModel
+from ...model.human import MODEL_OPTIONS
+from ...model.opensim import write_osim
 
 #: Where a gait comes from: the contact model's ground forces (``predicted``, ``tracked``), the
 #: normative adult's mean curves (``normative``) or a lab's files (``measured``).

@@ -40,9 +40,9 @@ from typing import Mapping
 
 import numpy as np
 
-from ..errors import InputError
-from ..model import JOINT_NAMES
-from ..objective import positive_part_integral, positive_power
+from ...errors import InputError
+from ...model import JOINT_NAMES
+from ...model.power import positive_part_integral, positive_power
 from .reference import MOMENT_SIGNS, GaitReference, reference_at
 from .result import Gait
 

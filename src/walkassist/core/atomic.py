@@ -8,7 +8,7 @@ import tempfile
 import uuid
 from pathlib import Path
 
-from .errors import InputError
+from ..errors import InputError
 
 
 def replace_directory(target, marker: str, write, kind: str | None = None) -> Path:

@@ -55,10 +55,10 @@ from pathlib import Path
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from ..errors import InputError
-from ..formats import Table, read_external_loads, read_mot, read_motion, read_xml_root
-from ..formats.tables import TRANSLATIONS
-from ..model import HumanModel, PointForce
+from ...errors import InputError
+from ...formats import Table, read_external_loads, read_mot, read_motion, read_xml_root
+from ...formats.tables import TRANSLATIONS
+from ...model import HumanModel, PointForce
 from .reference import MOMENT_SIGNS, bovi_coordinates, reference_at
 from .result import CONTACT_THRESHOLD_N, Gait
 
@@ -339,7 +339,7 @@ def _overground(time: np.ndarray, coordinates: dict, loads: _GroundLoads | None,
 
 
 def _check_speed(speed, field: str) -> float:
-    from .regularization import SPEED_RANGE_M_S
+    from .speeds import SPEED_RANGE_M_S
 
     low, high = SPEED_RANGE_M_S
     if isinstance(speed, bool) or not isinstance(speed, (int, float)) or not math.isfinite(speed) \

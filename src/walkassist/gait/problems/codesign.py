@@ -4,9 +4,10 @@ decision variables.
 Notes
 -----
 The NLP is the prediction's (same constraints, same objective ``J`` of :mod:`.predict`, Eq. 2 and
-the effort terms on the human's net joint moments, :mod:`.assisted`), with the numbers of the
-springs (points in the body frames, stiffness, free length; six per spring) an affine function
-``theta = M d + c`` of design variables ``d`` with bounds (:class:`.collocation.SpringDesignVariables`).
+the effort terms on the human's net joint moments, :mod:`walkassist.device.variables`), with the
+numbers of the springs (points in the body frames, stiffness, free length; six per spring) an
+affine function ``theta = M d + c`` of design variables ``d`` with bounds
+(:class:`walkassist.device.variables.SpringDesignVariables`).
 Which ``d`` mean what (u-v coordinates within a band, stiffness, free length) is the caller's
 choice: the device layer knows the design space, this layer only the springs.
 
@@ -23,20 +24,24 @@ from dataclasses import replace
 import casadi as ca
 import numpy as np
 
-from ..errors import InputError
-from ..model import HumanModel
-from ..model.springs import SPRING_PARAMETERS, Spring
-from .assisted import device_record, objective_with_device, spring_layout
-from .collocation import HalfCycleProblem, LastBuilt, SpringDesignVariables, body_key
-from .coupled import CoupledProblems
-from .predict import PredictSettings, _checked, prediction_objective, prior_targets, resample
-from .regularization import distinct_speeds, gait_per_speed
-from .result import Gait
+from ...device.assist import assist
+from ...device.variables import (
+    SpringDesignVariables,
+    device_record,
+    spring_layout,
+    springs_at,
+)
+from ...errors import InputError
+from ...model import HumanModel
+from ..data.result import Gait
+from ..data.speeds import distinct_speeds, gait_per_speed
+from ..nlp.cache import NLPCache, body_key
+from ..nlp.collocation import HalfCycleProblem
+from ..nlp.coupled import CoupledProblems
+from .predict import check_prediction, prediction_objective, prior_targets
+from .settings import PredictSettings
+from .starts import resample
 
-#: The co-design NLP last built in this process (one at a time, as the prediction's).
-_CODESIGN_NLP = LastBuilt()
-#: The co-design over several speeds with one shared design, last built in this process.
-_SHARED_NLP = LastBuilt()
 #: IPOPT's initial barrier parameter of a co-design (unless ``extra_ipopt`` sets ``mu_init``): it
 #: starts at a converged gait, and with IPOPT's default (0.1 here) the barrier of the design
 #: variables' bounds outweighed their small gradient, pushed them to the middle of their
@@ -46,10 +51,10 @@ CODESIGN_MU_INIT = 1e-4
 
 
 def codesign_nlp(model: HumanModel, speed: float, settings: PredictSettings, spring_bodies,
-                 design: SpringDesignVariables):
+                 design: SpringDesignVariables, cache: NLPCache):
     """``(problem, objective, regularization, parameter values)`` of the co-design at ``speed``.
 
-    Built once per body, settings, spring bodies and design map (``M``, ``c``) in a process; the
+    Built once per body, settings, spring bodies and design map (``M``, ``c``) into ``cache``; the
     bounds of ``design`` are those of the next solve (they are not part of the NLP's functions).
     """
     targets = prior_targets(model, speed, settings.collocation.nodes, settings) if settings.tracking_weight > 0 else {}
@@ -61,7 +66,7 @@ def codesign_nlp(model: HumanModel, speed: float, settings: PredictSettings, spr
         return prediction_objective(problem, settings, prior)
 
     key = (body_key(model), settings, prior, bodies, design.names, design.matrix, design.offset)
-    problem, objective, regularization = _CODESIGN_NLP.get(key, build)
+    problem, objective, regularization = cache.get("codesign", key, build)
     problem.spring_design = design
     problem.speed = speed
     return problem, objective, regularization, ({"prior": np.array(list(targets.values()))} if targets else {})
@@ -92,19 +97,9 @@ def _checked_design(model, start_springs, design, start_design):
     return bodies, start_design
 
 
-def springs_at(names, spring_bodies, numbers) -> tuple[Spring, ...]:
-    """The springs of the numbers ``theta`` (six per spring, m and N/m), named ``names``."""
-    n = len(SPRING_PARAMETERS)
-    springs = []
-    for s, (name, (body1, body2)) in enumerate(zip(names, spring_bodies)):
-        p1x, p1y, p2x, p2y, stiffness, free_length = (float(x) for x in numbers[n * s:n * (s + 1)])
-        # IPOPT may end a bound's relaxation (1e-8) below k = 0
-        springs.append(Spring(name, body1, (p1x, p1y), body2, (p2x, p2y), max(stiffness, 0.0), free_length))
-    return tuple(springs)
-
-
 def predict_codesign(model: HumanModel, speed: float, start_springs, design: SpringDesignVariables, start_design, *,
-                     initial_guess: Gait, settings: PredictSettings | None = None) -> tuple[Gait, np.ndarray]:
+                     initial_guess: Gait, settings: PredictSettings | None = None,
+                     cache: NLPCache | None = None) -> tuple[Gait, np.ndarray]:
     """The gait and the springs that together minimize the prediction's objective at ``speed``.
 
     Parameters
@@ -113,7 +108,8 @@ def predict_codesign(model: HumanModel, speed: float, start_springs, design: Spr
     speed : float
         m/s (0.7-1.8).
     start_springs : sequence of Spring
-        The springs at ``start_design`` (a mirror-symmetric set, :func:`.assisted.spring_layout`):
+        The springs at ``start_design`` (a mirror-symmetric set,
+        :func:`walkassist.device.variables.spring_layout`):
         their bodies and names are kept, their numbers must equal ``design.values(start_design)``.
     design : SpringDesignVariables
         The springs' numbers as an affine function of the design variables, with their bounds.
@@ -124,6 +120,8 @@ def predict_codesign(model: HumanModel, speed: float, start_springs, design: Spr
     settings : PredictSettings, optional
         IPOPT's ``mu_init`` is :data:`CODESIGN_MU_INIT` unless ``settings.collocation.extra_ipopt``
         sets it.
+    cache : NLPCache, optional
+        The NLPs built so far in this process (:mod:`walkassist.gait.nlp.cache`); a new one if None.
 
     Returns
     -------
@@ -140,12 +138,13 @@ def predict_codesign(model: HumanModel, speed: float, start_springs, design: Spr
     SolverError
         If IPOPT does not converge.
     """
-    speed, settings = _checked(model, speed, settings)
+    speed, settings = check_prediction(model, speed, settings)
     settings = _with_mu_init(settings)
     if not isinstance(initial_guess, Gait):
         raise InputError("initial_guess", initial_guess, "a walkassist.gait.Gait")
     bodies, start_design = _checked_design(model, start_springs, design, start_design)
-    problem, objective, regularization, parameters = codesign_nlp(model, speed, settings, bodies, design)
+    problem, objective, regularization, parameters = codesign_nlp(model, speed, settings, bodies, design,
+                                                                  NLPCache() if cache is None else cache)
     guess = resample(initial_guess, settings.collocation.nodes, speed)
     guess.design = start_design
     trajectory, info = problem.solve(objective, guess, f"co-design of gait and springs at {speed:g} m/s", parameters)
@@ -158,17 +157,17 @@ def predict_codesign(model: HumanModel, speed: float, start_springs, design: Spr
                  "settings": {"nodes": settings.collocation.nodes, "tracking_weight": settings.tracking_weight}})
     gait = problem.full_cycle(trajectory, info)
     gait.solver["device"] = device_record(springs)
-    gait.solver["objective_with_device_W"] = objective_with_device(gait, springs)
+    gait.solver["objective_with_device_W"] = assist(gait, springs).objective
     return gait, trajectory.design
 
 
 def shared_codesign_nlp(model: HumanModel, speeds, settings: PredictSettings, spring_bodies,
-                        design: SpringDesignVariables):
+                        design: SpringDesignVariables, cache: NLPCache):
     """``(coupled problem, objective, per-speed terms, parameter values)`` of the co-design at
     ``speeds`` with one design shared by all of them (:mod:`.coupled`); the terms are each
     speed's objective and regularization, one (2 x 1) expression per speed.
 
-    Built once per body, settings, number of speeds, spring bodies and design map in a process;
+    Built once per body, settings, number of speeds, spring bodies and design map into ``cache``;
     the speeds and the prior's curves are the problems' parameters.
     """
     targets = [prior_targets(model, v, settings.collocation.nodes, settings) if settings.tracking_weight > 0 else {}
@@ -186,7 +185,7 @@ def shared_codesign_nlp(model: HumanModel, speeds, settings: PredictSettings, sp
         return coupled, coupled.objective([objective for _, objective, _ in built]), terms
 
     key = (body_key(model), settings, prior, len(speeds), bodies, design.names, design.matrix, design.offset)
-    coupled, objective, terms = _SHARED_NLP.get(key, build)
+    coupled, objective, terms = cache.get("shared_codesign", key, build)
     coupled.spring_design = design
     for problem, v in zip(coupled.problems, speeds):
         problem.spring_design = design
@@ -196,7 +195,8 @@ def shared_codesign_nlp(model: HumanModel, speeds, settings: PredictSettings, sp
 
 
 def predict_codesign_shared(model: HumanModel, speeds, start_springs, design: SpringDesignVariables, start_design, *,
-                            initial_guesses, settings: PredictSettings | None = None) -> tuple[dict, np.ndarray]:
+                            initial_guesses, settings: PredictSettings | None = None,
+                            cache: NLPCache | None = None) -> tuple[dict, np.ndarray]:
     """The gaits at ``speeds`` and one set of springs for all of them that together minimize the
     mean of the speeds' prediction objectives (:mod:`.coupled`).
 
@@ -215,6 +215,8 @@ def predict_codesign_shared(model: HumanModel, speeds, start_springs, design: Sp
         The motion to start from at each speed (e.g. the gait predicted with ``start_springs`` on).
     settings : PredictSettings, optional
         As :func:`predict_codesign` (``mu_init`` :data:`CODESIGN_MU_INIT` unless set).
+    cache : NLPCache, optional
+        As :func:`predict_codesign`.
 
     Returns
     -------
@@ -231,10 +233,11 @@ def predict_codesign_shared(model: HumanModel, speeds, start_springs, design: Sp
         If IPOPT does not converge.
     """
     speeds = distinct_speeds(speeds)
-    settings = _with_mu_init(_checked(model, speeds[0], settings)[1])
+    settings = _with_mu_init(check_prediction(model, speeds[0], settings)[1])
     guesses = gait_per_speed("initial_guesses", initial_guesses, speeds)
     bodies, start_design = _checked_design(model, start_springs, design, start_design)
-    coupled, objective, terms, parameters = shared_codesign_nlp(model, speeds, settings, bodies, design)
+    coupled, objective, terms, parameters = shared_codesign_nlp(model, speeds, settings, bodies, design,
+                                                                NLPCache() if cache is None else cache)
     starts = [resample(guesses[v], settings.collocation.nodes, v) for v in speeds]
     what = "co-design of gaits and one set of springs at " + ", ".join(f"{v:g}" for v in speeds) + " m/s"
     trajectories, packed, info = coupled.solve(objective, starts, start_design, what, parameters)
@@ -252,6 +255,6 @@ def predict_codesign_shared(model: HumanModel, speeds, start_springs, design: Sp
                       settings={"nodes": settings.collocation.nodes, "tracking_weight": settings.tracking_weight})
         gait = problem.full_cycle(trajectory, record)
         gait.solver["device"] = device_record(springs)
-        gait.solver["objective_with_device_W"] = objective_with_device(gait, springs)
+        gait.solver["objective_with_device_W"] = assist(gait, springs).objective
         gaits[v] = gait
     return gaits, d

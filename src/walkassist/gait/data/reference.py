@@ -74,9 +74,9 @@ from typing import Mapping
 
 import numpy as np
 
-from ..errors import InputError
-from ..model.human import HEIGHT_RANGE_M
-from ..objective import positive_part_integral
+from ...errors import InputError
+from ...model.human import HEIGHT_RANGE_M
+from ...model.power import positive_part_integral
 
 #: Height of Bovi's adult subjects, m.
 REFERENCE_HEIGHT_M = 1.70

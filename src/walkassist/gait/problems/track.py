@@ -2,13 +2,13 @@
 
 Notes
 -----
-The collocation problem of :mod:`.collocation` with the stride time fixed to the data's and the
+The collocation problem of :mod:`..nlp.collocation` with the stride time fixed to the data's and the
 objective
 
     J = mean_k sum_j (q_kj - r_j(t_k))^2 + w_u mean_k (theta_trunk^2 + theta_head^2)
         + w_tau mean_k sum_j (tau_kj / (0.1 m g))^2
-        + w_a mean_k sum_j (a_kj / 50 s^-2)^2 + w_F (load rate term of :mod:`.predict`)
-        + w_m (between-node term of :mod:`.predict`)
+        + w_a mean_k sum_j (a_kj / 50 s^-2)^2 + w_F (load rate term, :mod:`..nlp.terms`)
+        + w_m (between-node term, :mod:`..nlp.terms`)
 
 over the tracked coordinates ``j`` (rad), with the same effort, acceleration and between-node
 terms as prediction (the last keeps the tracked motion dynamically consistent between the nodes,
@@ -31,13 +31,22 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
-from ..model import COORDINATE_NAMES, HumanModel
-from .collocation import CollocationSettings, HalfCycleProblem, LastBuilt, Trajectory, body_key
-from .data import check_joint_angles
-from .regularization import (SPEED_RANGE_M_S, PredictSettings, check_speed, check_weight, regularization_terms,
-                             upright_posture)
-from .result import Gait
+from ...errors import InputError
+from ...model import COORDINATE_NAMES, HumanModel
+from ..data.lab import check_joint_angles
+from ..data.result import Gait
+from ..data.speeds import SPEED_RANGE_M_S, check_speed
+from ..nlp.cache import NLPCache, body_key
+from ..nlp.collocation import CollocationSettings, HalfCycleProblem, Trajectory
+from ..nlp.terms import (
+    Acceleration,
+    Effort,
+    LoadRate,
+    MidpointResiduals,
+    check_weight,
+    regularization,
+    upright_posture,
+)
 
 LEG_JOINTS = ("hip_flexion", "knee_angle", "ankle_angle")
 #: Coordinates a data file may provide for tracking.
@@ -53,7 +62,7 @@ TRACKED_KINETICS = ("the model's, not measured: the moments, contact forces and 
 @dataclass(frozen=True)
 class TrackSettings:
     """Settings of tracking: the collocation problem and the regularization weights of
-    :class:`PredictSettings` (same meaning and units), and ``upright_weight``, the weight of the
+    :class:`~.settings.PredictSettings` (same meaning and units), and ``upright_weight``, the weight of the
     mean squared ground angle (rad^2) of trunk and head where the data leave them free (module
     Notes); 0 leaves the upper body free. ``midpoint_weight`` is the weight of prediction's
     between-node term (pelvis residuals at the interval midpoints); the normative starts of
@@ -74,16 +83,17 @@ class TrackSettings:
     midpoint_weight: float = 10.0
 
     def __post_init__(self):
-        self.regularization()  # validates the weights
+        if not isinstance(self.collocation, CollocationSettings):
+            raise InputError("settings.collocation", self.collocation, "a walkassist.gait.CollocationSettings")
+        self.terms()  # validates the weights
         check_weight("upright_weight", self.upright_weight)
 
-    def regularization(self) -> PredictSettings:
-        """The regularization terms as :class:`PredictSettings` (no prior: tracking is the prior;
+    def terms(self) -> tuple:
+        """The regularization terms of tracking (:mod:`walkassist.gait.nlp.terms`): prediction's
+        effort, acceleration, load-rate and between-node terms (no prior: tracking is the prior;
         no moment-rate or support-rate term)."""
-        return PredictSettings(self.collocation, effort_weight=self.effort_weight,
-                               acceleration_weight=self.acceleration_weight, torque_rate_weight=0.0,
-                               tracking_weight=0.0, load_rate_weight=self.load_rate_weight,
-                               support_rate_weight=0.0, midpoint_weight=self.midpoint_weight)
+        return (Effort(self.effort_weight), Acceleration(self.acceleration_weight), LoadRate(self.load_rate_weight),
+                MidpointResiduals(self.midpoint_weight))
 
 
 @dataclass(frozen=True)
@@ -123,7 +133,7 @@ def read_angle_data(data) -> AngleData:
     Angles declared in degrees that look like radians, and angles beyond +-180 deg (degrees
     declared as radians), are input errors.
     """
-    from ..formats import Table, read_motion
+    from ...formats import Table, read_motion
 
     table = data if isinstance(data, Table) else read_motion(Path(data), min_frames=MIN_DATA_FRAMES,
                                                              angle_columns=TRACKABLE)
@@ -165,7 +175,7 @@ def reference_angles(model: HumanModel, speed: float, *, pelvis_tilt: bool = Tru
     forward freely (the lumbar joint keeps the trunk upright), which rotates the legs backwards
     and lands the foot flat instead of on the heel.
     """
-    from .reference import bovi_coordinates, reference_at
+    from ..data.reference import bovi_coordinates, reference_at
 
     ref = reference_at(speed, model.height)
     angles = bovi_coordinates(ref)
@@ -204,38 +214,36 @@ def kinematic_guess(model: HumanModel, speed: float, data: AngleData, nodes: int
     return Trajectory(q, qd, qdd, half)
 
 
-#: The tracking NLP last built in this process: see _tracking_nlp.
-_TRACKING_NLP = LastBuilt()
-
-
-def _tracking_nlp(model: HumanModel, speed: float, settings: TrackSettings, tracked: tuple[str, ...],
-                  upright: tuple[bool, bool]):
+def tracking_nlp(model: HumanModel, speed: float, settings: TrackSettings, tracked: tuple[str, ...],
+                  upright: tuple[bool, bool], cache: NLPCache):
     """``(problem, objective)`` of tracking the coordinates ``tracked`` with the (trunk, head)
     ``upright`` terms, built once per body, settings (but the upright weight), tracked names and
-    upright terms in a process: speed, stride time (a bound), reference curves (parameter
+    upright terms into ``cache``: speed, stride time (a bound), reference curves (parameter
     ``"reference"``) and upright weight (parameter ``"upright_weight"``) change from solve to
-    solve. The two normative starts of every speed (:data:`.predict.DEFAULT_STARTS`) share it.
+    solve. The two normative starts of every speed (:data:`.starts.DEFAULT_STARTS`) share it.
     """
     def build():
         problem = HalfCycleProblem(model, speed, settings.collocation)
         objective = problem.reference_deviation(tracked, "reference")
-        objective = objective + regularization_terms(problem, settings.regularization())
+        objective = objective + regularization(problem, settings.terms())
         if any(upright):
             weight = problem.parameter("upright_weight")
             objective = objective + weight * upright_posture(problem, trunk=upright[0], head=upright[1])
         return problem, objective
 
     key = (body_key(model), replace(settings, upright_weight=0.0), tracked, upright)
-    return _TRACKING_NLP.get(key, build)
+    return cache.get("tracking", key, build)
 
 
-def _solve_tracking(model: HumanModel, speed: float, data: AngleData, settings: TrackSettings) -> Gait:
+def _solve_tracking(model: HumanModel, speed: float, data: AngleData, settings: TrackSettings,
+                    cache: NLPCache | None = None) -> Gait:
     nodes = settings.collocation.nodes
     targets = tracked_curves(data, nodes)
     rows = [model.coordinate_names.index(n) for n in targets]
     reference = np.array(list(targets.values()))
     free = {"trunk": "lumbar_extension" not in targets, "head": "neck_flexion" not in targets}
-    problem, objective = _tracking_nlp(model, speed, settings, tuple(targets), (free["trunk"], free["head"]))
+    problem, objective = tracking_nlp(model, speed, settings, tuple(targets), (free["trunk"], free["head"]),
+                                       NLPCache() if cache is None else cache)
     problem.speed, problem.stride_time = speed, data.stride_time
     parameters = {"reference": reference}
     if any(free.values()):
@@ -259,7 +267,8 @@ def _solve_tracking(model: HumanModel, speed: float, data: AngleData, settings: 
     return gait
 
 
-def track(model: HumanModel, data, *, speed: float | None = None, settings: TrackSettings | None = None) -> Gait:
+def track(model: HumanModel, data, *, speed: float | None = None, settings: TrackSettings | None = None,
+          cache: NLPCache | None = None) -> Gait:
     """The dynamically consistent gait closest to the joint angles in ``data``.
 
     Parameters
@@ -270,6 +279,8 @@ def track(model: HumanModel, data, *, speed: float | None = None, settings: Trac
     speed : float, optional
         Walking speed, m/s; required unless the data contain ``pelvis_tx``.
     settings : TrackSettings, optional
+    cache : NLPCache, optional
+        The NLPs built so far in this process (:mod:`walkassist.gait.nlp.cache`); a new one if None.
 
     Returns
     -------
@@ -304,13 +315,13 @@ def track(model: HumanModel, data, *, speed: float | None = None, settings: Trac
                              f"a walking speed in {low}-{high} m/s (or give the speed)")
         speed = angles.speed
     speed = check_speed(speed)
-    gait = _solve_tracking(model, speed, angles, settings or TrackSettings())
+    gait = _solve_tracking(model, speed, angles, settings or TrackSettings(), cache)
     gait.solver["kinetics"] = TRACKED_KINETICS
     return gait
 
 
 def track_reference(model: HumanModel, speed: float, *, collocation: CollocationSettings | None = None,
-                    pelvis_tilt: bool = True, upright: bool = True) -> Gait:
+                    pelvis_tilt: bool = True, upright: bool = True, cache: NLPCache | None = None) -> Gait:
     """Tracking solution of the normative angles at ``speed``: an initialization of prediction.
 
     Parameters
@@ -323,11 +334,13 @@ def track_reference(model: HumanModel, speed: float, *, collocation: Collocation
         Track the normative pelvis tilt as well as the leg angles (True), or leave the pelvis
         free (False). With the tilt tracked the tracking does not converge at 0.8 m/s for the
         1.70 m bodies (measured 2026-12-13, 50 nodes); the free-pelvis start is therefore the
-        fallback of :data:`walkassist.gait.predict.FALLBACK_STARTS`.
+        fallback of :data:`walkassist.gait.FALLBACK_STARTS`.
     upright : bool
         Keep trunk and head upright (``TrackSettings.upright_weight`` 1) or leave them free (0).
         The starts with and without reach different optima of the prediction, neither always the
-        better one (docs/gait.md), hence both in :data:`walkassist.gait.predict.DEFAULT_STARTS`.
+        better one (docs/gait.md), hence both in :data:`walkassist.gait.DEFAULT_STARTS`.
+    cache : NLPCache, optional
+        The NLPs built so far in this process; a new one if None.
 
     Notes
     -----
@@ -337,4 +350,4 @@ def track_reference(model: HumanModel, speed: float, *, collocation: Collocation
     settings = TrackSettings(collocation or CollocationSettings(), upright_weight=1.0 if upright else 0.0,
                              midpoint_weight=0.0)
     return _solve_tracking(model, check_speed(speed), reference_angles(model, speed, pelvis_tilt=pelvis_tilt),
-                           settings)
+                           settings, cache)

@@ -37,7 +37,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import scipy.linalg
 
-from ..errors import InputError
+from ...errors import InputError
 
 #: Smallest multiplier of a strongly active constraint or bound (``tau`` of the module Notes). The
 #: gait NLPs are scaled to variables and objective of order one; measured at 1.5 m/s, 50 nodes:

@@ -1,0 +1,239 @@
+"""The terms of a gait NLP's objective, each a small object with its weight and its expression.
+
+A gait objective is ``J = main + sum_t w_t c_t``: the main term (paper Eq. 2 for prediction, the
+tracking error for tracking) plus the regularization terms below, each dimensionless and per unit
+body mass so that the weights do not depend on body size. A problem's objective is built by
+:func:`regularization` from a sequence of terms (:meth:`walkassist.gait.PredictSettings.terms`), so
+a new term (a metabolic cost, an activation term of a muscle actuation) is one more class here and
+one more weight in the settings; the transcription (:mod:`.collocation`) is not touched.
+
+Notes
+-----
+With ``h = T / (2 N)`` the node spacing, ``m`` the body mass, ``g`` gravity and ``H`` the height:
+
+==================  ===============  =================================================================
+term                weight field     expression
+==================  ===============  =================================================================
+:class:`PositivePower`  (main)       ``f / m``, paper Eq. 2 in W/kg with the exact slacks
+:class:`Effort`     effort_weight    ``mean_k sum_j (tau_kj / (0.1 m g))^2``
+:class:`Acceleration`  acceleration_weight  ``mean_k sum_j (a_kj / 50 s^-2)^2`` (the 8 joint rows)
+:class:`TorqueRate`  torque_rate_weight  ``sum_k sum_j ((tau_k+1,j - tau_kj) / (h m g))^2 / N``
+:class:`LoadRate`   load_rate_weight  ``sum_k sum_c ((F_k+1,c - F_kc) / (10 h m g))^2 / N`` per contact point
+:class:`SupportRate`  support_rate_weight  ``sum_k ((F_k+1 - F_k) / (10 h m g))^2 / N``, total vertical GRF
+:class:`MidpointResiduals`  midpoint_weight  ``sum_k |R_k+1/2|^2 / N``, pelvis residuals between nodes
+                                     in body weights and body weight x height
+:class:`KinematicPrior`  tracking_weight  ``mean_k sum_j (q_kj - r_j(phi_k))^2 + mean_k (theta_trunk^2
+                                     + theta_head^2)``: the normative angles and an upright posture
+==================  ===============  =================================================================
+
+``mean_k`` is the trapezoidal mean over the half cycle's nodes. Effort and acceleration are
+always part of the objective (a zero weight leaves a zero term); the others only with a positive
+weight. The reasons for each term and the measurements behind the weights are in docs/gait.md,
+"Objective of prediction".
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import ClassVar
+
+import casadi as ca
+import numpy as np
+
+from ...errors import InputError
+from ...model import COORDINATE_NAMES
+
+
+def check_weight(name: str, value) -> None:
+    """Validate an objective weight (a finite number >= 0) named ``settings.<name>`` in errors."""
+    if isinstance(value, bool) or not (isinstance(value, (int, float)) and np.isfinite(value) and value >= 0):
+        raise InputError(f"settings.{name}", value, "a finite number >= 0")
+
+
+class CostTerm(ABC):
+    """One weighted term of a gait objective.
+
+    Parameters
+    ----------
+    weight : float
+        ``w >= 0``, dimensionless (the expression is dimensionless).
+
+    Attributes
+    ----------
+    key : str
+        The name of the weight in the settings and in ``Gait.solver["settings"]``.
+    always : bool
+        Part of the objective even at zero weight.
+    """
+
+    key: ClassVar[str]
+    always: ClassVar[bool] = False
+
+    def __init__(self, weight: float):
+        check_weight(self.key, weight)
+        self.weight = weight
+
+    @property
+    def included(self) -> bool:
+        """Whether the term enters the objective."""
+        return self.always or self.weight > 0
+
+    @abstractmethod
+    def weighted(self, problem) -> ca.SX:
+        """``w c`` on ``problem`` (a :class:`~.collocation.HalfCycleProblem`), a scalar expression."""
+
+
+def _rate_spacing(problem):
+    """The node spacing ``h = T / (2 N)`` of ``problem``, s (an expression of the half period)."""
+    return problem.half / problem.settings.nodes
+
+
+class Effort(CostTerm):
+    """Mean squared joint moment in units of ``0.1 m g`` (N m)."""
+
+    key = "effort_weight"
+    always = True
+
+    def weighted(self, problem):
+        model = problem.model
+        joints = list(model.joint_columns)
+        effort = problem.trapezoid_mean(ca.sum1((problem.tau[joints, :] / (0.1 * model.mass * model.gravity)) ** 2))
+        return self.weight * effort
+
+
+class Acceleration(CostTerm):
+    """Mean squared joint acceleration in units of 50 rad/s^2."""
+
+    key = "acceleration_weight"
+    always = True
+
+    def weighted(self, problem):
+        return self.weight * problem.trapezoid_mean(ca.sum1((problem.a[3:, :] / 50.0) ** 2))
+
+
+class TorqueRate(CostTerm):
+    """Mean squared rate of change of the joint moments, in units of ``m g`` per second (Doke & Kuo
+    2007: removes bang-bang moments)."""
+
+    key = "torque_rate_weight"
+
+    def weighted(self, problem):
+        model = problem.model
+        joints = list(model.joint_columns)
+        rate = (problem.tau[joints, 1:] - problem.tau[joints, :-1]) / (_rate_spacing(problem) * model.mass * model.gravity)
+        return self.weight * ca.sum2(ca.sum1(rate**2)) / problem.settings.nodes
+
+
+class LoadRate(CostTerm):
+    """Mean squared rate of change of each contact point's vertical force, in units of ten body
+    weights per second (impact transients)."""
+
+    key = "load_rate_weight"
+
+    def weighted(self, problem):
+        model = problem.model
+        vertical = problem.grf[1::2, :]
+        rate = (vertical[:, 1:] - vertical[:, :-1]) / (_rate_spacing(problem) * 10.0 * model.mass * model.gravity)
+        return self.weight * ca.sum2(ca.sum1(rate**2)) / problem.settings.nodes
+
+
+class SupportRate(CostTerm):
+    """Mean squared rate of change of the total vertical ground reaction force of both feet, in
+    units of ten body weights per second (the vertical jerk of the centre of mass)."""
+
+    key = "support_rate_weight"
+
+    def weighted(self, problem):
+        model = problem.model
+        support = ca.sum1(problem.grf[1::2, :])
+        rate = (support[:, 1:] - support[:, :-1]) / (_rate_spacing(problem) * 10.0 * model.mass * model.gravity)
+        return self.weight * ca.sum2(rate**2) / problem.settings.nodes
+
+
+class MidpointResiduals(CostTerm):
+    """Mean squared pelvis residuals of the collocated spline at the interval midpoints, in body
+    weights (forces) and body weight times height (moment)."""
+
+    key = "midpoint_weight"
+
+    def weighted(self, problem):
+        residual = problem.midpoint_pelvis_residuals()
+        return self.weight * ca.sum2(ca.sum1(residual**2)) / problem.settings.nodes
+
+
+class KinematicPrior(CostTerm):
+    """The normative-kinematics prior: the mean squared deviation (rad^2) of the coordinates
+    ``coordinates`` from curves given as the NLP parameter ``"prior"`` at every solve, plus the
+    mean squared ground angle of trunk and head (upright posture, level gaze).
+
+    Parameters
+    ----------
+    weight : float
+    coordinates : tuple of str
+        The coordinates of the prior's curves (none: no prior; the term is then left out).
+    trunk_lean : float
+        Target ground angle of the trunk, rad (positive = backward); 0 = upright.
+    """
+
+    key = "tracking_weight"
+
+    def __init__(self, weight: float, coordinates: tuple = (), trunk_lean: float = 0.0):
+        super().__init__(weight)
+        self.coordinates = tuple(coordinates)
+        self.trunk_lean = trunk_lean
+
+    @property
+    def included(self) -> bool:
+        return self.weight > 0 and bool(self.coordinates)
+
+    def weighted(self, problem):
+        deviation = problem.reference_deviation(self.coordinates, "prior")
+        posture = upright_posture(problem, lean=self.trunk_lean)
+        return self.weight * (deviation + posture)
+
+
+def regularization(problem, terms) -> ca.SX:
+    """The sum of the included ``terms``' weighted expressions on ``problem``, in order."""
+    total = None
+    for term in terms:
+        if term.included:
+            value = term.weighted(problem)
+            total = value if total is None else total + value
+    return ca.SX(0.0) if total is None else total
+
+
+def weights_record(terms) -> dict:
+    """``{term.key: term.weight}`` of ``terms``, for ``Gait.solver["settings"]``."""
+    return {term.key: term.weight for term in terms}
+
+
+class PositivePower:
+    """Paper Eq. 2 per unit body mass (W/kg), the main term of prediction, posed exactly with
+    slacks (:meth:`~.collocation.HalfCycleProblem.positive_power`)."""
+
+    def expression(self, problem) -> ca.SX:
+        return problem.positive_power() / problem.model.mass
+
+
+def upright_posture(problem, *, trunk: bool = True, head: bool = True, lean: float = 0.0):
+    """Mean squared ground angle of the trunk and/or the head, rad^2 (0 = upright, level gaze).
+
+    The positive-power objective hardly depends on the static posture of the upper body, so
+    without this term trunk lean and head pitch are left undetermined (several optima).
+
+    Parameters
+    ----------
+    problem : HalfCycleProblem
+    trunk, head : bool
+        Which ground angles enter the mean (at least one).
+    lean : float
+        Target ground angle of the trunk, rad (positive = backward); 0 = upright.
+    """
+    trunk_body = problem.model.body("trunk")
+    head_body = problem.model.body("head")
+    tilt = problem.q[COORDINATE_NAMES.index("pelvis_tilt"), :]
+    trunk_angle = tilt + trunk_body.axis_sign * problem.q[trunk_body.coordinate, :]
+    head_angle = trunk_angle + head_body.axis_sign * problem.q[head_body.coordinate, :]
+    trunk_error = trunk_angle - lean if lean else trunk_angle
+    squares = [angle**2 for angle, keep in ((trunk_error, trunk), (head_angle, head)) if keep]
+    return problem.trapezoid_mean(sum(squares))

@@ -1,0 +1,455 @@
+"""The policy of a gait prediction: which starts are solved, in which processes, and which
+optimum is kept (:func:`predict`, the gait of ``walkassist gait`` and of a study).
+
+The problem has several local optima (docs/gait.md), and which one IPOPT reaches depends on the
+start. :func:`predict_best` solves the normative starts (and a fallback start, and perturbed
+restarts, when the kept gait fails the motion validation) and keeps the lowest objective;
+:func:`predict_speeds` does so at several speeds. Every solve of one run shares one
+:class:`~..nlp.cache.NLPCache`: the solver is built once, in this process, and worker processes
+forked after that inherit it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+
+from ...core.workers import fork_pool, map_in_workers, worker_context
+from ...device.variables import spring_layout
+from ...errors import InputError, SolverError
+from ...model import HumanModel
+from ..data.result import Gait
+from ..data.speeds import check_speed
+from ..data.validation import validate
+from ..nlp.cache import NLPCache
+from ..nlp.collocation import check_flag, check_integer
+from .predict import check_prediction, prepare_solver, solve_prediction
+from .settings import PredictSettings
+from .starts import (
+    DEFAULT_STARTS,
+    FALLBACK_STARTS,
+    NORMATIVE_STARTS,
+    perturbed_start,
+    start_label,
+    track_start,
+    tracked_key,
+)
+
+#: Restarts :func:`predict_best` solves, for the CLI, :func:`predict_speeds` and the study, when
+#: the gait kept after the starts and the fallback still fails :func:`validate` (measured
+#: 2026-12-14, version 0.1.0: the 1.50 m / 50 kg body at 1.6 m/s kept an optimum with +49 %
+#: positive work; four restarts found one with J 32 % lower and -14 % work; a gait that passes
+#: pays nothing).
+FALLBACK_RESTARTS = 4
+#: The speed at which a continuation starts (the paper's step-1 speed), m/s.
+CONTINUATION_START_M_S = 1.3
+
+
+
+def predict(model: HumanModel, speed: float, *, settings: PredictSettings | None = None,
+            initial_guess: Gait | str | None = None, second_order: bool = False, restarts: int = 0,
+            processes: int = 2, device=None, cache: NLPCache | None = None) -> Gait:
+    """Predict the gait at ``speed`` that minimizes total positive joint power (paper Eq. 2).
+
+    By default the gait of ``walkassist gait`` and of a study: :func:`predict_best` from
+    :data:`~.starts.DEFAULT_STARTS`, with :data:`~.starts.FALLBACK_STARTS` and
+    :data:`FALLBACK_RESTARTS` when the kept gait fails :func:`~walkassist.gait.validate`. Given
+    ``initial_guess``, one solve from that start (:func:`.predict.solve_prediction`).
+
+    Parameters
+    ----------
+    model : HumanModel
+    speed : float
+        Average forward walking speed, m/s (0.7-1.8).
+    settings : PredictSettings, optional
+    initial_guess : Gait or str, optional
+        None (the default): the best of the normative starts, as above. Otherwise one solve
+        from this start: a gait (e.g. the solution at a nearby speed), or a key of
+        :data:`~.starts.NORMATIVE_STARTS`: ``"normative"`` starts from the dynamically consistent
+        tracking solution of the normative leg angles and pelvis tilt with trunk and head
+        upright, ``"normative_free_trunk"`` from that with the upper body free,
+        ``"normative_free_pelvis"`` from that of the leg angles alone (tracking limited to
+        :data:`~.starts.TRACKING_START_MAX_ITERATIONS`).
+    second_order : bool
+        Also check that the solution is a strict local minimum (second-order sufficient
+        conditions, :func:`walkassist.gait.nlp.optimality.second_order_check`; about 5 s at 50 nodes),
+        in ``Gait.solver["second_order"]``.
+    restarts : int
+        Without ``initial_guess``: perturbed restarts of the best start (:func:`predict_best`,
+        0-100, about one solve each); with it, 0.
+    processes : int
+        Without ``initial_guess``: worker processes of the starts (:func:`predict_best`, >= 1).
+    device : sequence of walkassist.device.spring.Spring, optional
+        Springs worn during the motion (e.g. ``walkassist.device.springs_for_design``), a
+        left/right mirror-symmetric set (:func:`walkassist.device.variables.spring_layout`): they enter the
+        dynamics with the smooth law (width ``SMOOTH_WIDTH_M``), and Eq. 2 and the effort terms
+        count the human's net joint moments (inverse dynamics minus the springs' share). Without
+        ``initial_guess`` the device gait is one solve from the unassisted gait of the default
+        path.
+    cache : NLPCache, optional
+        The NLPs built so far in this process (:mod:`..nlp.cache`), shared by every solve of the
+        call; a new one if None. Give one cache to several calls to build each NLP once.
+
+    Returns
+    -------
+    Gait
+        One full cycle (2N + 1 frames), with ``solver`` holding IPOPT's status, iterations, time,
+        the settings and the regularization share (and, without ``initial_guess``, every
+        start's objective, :func:`select_best`). With a device, the gait's ``moments`` are the
+        inverse dynamics of the motion (body and springs together, as for any gait:
+        ``walkassist.device.assist(gait, springs)`` gives the human's share), and ``solver`` holds
+        the springs (``"device"``) and Eq. 2 of the human's share with the exact law
+        (``"objective_with_device_W"``, W).
+
+    Raises
+    ------
+    SolverError
+        If IPOPT does not converge (from no start; nothing is returned or written).
+    """
+    check_flag("second_order", second_order)
+    cache = NLPCache() if cache is None else cache
+    if initial_guess is None:
+        best = predict_best(model, speed, settings=settings, processes=processes, restarts=restarts,
+                            second_order=second_order and device is None, cache=cache)
+        if device is None:
+            return best
+        # With a device: one solve from the unassisted gait the default path predicts.
+        initial_guess, restarts = best, 0
+    if restarts != 0:
+        raise InputError("restarts", restarts, "0 with an initial_guess (one solve); restarts need the default starts")
+    return solve_prediction(model, speed, initial_guess, settings=settings, second_order=second_order, device=device,
+                            cache=cache)
+
+
+def predict_or_error(model, speed, settings, initial_guess, second_order=False, device=None,
+                     cache: NLPCache | None = None):
+    """One solve (:func:`.predict.solve_prediction`) from ``initial_guess`` (None: ``"normative"``),
+    with ``device`` worn, returning the :class:`SolverError` of a failed solve instead of raising it."""
+    try:
+        return solve_prediction(model, speed, "normative" if initial_guess is None else initial_guess,
+                                settings=settings, second_order=second_order, device=device, cache=cache)
+    except SolverError as error:
+        return error
+
+
+def _tracked_or_error(model, speed, collocation, start):
+    """:func:`.starts.track_start`, returning the :class:`SolverError` of a failed tracking instead
+    of raising it."""
+    try:
+        return track_start(model, speed, collocation, start)
+    except SolverError as error:
+        return error
+
+
+def _predict_tracked(model, speed, settings, start, tracked, second_order, device=None):
+    """In a solving worker: :func:`predict_or_error` from ``start`` with the worker's cache
+    (:func:`~walkassist.core.workers.worker_context`), its normative tracking ``tracked`` (done in
+    another process) put in the cache first; ``tracked`` None: none."""
+    cache = worker_context()
+    if tracked is not None:
+        cache.tracked[tracked_key(model, speed, settings.collocation, start)] = tracked
+    return predict_or_error(model, speed, settings, start, second_order, device, cache)
+
+
+def _solve_starts(model, speed: float, settings: PredictSettings | None, starts, processes: int,
+                  second_order: bool = False, device=None, cache: NLPCache | None = None) -> list:
+    """:func:`predict_or_error` of every start (Gait or SolverError, in start order).
+
+    With one process or one start, one after the other in this process. Otherwise pipelined
+    over the processes: a worker tracks the normative starts while this process builds the
+    prediction's IPOPT solver into ``cache``; the solving workers, forked after that, inherit the
+    cache with the solver, and each start is solved as soon as its tracking is done.
+
+    Notes
+    -----
+    Building the solver (12-15 s at 50 nodes) and tracking a normative start (4-12 s) no longer
+    follow one another in every solving worker; the results are those of solving each start in
+    its own process (the same computations).
+    """
+    cache = NLPCache() if cache is None else cache
+    if processes <= 1 or len(starts) <= 1:
+        return [predict_or_error(model, speed, settings, g, second_order, device, cache) for g in starts]
+    speed, settings = check_prediction(model, speed, settings)
+    # a Gait start as it is, a normative one by its key (None is "normative")
+    starts = [g if isinstance(g, Gait) else "normative" if g is None else g for g in starts]
+    names = list(dict.fromkeys(g for g in starts if not isinstance(g, Gait)))
+    with contextlib.ExitStack() as stack:
+        tracked = {}
+        if names:
+            # one tracker while the solver is built here: a third process would only slow the build
+            tracking = stack.enter_context(fork_pool(1))
+            tracked = {n: tracking.apply_async(_tracked_or_error, (model, speed, settings.collocation, n))
+                       for n in names}
+        prepare_solver(model, speed, settings, cache, device)
+        solving = stack.enter_context(fork_pool(min(processes, len(starts)), cache))
+        jobs = [solving.apply_async(_predict_tracked, (model, speed, settings, g,
+                                                       None if isinstance(g, Gait) else tracked[g].get(), second_order,
+                                                       device))
+                for g in starts]
+        return [job.get() for job in jobs]
+
+
+def predict_best(model: HumanModel, speed: float, starts=DEFAULT_STARTS, *, fallback=FALLBACK_STARTS,
+                 settings: PredictSettings | None = None, processes: int = 2, restarts: int = 0,
+                 fallback_restarts: int = FALLBACK_RESTARTS, second_order: bool = False, device=None,
+                 cache: NLPCache | None = None) -> Gait:
+    """Solve from several starts and keep the optimum with the lowest objective ``J``.
+
+    The problem has several local optima (docs/gait.md); which one IPOPT reaches depends on the
+    start. With the defaults this is :func:`predict`'s default, the gait of ``walkassist gait``
+    and of a study. With ``processes > 1`` the starts run in parallel worker processes (fork),
+    the solver built once, in this process, while a worker tracks the normative starts
+    (:func:`_solve_starts`); the results do not depend on ``processes``. Every solve shares
+    ``cache`` (a new :class:`~..nlp.cache.NLPCache` if None).
+
+    Parameters
+    ----------
+    model : HumanModel
+    speed : float
+        m/s (0.7-1.8).
+    starts : sequence
+        What :func:`predict` takes as ``initial_guess``: a :class:`Gait`, a key of
+        :data:`~.starts.NORMATIVE_STARTS` or None (``"normative"``); default :data:`~.starts.DEFAULT_STARTS`.
+    fallback : sequence
+        Starts solved only if none of ``starts`` converges, or if the converged one with the
+        lowest ``J`` fails :func:`~walkassist.gait.validate` (realism against Bovi et al. 2011);
+        the lowest ``J`` of all is then kept. Same kinds as ``starts``; default
+        :data:`~.starts.FALLBACK_STARTS`, ``()`` for none.
+    settings : PredictSettings, optional
+    processes : int
+        Worker processes (fork); 1 solves in this process.
+    restarts : int
+        After the starts (and any fallback), solve again from this many smooth perturbations of
+        the best solution (:func:`perturbed_start`, seeds 1, 2, ...) and keep the lowest ``J`` of
+        all: a local search among the neighbouring optima (docs/gait.md, "How many optima").
+        0-100; each costs about one solve.
+    fallback_restarts : int
+        If the gait kept after the starts and the fallback fails :func:`~walkassist.gait.validate`,
+        this many restarts are solved instead of ``restarts`` (the larger of the two; 0-100);
+        default :data:`FALLBACK_RESTARTS`.
+    second_order : bool
+        Check every converged start for the second-order sufficient conditions (as
+        :func:`predict`); the kept one's result is ``solver["second_order"]``, every start's
+        passed/failed in ``solver["start_second_order"]``.
+    device : sequence of walkassist.device.spring.Spring, optional
+        Springs worn in every start's solve (as :func:`predict`'s ``device``): the best gait with
+        the device on. The fallback's realism check (:func:`~walkassist.gait.validate`) judges the
+        motion and its inverse-dynamics moments (body and springs together), which are what a gait
+        laboratory measures on a person wearing the device.
+
+    Returns
+    -------
+    Gait
+        The best solution; ``solver["starts"]`` lists every solved start's NLP objective (or
+        failure), ``solver["start_objectives_W_per_kg"]`` the paper Eq. 2 objective of each
+        converged one.
+
+    Raises
+    ------
+    SolverError
+        If no start converges (the first start's error).
+    """
+    starts, fallback = list(starts), list(fallback)
+    if not starts:
+        raise InputError("starts", starts, "at least one start (a Gait, a key of NORMATIVE_STARTS or None)")
+    for name, group in (("starts", starts), ("fallback", fallback)):
+        for k, start in enumerate(group):
+            if not (start is None or isinstance(start, Gait) or (isinstance(start, str) and start in NORMATIVE_STARTS)):
+                raise InputError(f"{name}[{k}]", start,
+                                 f"a walkassist.gait.Gait, None or one of {sorted(NORMATIVE_STARTS)}")
+    check_integer("restarts", restarts, 0, 100)
+    check_integer("fallback_restarts", fallback_restarts, 0, 100)
+    check_flag("second_order", second_order)
+    spring_layout(model, device)  # a bad device is an InputError before any solve
+    cache = NLPCache() if cache is None else cache
+    outcomes = _solve_starts(model, speed, settings, starts, processes, second_order, device, cache)
+    labels = [start_label(g) for g in starts]
+    if fallback and _needs_fallback(outcomes):
+        outcomes += _solve_starts(model, speed, settings, fallback, processes, second_order, device, cache)
+        labels += [start_label(g) for g in fallback]
+    best = _best_index(outcomes)
+    if best is not None and fallback_restarts > restarts and _fails_validation(outcomes[best]):
+        restarts = fallback_restarts
+    if restarts and best is not None:
+        seeds = range(1, restarts + 1)
+        outcomes += _solve_starts(model, speed, settings, [perturbed_start(outcomes[best], k) for k in seeds],
+                                  processes, second_order, device, cache)
+        labels += [f"restart {k} from {labels[best]}" for k in seeds]
+    return select_best(outcomes, _distinct(labels))
+
+
+def _distinct(labels) -> list[str]:
+    """``labels`` with repeated ones numbered (two Gait starts at one speed are both
+    ``"gait at 1.3 m/s"``), so that ``solver["starts"]`` keeps every start."""
+    counts = {label: labels.count(label) for label in labels}
+    seen: dict = {}
+    out = []
+    for label in labels:
+        seen[label] = seen.get(label, 0) + 1
+        out.append(f"{label} ({seen[label]})" if counts[label] > 1 else label)
+    return out
+
+
+def _needs_fallback(outcomes) -> bool:
+    """No outcome converged, or the one :func:`select_best` would keep fails :func:`validate`."""
+    best = _best_index(outcomes)
+    return best is None or _fails_validation(outcomes[best])
+
+
+def _fails_validation(gait: Gait) -> bool:
+    """The gait fails :func:`validate` (a gait outside the reference's range of speed and height
+    counts as passing: there is no judgement to act on)."""
+    try:
+        return not validate(gait).passed
+    except InputError:
+        return False
+
+
+def _best_index(outcomes) -> int | None:
+    """Index of the converged outcome with the lowest NLP objective ``J`` (the first of equals),
+    None if none converged."""
+    solved = [(o.solver["objective_nlp"], k) for k, o in enumerate(outcomes) if isinstance(o, Gait)]
+    return min(solved)[1] if solved else None
+
+
+def select_best(outcomes, labels) -> Gait:
+    """The converged outcome with the lowest NLP objective ``J`` (the first of equals).
+
+    Parameters
+    ----------
+    outcomes : sequence of Gait or SolverError
+        One per start, in start order.
+    labels : sequence of str
+        The starts' names (:func:`start_label`).
+
+    Returns
+    -------
+    Gait
+        The best solution, with ``solver["starts"]`` (label -> J, or ``"failed: <status>"``) and
+        ``solver["start"]`` (the label of the start it came from).
+
+    Raises
+    ------
+    SolverError
+        If no outcome converged (the first outcome's error).
+    """
+    outcomes, labels = list(outcomes), list(labels)
+    if len(outcomes) != len(labels) or not outcomes:
+        raise InputError("labels", labels, f"one label per outcome ({len(outcomes)} outcomes, at least one)")
+    index = _best_index(outcomes)
+    if index is None:
+        raise outcomes[0]
+    best = outcomes[index]
+    best.solver["starts"] = {label: (o.solver["objective_nlp"] if isinstance(o, Gait) else f"failed: {o.status}")
+                             for label, o in zip(labels, outcomes)}
+    best.solver["start_objectives_W_per_kg"] = {label: o.objective_per_kg for label, o in zip(labels, outcomes)
+                                                if isinstance(o, Gait)}
+    checked = {label: o.solver["second_order"]["passed"] for label, o in zip(labels, outcomes)
+               if isinstance(o, Gait) and "second_order" in o.solver}
+    if checked:
+        best.solver["start_second_order"] = checked
+    best.solver["start"] = labels[index]
+    return best
+
+
+def _best_or_error(cache: NLPCache, model, speed, starts, settings, processes=1):
+    """:func:`predict_best` of ``starts`` (and :data:`~.starts.FALLBACK_STARTS`), by default one
+    after the other in this process (they share the prediction NLP of ``cache``), returning the
+    SolverError when none converges."""
+    try:
+        return predict_best(model, speed, starts, fallback=FALLBACK_STARTS, settings=settings, processes=processes,
+                            fallback_restarts=FALLBACK_RESTARTS, cache=cache)
+    except SolverError as error:
+        return error
+
+
+def predict_speeds(model: HumanModel, speeds, *, settings: PredictSettings | None = None, continuation: bool = False,
+                   processes: int = 2, progress=None, cache: NLPCache | None = None) -> dict[float, Gait]:
+    """Predict gaits at several speeds, each the best optimum of several starts.
+
+    Without continuation (the default, as in a study) every speed is solved from its two
+    normative starts (:data:`DEFAULT_STARTS`), one after the other (sharing the NLP), the speeds
+    in ``processes`` worker processes (with fewer speeds than processes, the starts of each speed
+    in parallel instead, as :func:`predict_best`). With ``continuation=True`` the speeds are solved in the
+    order of :func:`continuation_plan` (nearest 1.3 m/s first): each from the solution at the
+    nearest speed already solved and from its own normative starts, keeping the best optimum
+    (:func:`predict_best`). A study solves the same plan (:mod:`walkassist.study.pipeline`).
+
+    Parameters
+    ----------
+    model : HumanModel
+    speeds : sequence of float
+        m/s, each 0.7-1.8.
+    settings : PredictSettings, optional
+    continuation : bool
+        Also start each speed from the nearest speed already solved.
+    processes : int
+        Worker processes (fork); 1 solves in this process.
+    progress : callable, optional
+        Called as ``progress(speed, gait)`` after each speed.
+    cache : NLPCache, optional
+        Shared by every solve (a new one if None); worker processes inherit it.
+
+    Returns
+    -------
+    dict of float to Gait, in the order of ``speeds``.
+
+    Raises
+    ------
+    SolverError
+        If no start of a speed converges (the speeds after it are not solved with continuation).
+    """
+    speeds = [check_speed(v) for v in speeds]
+    if not speeds:
+        raise InputError("speeds", speeds, "at least one speed")
+    plan = continuation_plan(speeds, continuation)
+    cache = NLPCache() if cache is None else cache
+    solved: dict[float, Gait] = {}
+    if not continuation:
+        if len(plan) >= processes:
+            outcomes = map_in_workers(_best_or_error, [(model, v, DEFAULT_STARTS, settings) for v, _ in plan],
+                                      processes, cache)
+        else:  # fewer speeds than workers: the starts of each speed in parallel instead
+            outcomes = [_best_or_error(cache, model, v, DEFAULT_STARTS, settings, processes) for v, _ in plan]
+        for (v, _), outcome in zip(plan, outcomes):
+            if isinstance(outcome, SolverError):
+                raise outcome
+            solved[v] = outcome
+            if progress is not None:
+                progress(v, outcome)
+        return {v: solved[v] for v in speeds}
+    for v, source in plan:
+        starts = list(DEFAULT_STARTS) if source is None else [solved[source], *DEFAULT_STARTS]
+        solved[v] = predict_best(model, v, starts, fallback=FALLBACK_STARTS, settings=settings, processes=processes,
+                                 fallback_restarts=FALLBACK_RESTARTS, cache=cache)
+        if progress is not None:
+            progress(v, solved[v])
+    return {v: solved[v] for v in speeds}
+
+
+def continuation_plan(speeds, continuation: bool = True) -> list[tuple[float, float | None]]:
+    """The order of the gait solves and the speed each continues from (None: normative starts only).
+
+    Parameters
+    ----------
+    speeds : sequence of float
+        Distinct walking speeds, m/s.
+    continuation : bool
+        False: every speed from its own normative starts (sources all None), in the same order.
+
+    Returns
+    -------
+    list of (speed, source speed or None)
+        In solve order (nearest :data:`CONTINUATION_START_M_S` first, ties to the lower speed);
+        every source is the nearest speed earlier in the list.
+    """
+    def distance(a: float, b: float) -> float:
+        # rounded so that ties (1.2 and 1.4 around 1.3) do not depend on binary round-off
+        return round(abs(a - b), 9)
+
+    order = sorted({float(v) for v in speeds}, key=lambda v: (distance(v, CONTINUATION_START_M_S), v))
+    plan: list[tuple[float, float | None]] = []
+    for v in order:
+        solved = [s for s, _ in plan]
+        source = min(solved, key=lambda s: (distance(s, v), s)) if solved and continuation else None
+        plan.append((v, source))
+    return plan

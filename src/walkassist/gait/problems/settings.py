@@ -1,0 +1,105 @@
+"""Prediction's settings (the weights of its cost terms, :mod:`walkassist.gait.nlp.terms`) and
+the checks of walking speeds shared by every gait problem.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ...errors import InputError
+from ..nlp.collocation import CollocationSettings
+from ..nlp.terms import (
+    Acceleration,
+    Effort,
+    KinematicPrior,
+    LoadRate,
+    MidpointResiduals,
+    SupportRate,
+    TorqueRate,
+)
+
+
+@dataclass(frozen=True)
+class PredictSettings:
+    """Settings of gait prediction.
+
+    Attributes
+    ----------
+    collocation : CollocationSettings
+        Mesh, bounds and IPOPT options.
+    effort_weight : float
+        ``w_tau``: weight of the mean squared joint moment, in units of ``0.1 m g`` (N m).
+    acceleration_weight : float
+        ``w_a``: weight of the mean squared joint acceleration, in units of 50 rad/s^2.
+    torque_rate_weight : float
+        ``w_r``: weight of the mean squared rate of change of the joint moments, in units of
+        ``0.1 m g`` per 0.1 s.
+    tracking_weight : float
+        ``w_q``: weight of the normative-kinematics prior: the mean squared deviation (rad^2) of
+        the leg joint angles and the pelvis tilt from the normative curves at the same phase of
+        the cycle, plus the
+        mean squared ground angle of trunk and head (upright posture). 0 = pure prediction.
+    load_rate_weight : float
+        ``w_F``: weight of the mean squared rate of change of each contact point's vertical
+        force, in units of body weight per 0.1 s (penalizes impact transients).
+    support_rate_weight : float
+        ``w_S``: weight of the mean squared rate of change of the total vertical ground reaction
+        force of both feet, in units of body weight per 0.1 s (the vertical jerk of the centre of
+        mass; smooths the weight transfer between the legs).
+    midpoint_weight : float
+        ``w_m``: weight of the mean squared pelvis residuals at the interval midpoints of the
+        collocated spline, in body weights (forces) and body weight times height (moment).
+    prior_pelvis_offset_deg : float
+        Added to the prior's pelvis tilt curve and subtracted from its hip flexion curves, deg
+        (-30 to 30): the thighs' ground angles of the prior are kept, the pelvis (and with it the
+        lumbar joint on the hip-lumbar axis) is rotated; positive = posterior. 0 = Bovi's tilt.
+    trunk_lean_deg : float
+        Ground angle of the trunk that the upright-posture term of the prior aims at, deg (-20 to
+        20; positive = backward lean). 0 = upright. The head's target stays level.
+    prior_ankle_zero : str
+        Zero of the prior's ankle curve: ``"initial_contact"`` (Bovi's dorsiflexion re-zeroed at
+        initial contact) or ``"foot_flat"`` (shifted so that the prior's foot ground angle, pelvis
+        tilt + hip + knee + ankle, averages 0, the sole level, over 10-30 % of the cycle).
+    """
+
+    collocation: CollocationSettings = field(default_factory=CollocationSettings)
+    effort_weight: float = 0.1
+    acceleration_weight: float = 1e-3
+    torque_rate_weight: float = 0.01
+    tracking_weight: float = 1000.0
+    load_rate_weight: float = 1.0
+    support_rate_weight: float = 10.0
+    midpoint_weight: float = 100.0
+    prior_pelvis_offset_deg: float = 0.0
+    trunk_lean_deg: float = 0.0
+    prior_ankle_zero: str = "initial_contact"
+
+    def __post_init__(self):
+        if not isinstance(self.collocation, CollocationSettings):
+            raise InputError("settings.collocation", self.collocation, "a walkassist.gait.CollocationSettings")
+        self.terms()  # validates the weights
+        for name, limit in (("prior_pelvis_offset_deg", 30.0), ("trunk_lean_deg", 20.0)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not (isinstance(value, (int, float)) and abs(value) <= limit):
+                raise InputError(f"settings.{name}", value, f"a number in -{limit:g} to {limit:g} deg")
+        if self.prior_ankle_zero not in PRIOR_ANKLE_ZEROS:
+            raise InputError("settings.prior_ankle_zero", self.prior_ankle_zero, f"one of {PRIOR_ANKLE_ZEROS}")
+
+
+    def terms(self, prior: tuple = ()) -> tuple:
+        """The regularization terms of prediction in the order they enter the objective
+        (:mod:`walkassist.gait.nlp.terms`), the prior over the coordinates ``prior``."""
+        return (Effort(self.effort_weight), Acceleration(self.acceleration_weight), TorqueRate(self.torque_rate_weight),
+                LoadRate(self.load_rate_weight), SupportRate(self.support_rate_weight),
+                MidpointResiduals(self.midpoint_weight),
+                KinematicPrior(self.tracking_weight, prior, float(np.radians(self.trunk_lean_deg))))
+
+
+#: The prior's options and their defaults (recorded in ``Gait.solver["settings"]`` when not default).
+PRIOR_OPTION_DEFAULTS = {"prior_pelvis_offset_deg": 0.0, "trunk_lean_deg": 0.0, "prior_ankle_zero": "initial_contact"}
+#: Zeros of the prior's ankle curve (:attr:`PredictSettings.prior_ankle_zero`).
+PRIOR_ANKLE_ZEROS = ("initial_contact", "foot_flat")
+#: Phases (fractions of the cycle) over which the foot is flat for ``prior_ankle_zero = "foot_flat"``.
+FOOT_FLAT_PHASE = (0.10, 0.30)

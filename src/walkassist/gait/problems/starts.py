@@ -1,0 +1,167 @@
+"""The starts of a gait prediction: the normative starts (dynamically consistent trackings of the
+normative angles), a gait resampled to the mesh, and the smooth perturbations of a restart.
+
+Starting straight from the normative angles (feet sliding, impacts) can end in a poor local
+optimum on coarse meshes; their dynamically consistent tracking solution does not.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from ...errors import InputError, SolverError
+from ...model import COORDINATE_NAMES, JOINT_NAMES, HumanModel
+from ..data.result import Gait
+from ..nlp.cache import NLPCache, body_key
+from ..nlp.collocation import CollocationSettings, Trajectory, check_integer
+from .track import track_reference
+
+#: Named initializations of :func:`~walkassist.gait.predict` and their labels in ``Gait.solver["starts"]``: the
+#: dynamically consistent tracking solution (:func:`.track.track_reference`) of the normative
+#: (Bovi 2011) leg angles with the pelvis tilt, trunk and head upright (``"normative"``); the same
+#: with the upper body free (``"normative_free_trunk"``); of the leg angles alone
+#: (``"normative_free_pelvis"``).
+NORMATIVE_STARTS = {"normative": "normative tracking",
+                    "normative_free_trunk": "normative tracking, free trunk",
+                    "normative_free_pelvis": "normative tracking, free pelvis"}
+#: :func:`.track.track_reference` options of each normative start.
+NORMATIVE_START_OPTIONS = {"normative": {"pelvis_tilt": True, "upright": True},
+                           "normative_free_trunk": {"pelvis_tilt": True, "upright": False},
+                           "normative_free_pelvis": {"pelvis_tilt": False, "upright": False}}
+#: The starts :func:`predict_best` is given by the CLI, :func:`predict_speeds` and the study, and
+#: the ones solved only when none of those gives a converged gait that passes :func:`validate`
+#: (docs/gait.md gives the measurements).
+DEFAULT_STARTS = ("normative", "normative_free_trunk")
+FALLBACK_STARTS = ("normative_free_pelvis",)
+#: IPOPT iteration limit of the tracking that makes a normative start: a tracking that needs more
+#: is dropped as a start (measured: the one tracking that needed more, 2610 iterations with the
+#: tilt at 0.8 m/s, led to an optimum with twice the free-pelvis start's positive work).
+TRACKING_START_MAX_ITERATIONS = 1000
+#: Mesh intervals (at most) of the tracking that makes a normative start; it is resampled to the
+#: prediction's mesh. The start need not be fine: on 50 intervals its tracking cost as much as
+#: the prediction itself (measured 2026-12-13).
+TRACKING_START_NODES = 25
+#: Largest change of a joint angle in the start of a restart (:func:`perturbed_start`), deg.
+RESTART_DEGREES = 2.0
+
+
+def resample(gait: Gait, nodes: int, speed: float) -> Trajectory:
+    """First half cycle of ``gait`` on ``nodes`` intervals, its forward motion rescaled to ``speed``.
+
+    The joint motion keeps its phase; the pelvis's forward position and velocity are scaled by
+    ``speed / gait.speed`` so the guess travels at the new speed with the same stride time.
+    """
+    half = 0.5 * gait.stride_time
+    t = np.linspace(0.0, half, nodes + 1)
+    cols = [np.interp(t, gait.time, gait.q[:, i]) for i in range(gait.q.shape[1])]
+    q = np.column_stack(cols)
+    qd = np.column_stack([np.interp(t, gait.time, gait.qd[:, i]) for i in range(gait.q.shape[1])])
+    qdd = np.column_stack([np.interp(t, gait.time, gait.qdd[:, i]) for i in range(gait.q.shape[1])])
+    tx = COORDINATE_NAMES.index("pelvis_tx")
+    ratio = speed / gait.speed
+    q[:, tx] = (q[:, tx] - q[0, tx]) * ratio
+    qd[:, tx] *= ratio
+    qdd[:, tx] *= ratio
+    return Trajectory(q, qd, qdd, half)
+
+
+def tracked_key(model: HumanModel, speed: float, collocation: CollocationSettings, start: str) -> tuple:
+    """The key of a normative start tracked ahead in ``NLPCache.tracked``."""
+    return body_key(model), speed, collocation, start
+
+
+def normative_start(model: HumanModel, speed: float, collocation: CollocationSettings, start: str,
+                    cache: NLPCache | None = None) -> Gait:
+    """The tracking solution that makes the normative start ``start``: on at most
+    :data:`TRACKING_START_NODES` intervals, or, if that tracking does not converge, on the
+    prediction's own mesh (measured in the coverage benchmark, 2026-12-13: at 0.8 m/s the coarse
+    tracking failed for four of the nine bodies, and for three of them the one on the full mesh
+    converged); each limited to :data:`TRACKING_START_MAX_ITERATIONS`. A tracking done in another
+    process (``cache.tracked``) is taken from there.
+
+    Raises
+    ------
+    SolverError
+        If the tracking on the prediction's mesh does not converge either.
+    """
+    cache = NLPCache() if cache is None else cache
+    ahead = cache.tracked.get(tracked_key(model, speed, collocation, start))
+    if isinstance(ahead, SolverError):
+        raise ahead
+    if ahead is not None:
+        return ahead
+    return track_start(model, speed, collocation, start, cache)
+
+
+def track_start(model: HumanModel, speed: float, collocation: CollocationSettings, start: str,
+                cache: NLPCache | None = None) -> Gait:
+    """The tracking of :func:`normative_start`, always computed."""
+    limit = min(collocation.max_iterations, TRACKING_START_MAX_ITERATIONS)
+
+    def tracking(nodes: int) -> Gait:
+        return track_reference(model, speed, collocation=replace(collocation, nodes=nodes, max_iterations=limit),
+                               cache=cache, **NORMATIVE_START_OPTIONS[start])
+
+    coarse = min(collocation.nodes, TRACKING_START_NODES)
+    try:
+        return tracking(coarse)
+    except SolverError:
+        if coarse == collocation.nodes:
+            raise
+        return tracking(collocation.nodes)
+
+
+def perturbed_start(gait: Gait, seed: int, degrees: float = RESTART_DEGREES, harmonics: int = 3) -> Gait:
+    """``gait`` with every joint angle moved by a smooth seeded curve: a start for a restart.
+
+    Parameters
+    ----------
+    gait : Gait
+    seed : int
+        Seed of the curves' random amplitudes and phases (NumPy ``default_rng``), >= 0.
+    degrees : float
+        Largest change of each joint angle over the cycle, deg (> 0).
+    harmonics : int
+        The curves are sums of the first ``harmonics`` harmonics of the stride (>= 1).
+
+    Returns
+    -------
+    Gait
+        The moved motion, its velocities and accelerations moved by the curves' exact derivatives
+        (the start is a smooth, kinematically consistent motion, not node-wise noise).
+
+    Notes
+    -----
+    For each joint ``j``: ``d_j(t) = c_j sum_k A_jk sin(k w t + phi_jk)``, ``w = 2 pi / T``,
+    ``A_jk`` standard normal, ``phi_jk`` uniform in [0, 2 pi), ``c_j`` such that
+    ``max_t |d_j| = degrees``.
+    """
+    if not isinstance(gait, Gait):
+        raise InputError("gait", gait, "a walkassist.gait.Gait")
+    check_integer("seed", seed, 0)
+    if isinstance(degrees, bool) or not isinstance(degrees, (int, float)) or not (0 < degrees <= 30):
+        raise InputError("degrees", degrees, "a number in (0, 30] deg")
+    check_integer("harmonics", harmonics, 1, 10)
+    rng = np.random.default_rng(seed)
+    q, qd, qdd = gait.q.copy(), gait.qd.copy(), gait.qdd.copy()
+    omega = 2.0 * np.pi * np.arange(1, harmonics + 1) / gait.stride_time
+    for name in JOINT_NAMES:
+        amplitude, phase = rng.normal(size=harmonics), rng.uniform(0.0, 2.0 * np.pi, size=harmonics)
+        angle = np.outer(gait.time, omega) + phase
+        curve = np.sin(angle) @ amplitude
+        scale = np.radians(degrees) / np.abs(curve).max()
+        column = COORDINATE_NAMES.index(name)
+        q[:, column] += scale * curve
+        qd[:, column] += scale * (np.cos(angle) * omega) @ amplitude
+        qdd[:, column] -= scale * (np.sin(angle) * omega**2) @ amplitude
+    return Gait.from_motion(gait.model, gait.speed, gait.time, q, qd, qdd)
+
+
+def start_label(start: Gait | str | None) -> str:
+    """How a start is named in ``solver["starts"]``: a value of :data:`NORMATIVE_STARTS` or
+    ``"gait at 1.3 m/s"``."""
+    if isinstance(start, Gait):
+        return f"gait at {start.speed:g} m/s"
+    return NORMATIVE_STARTS["normative" if start is None else start]
