@@ -118,9 +118,9 @@ def test_a_fixed_u_in_its_band_is_kept_and_the_record_round_trips(gait, tmp_path
     assert result.u1 == 0.9 and band_of(result.u2) == 2
     flags = result.as_dict()["on_search_bound"]
     result.save(tmp_path / "p")
-    record = load_placement(tmp_path / "p")
-    assert record["settings"]["bands"] == [4, 2]
-    assert record["on_search_bound"] == flags == placement_at_bounds(record)
+    loaded = load_placement(tmp_path / "p")
+    assert loaded.settings["bands"] == [4, 2]
+    assert loaded.on_search_bound == flags == placement_at_bounds(loaded.as_dict())
 
 
 def test_placement_at_bounds_names_band_edges_as_bounds_of_a_restricted_search():

@@ -23,7 +23,7 @@ from walkassist.gait import CollocationSettings, PredictSettings, predict
 from walkassist.gait.nlp.collocation import HalfCycleProblem, Trajectory
 from walkassist.gait.problems.codesign import codesign_nlp
 from walkassist.model import PointForce
-from walkassist.optimize.codesign import codesign
+from walkassist.study.codesign import codesign
 
 pytestmark = pytest.mark.slow
 
@@ -177,7 +177,7 @@ def test_the_devices_worn_by_the_normative_adult():
     that gait's own, and the transfer against the adult's own two-step design; zero stiffness
     gives 0 % (the device does nothing on any gait)."""
     from walkassist.gait import normative
-    from walkassist.optimize.codesign import normative_designs, on_normative
+    from walkassist.study.codesign import normative_designs, on_normative
 
     row = codesigned().speeds[SPEED]
     worn = row.normative
@@ -371,7 +371,7 @@ def test_the_shared_design_is_written_and_reported(tmp_path):
 
 # ---------------------------------------------------------------------------- other band pairs
 def test_band_pair_search_codesigns_in_the_next_best_pair_and_keeps_the_lowest_per_speed():
-    from walkassist.optimize.codesign import pair_label
+    from walkassist.study.codesign import pair_label
     from walkassist.optimize.placement import band_of
 
     model, _, gait = solved()
@@ -442,7 +442,7 @@ def test_codesign_json_report_and_gaits_are_written_together(tmp_path):
 
 
 def test_prior_sweep_records_every_weight_and_each_keeps_the_codesign_at_or_below_the_repredicted():
-    from walkassist.optimize.codesign import prior_sweep
+    from walkassist.study.codesign import prior_sweep
 
     model, _, gait = solved()
     result = prior_sweep(model, [SPEED], (1000.0, 100.0), settings=SETTINGS, gaits={SPEED: gait}, placement=PLACEMENT,

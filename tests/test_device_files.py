@@ -43,9 +43,12 @@ def _table(folder, name, gait):
 
 def test_round_trip(gait, result, folder):
     assert sorted(p.name for p in folder.iterdir()) == sorted(files.PLACEMENT_FILES)
-    record = load_placement(folder / "placement.json")
+    record = json.loads((folder / "placement.json").read_text())
     assert record == json.loads(json.dumps(files.placement_record(result)))
-    assert load_placement(folder) == record
+    loaded = load_placement(folder / "placement.json")
+    assert loaded == load_placement(folder) and loaded.gait is None and loaded.model.to_dict() == gait.model.to_dict()
+    assert loaded.as_dict() == json.loads(json.dumps(result.as_dict()))
+    assert loaded.springs() == result.springs()
     assert record["point1_m"] == list(result.point1) and record["body2"] == "thigh_r"
     assert record["gait"] == files.gait_fingerprint(Gait.load(_saved_gait(gait, folder.parent / "g")))
     assisted = assist(gait, result.springs())
@@ -99,7 +102,7 @@ def test_step2_accepts_loaded_placement(gait, result, folder, tmp_path):
     saved = json.loads((tmp_path / "s" / "stiffness.json").read_text())
     assert saved["format"] == files.STIFFNESS_FORMAT
     assert saved["general"]["stiffness_N_per_m"] == from_file.general_stiffness
-    assert saved["placement"] == {k: load_placement(folder)[k] for k in ("u1", "v1_m", "u2", "v2_m")}
+    assert saved["placement"] == {k: load_placement(folder).as_dict()[k] for k in ("u1", "v1_m", "u2", "v2_m")}
 
 
 def test_step2_rejects_placement_of_another_model(folder):
@@ -189,7 +192,7 @@ def test_cli_writes_the_placement_folder(tmp_path):
     result = _cli("optimize-placement", "--gait", str(tmp_path / "g"), "--out", str(tmp_path / "p"))
     assert result.exit_code == 0, result.output
     assert sorted(p.name for p in (tmp_path / "p").iterdir()) == sorted(files.PLACEMENT_FILES)
-    assert load_placement(tmp_path / "p")["evaluations"] > 0
+    assert load_placement(tmp_path / "p").evaluations > 0
 
 
 @pytest.mark.parametrize("damage, needles", [

@@ -1,5 +1,6 @@
 """A given design worn on any gait: Eq. 2 without and with it, the free-length rule, bad inputs."""
 
+import dataclasses
 import json
 
 import numpy as np
@@ -107,10 +108,10 @@ def test_uv_design_worn_by_a_smaller_body(gait, small_gait, placement):
 
 
 def test_stiffness_designs_keep_metres_on_the_same_body(gait, placement, stiffness, files):
-    record = stiffness.as_dict()
-    with_model = stiffness_with_placement(load_stiffness(files / "stiffness"), load_placement(files / "placement"))
+    loaded = load_stiffness(files / "stiffness")
+    with_model = stiffness_with_placement(loaded, load_placement(files / "placement"))
     at_speed = stiffness.speed_specific[1]
-    for design, body in ((record, "unknown"), (stiffness, "unknown"), (with_model, "same")):
+    for design, body in ((loaded, "unknown"), (stiffness, "same"), (with_model, "same")):
         specific = evaluate_design(gait, design, design_kind="speed_specific")
         assert (specific.free_length_rule, specific.design_body) == ("metres", body)
         assert [s.resting_length for s in specific.springs] == [at_speed.free_length_r, at_speed.free_length_l]
@@ -150,17 +151,24 @@ def test_a_pair_of_springs_is_worn_as_given(gait, placement):
     (lambda g, p, s: evaluate_design(g, s, design_kind="fastest"), "design_kind"),
     (lambda g, p, s: evaluate_design(synthetic_gait(g.model, 1.2, frames=41), s, design_kind="speed_specific"),
      "gait.speed"),
-    (lambda g, p, s: evaluate_design(g, {**s.as_dict(), "general": {"stiffness_N_per_m": -1.0}},
-                                     design_kind="general"), "design: general.stiffness_N_per_m"),
     (lambda g, p, s: evaluate_design(g, p.springs()[::-1]), "design[0]"),
     (lambda g, p, s: evaluate_design(g, (Spring("x", "wing", (0, 0), "pelvis", (0, 0), 1.0, 0.3),) * 2), "body"),
-    (lambda g, p, s: stiffness_with_placement(s.as_dict(), {**p.as_dict(), "u1": 0.1}),
-     "stiffness.json placement.u1"),
+    (lambda g, p, s: stiffness_with_placement(s, dataclasses.replace(p, u1=0.1)), "stiffness.json placement.u1"),
+    (lambda g, p, s: stiffness_with_placement(s.as_dict(), p), "stiffness"),
 ])
 def test_bad_input_names_the_field(gait, placement, stiffness, make, field):
     with pytest.raises(InputError) as err:
         make(gait, placement, stiffness)
     assert err.value.field == field
+
+
+def test_a_stiffness_file_with_a_negative_stiffness_is_rejected_naming_it(stiffness, tmp_path):
+    record = {"format": "walkassist stiffness", "format_version": 1, **stiffness.as_dict()}
+    record["general"]["stiffness_N_per_m"] = -1.0
+    (tmp_path / "stiffness.json").write_text(json.dumps(record))
+    with pytest.raises(InputError) as err:
+        load_stiffness(tmp_path)
+    assert err.value.field == f"{tmp_path / 'stiffness.json'}: general.stiffness_N_per_m"
 
 
 def test_the_missing_speed_lists_the_record_speeds(stiffness):

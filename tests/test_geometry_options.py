@@ -8,7 +8,6 @@ import pytest
 
 from walkassist import HumanModel
 from walkassist.errors import InputError
-from walkassist.gait.data.storage import _model_from_dict
 from walkassist.gait.problems.predict import prior_targets
 from walkassist.gait.problems.settings import PredictSettings
 
@@ -22,7 +21,7 @@ def test_zero_angles_give_the_simple_chain_and_records_without_them_mean_zero():
     record = model.to_dict()
     assert record["lumbar_angle_deg"] == 0.0 and record["trunk_com_angle_deg"] == 0.0
     old = {k: v for k, v in record.items() if k not in ("lumbar_angle_deg", "trunk_com_angle_deg")}
-    rebuilt = _model_from_dict("model", json.loads(json.dumps(old)))
+    rebuilt = HumanModel.from_dict(json.loads(json.dumps(old)))
     assert rebuilt.lumbar_angle_deg == 0.0 and rebuilt.trunk_com_angle_deg == 0.0
 
 
@@ -58,7 +57,7 @@ def test_trunk_com_angle_moves_only_the_trunk_centre_of_mass():
                                      {"lumbar_angle_deg": 11.5, "trunk_com_angle_deg": 5.4}])
 def test_options_survive_model_json(options):
     model = HumanModel(1.8, 80.0, **options)
-    rebuilt = _model_from_dict("model", json.loads(json.dumps(model.to_dict())))
+    rebuilt = HumanModel.from_dict(json.loads(json.dumps(model.to_dict())))
     assert rebuilt.to_dict() == model.to_dict()
     assert rebuilt.body("trunk").com == model.body("trunk").com
 

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from walkassist.device import Attachment
 from walkassist import HumanModel
 from walkassist.device import Design, assist, assist_design, springs_for_design
 from walkassist.errors import InputError
@@ -152,7 +153,7 @@ def test_stiffness_sensitivity_runs_each_factor(gait):
 
 def test_optimize_stiffness(model):
     gaits = [synthetic_gait(model, s, frames=61, seed=1) for s in (1.0, 1.4)]
-    placement = {"u1": 0.5, "v1": 0.04, "u2": 0.72, "v2": 0.03}
+    placement = Attachment(0.5, 0.04, 0.72, 0.03)
     result = optimize_stiffness(gaits, placement, grid=41)
     d = result.as_dict()
     assert [s["speed_m_s"] for s in d["speed_specific"]] == [1.0, 1.4]
@@ -191,7 +192,7 @@ def test_bad_optimizer_input(gait):
     with pytest.raises(InputError, match="placement"):
         optimize_stiffness([gait], {"u1": 0.5})
     with pytest.raises(InputError, match="u2"):
-        optimize_stiffness([gait], {"u1": 0.5, "v1": 0.0, "u2": 2.0, "v2": 0.0})
+        optimize_stiffness([gait], {"u1": 0.5, "v1_m": 0.0, "u2": 2.0, "v2_m": 0.0})
 
 
 def test_placement_variables_on_a_bound_or_band_edge_are_flagged():
@@ -218,14 +219,14 @@ def test_a_step_1_optimum_on_a_bound_is_flagged_in_placement_json(gait, tmp_path
     flags = result.as_dict()["on_search_bound"]
     assert flags[:2] == ["u1 = 0.600: band edge thigh/pelvis (hip)", "v1 = -5.0 cm: lower bound"]
     result.save(tmp_path / "p")
-    assert load_placement(tmp_path / "p")["on_search_bound"] == flags
+    assert load_placement(tmp_path / "p").on_search_bound == flags
 
 
 def test_optimize_stiffness_takes_a_mapping_of_speed_to_gait(model):
     """{speed: gait} (what predict_speeds returns) gives the result of the list of its gaits; anything
     else is one InputError naming what is expected."""
     gaits = {1.0: synthetic_gait(model, 1.0, frames=61, seed=1), 1.4: synthetic_gait(model, 1.4, frames=61, seed=1)}
-    placement = {"u1": 0.5, "v1": 0.04, "u2": 0.72, "v2": 0.03}
+    placement = Attachment(0.5, 0.04, 0.72, 0.03)
     by_speed = optimize_stiffness(gaits, placement, grid=9, maxfev=40).as_dict()
     listed = optimize_stiffness(list(gaits.values()), placement, grid=9, maxfev=40).as_dict()
     for record in (by_speed, listed):

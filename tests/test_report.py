@@ -16,12 +16,12 @@ from walkassist.gait.data.validation import ANGLE_CURVES
 from walkassist.optimize import optimize_placement, optimize_stiffness
 from walkassist.report import (
     PAPER_FINDINGS,
-    StudyResults,
     compare_findings,
     window_integral,
     write_report,
 )
 from walkassist.report.figures import joint_angle_deg, joint_moment
+from walkassist.study.results import study_results
 
 SPEEDS = (0.9, 1.3, 1.5)
 VERDICTS = {"agree", "partly", "differ", "n/a"}
@@ -33,7 +33,7 @@ def results():
     gaits = [synthetic_gait(model, speed=v, seed=i) for i, v in enumerate(SPEEDS)]
     placement = optimize_placement(gaits[1], stiffness=5000.0, seed=3, restarts=1, popsize=8, maxiter=10)
     stiffness = optimize_stiffness(gaits, placement, grid=9, maxfev=40)
-    return StudyResults.from_results(gaits, placement, stiffness, timing_s={"gait_1.30": 1.5})
+    return study_results(gaits, placement, stiffness, timing_s={"gait_1.30": 1.5})
 
 
 @pytest.fixture(scope="module")
@@ -76,25 +76,25 @@ def test_report_embeds_existing_figures_and_has_every_finding_row(written):
 
 def test_numbers_in_findings_come_from_the_results(results):
     findings = {f.id: f for f in compare_findings(results)}
-    assert findings["reduction_8_8"].values["reduction_pct"] == results.placement["reduction_pct"]
-    assert f"{results.placement['reduction_pct']:.2f} %" in findings["reduction_8_8"].ours
+    assert findings["reduction_8_8"].values["reduction_pct"] == results.placement.reduction_pct
+    assert f"{results.placement.reduction_pct:.2f} %" in findings["reduction_8_8"].ours
     speeds = results.speeds
     objective = findings["objective_rises_with_speed"].values["objective_W"]
     assert objective == {f"{v:g}": results.gaits[v].objective for v in speeds}
     # the speed-specific optimum at each speed is never worse than the general design there
     assert findings["specific_beats_general"].verdict == "agree"
     # the step-1 objective recomputed from the rebuilt springs equals the optimizer's value
-    assisted = results.assisted(results.placement_speed, "placement")
-    assert assisted.objective == pytest.approx(results.placement["objective_assisted_W"], rel=1e-12)
+    assisted = results.assisted_gait(results.placement_speed, "placement")
+    assert assisted.objective == pytest.approx(results.placement.objective_assisted, rel=1e-12)
     for v in speeds:
         for design in ("speed_specific", "general"):
-            assert results.assisted(v, design).objective == pytest.approx(results.objective(v, design), rel=1e-12)
+            assert results.assisted_gait(v, design).objective == pytest.approx(results.objective(v, design), rel=1e-12)
 
 
 @pytest.mark.parametrize("u1, u2, verdict", [(0.7, 0.5, "agree"), (0.7, 0.3, "partly"), (0.1, 0.3, "differ"),
                                               (0.9, 0.5, "partly")])
 def test_placement_verdict_follows_the_joints_spanned(results, u1, u2, verdict):
-    changed = dataclasses.replace(results, placement={**results.placement, "u1": u1, "u2": u2})
+    changed = dataclasses.replace(results, placement=dataclasses.replace(results.placement, u1=u1, u2=u2))
     finding = next(f for f in compare_findings(changed) if f.id == "placement_hip")
     assert finding.verdict == verdict
 
@@ -125,7 +125,7 @@ def test_figure_sign_conventions_match_validation_and_bovi(results):
 
 def test_inconsistent_results_are_rejected(results):
     with pytest.raises(InputError, match="placement.speed_m_s"):
-        dataclasses.replace(results, placement={**results.placement, "speed_m_s": 1.1})
+        dataclasses.replace(results, placement=dataclasses.replace(results.placement, speed=1.1))
     with pytest.raises(InputError, match="validation"):
         dataclasses.replace(results, validation={1.3: results.validation[1.3]})
 
@@ -135,7 +135,7 @@ def test_a_stiffness_on_its_search_bound_is_flagged_in_the_report(results):
     says so next to the step-2 table; designs inside the range are not."""
     from walkassist.optimize.stiffness import designs_at_bounds
 
-    record = json.loads(json.dumps(results.stiffness))
+    record = json.loads(json.dumps(results.stiffness.as_dict()))
     low, high = record["settings"]["stiffness_bounds_N_per_m"]
     inside = [d["stiffness_N_per_m"] for d in record["speed_specific"]] + [record["general"]["stiffness_N_per_m"]]
     expected = [k for k in inside if min(abs(k - low), abs(k - high)) <= 1e-3 * (high - low)]
@@ -153,11 +153,14 @@ def test_a_stiffness_on_its_search_bound_is_flagged_in_the_report(results):
     from walkassist.report.markdown import render_report
 
     files = defaultdict(lambda: ["figure.png"])  # the text only, no figures drawn
-    flagged = dataclasses.replace(results, stiffness=record)
+    first = dataclasses.replace(results.stiffness.speed_specific[0], stiffness=high)
+    flagged = dataclasses.replace(results, stiffness=dataclasses.replace(
+        results.stiffness, speed_specific=[first, *results.stiffness.speed_specific[1:]],
+        general_stiffness=low + 0.5e-3 * (high - low)))
     step2 = render_report(flagged, compare_findings(flagged), files, "test").split("## 3. Step 2")[1]
     assert "**On the search bound**" in step2 and f"{high / 1000:.2f} kN/m = upper bound" in step2
     unflagged = render_report(results, compare_findings(results), files, "test")
-    assert ("**On the search bound**" in unflagged) == bool(designs_at_bounds(results.stiffness))
+    assert ("**On the search bound**" in unflagged) == bool(results.stiffness.on_search_bound)
 
 
 def test_a_step_1_optimum_on_a_bound_or_band_edge_is_flagged_in_the_report(results):
@@ -165,7 +168,6 @@ def test_a_step_1_optimum_on_a_bound_or_band_edge_is_flagged_in_the_report(resul
     stiffness's optimum and of the sensitivity rows; an optimum inside has no note."""
     from collections import defaultdict
 
-    from walkassist.optimize import placement_at_bounds
     from walkassist.report.markdown import render_report
 
     files = defaultdict(lambda: ["figure.png"])  # the text only, no figures drawn
@@ -174,10 +176,10 @@ def test_a_step_1_optimum_on_a_bound_or_band_edge_is_flagged_in_the_report(resul
         text = render_report(study, compare_findings(study), files, "test")
         return text.split("## 2. Step 1")[1].split("## 3. Step 2")[0]
 
-    placement = {**results.placement, "v1_m": -0.05, "d_s": 1.0}
+    placement = dataclasses.replace(results.placement, v1=-0.05, d_s=1.0)
     flagged = step1(dataclasses.replace(results, placement=placement))
     assert "**On the search bound or a band edge**" in flagged
     assert "v1 = -5.0 cm: lower bound" in flagged and "d_s = +1.00: upper bound" in flagged
-    inside = {**results.placement, "u1": 0.5, "v1_m": 0.0, "u2": 0.7, "v2_m": 0.0, "d_s": 0.0}
-    assert placement_at_bounds(inside) == []
+    inside = dataclasses.replace(results.placement, u1=0.5, v1=0.0, u2=0.7, v2=0.0, d_s=0.0)
+    assert inside.on_search_bound == []
     assert "On the search bound" not in step1(dataclasses.replace(results, placement=inside, sensitivity={}))

@@ -1,10 +1,11 @@
 """The transfer of designs between gait sources (walkassist.optimize.transfer)."""
 
-import copy
+import dataclasses
 
 import pytest
 
 from walkassist import HumanModel
+from walkassist.device import Attachment
 from walkassist.errors import InputError
 from walkassist.gait.data.synthetic import synthetic_gait
 from walkassist.optimize import (
@@ -41,21 +42,20 @@ def test_a_source_transfers_to_itself_completely(source):
             assert entry[direction]["transfer_pct"] == pytest.approx(100.0, abs=1e-9)
     assert table["step1"]["same_bodies"] and table["step1"]["same_v_signs"]
     assert table["step1"]["predicted_on_normative"]["own_reduction_pct"] == pytest.approx(
-        designs[0]["reduction_pct"], rel=1e-9)
+        designs[0].reduction_pct, rel=1e-9)
 
 
 def test_swapped_ends_are_the_same_bodies(source):
     """Swapping a spring's two ends is the same spring: the bodies and v signs still match."""
     gaits, (placement, stiffness) = source
-    swapped = copy.deepcopy(placement)
-    for a, b in (("u1", "u2"), ("v1_m", "v2_m"), ("body1", "body2"), ("point1_m", "point2_m")):
-        swapped[a], swapped[b] = placement[b], placement[a]
-    swapped_stiffness = copy.deepcopy(stiffness)
-    for a, b in (("u1", "u2"), ("v1_m", "v2_m")):
-        swapped_stiffness["placement"][a], swapped_stiffness["placement"][b] = (stiffness["placement"][b],
-                                                                                stiffness["placement"][a])
-    flipped, flipped_stiffness = copy.deepcopy(placement), copy.deepcopy(stiffness)
-    flipped["v1_m"] = flipped_stiffness["placement"]["v1_m"] = -placement["v1_m"] if placement["v1_m"] else 0.01
+    swapped = dataclasses.replace(placement, u1=placement.u2, u2=placement.u1, v1=placement.v2, v2=placement.v1,
+                                  body1=placement.body2, body2=placement.body1, point1=placement.point2,
+                                  point2=placement.point1)
+    swapped_stiffness = dataclasses.replace(stiffness, placement=Attachment(
+        stiffness.placement.u2, stiffness.placement.v2, stiffness.placement.u1, stiffness.placement.v1))
+    v1 = -placement.v1 if placement.v1 else 0.01
+    flipped = dataclasses.replace(placement, v1=v1)
+    flipped_stiffness = dataclasses.replace(stiffness, placement=dataclasses.replace(stiffness.placement, v1=v1))
     designs = {"predicted": (swapped, swapped_stiffness), "normative": (placement, stiffness)}
     table = transfer_table({"predicted": gaits, "normative": gaits}, designs, 1.3)
     assert table["step1"]["same_bodies"] and table["step1"]["same_v_signs"]

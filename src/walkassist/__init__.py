@@ -1,6 +1,6 @@
 """walkassist: simulation-based design of passive walking-assistance devices.
 
-Pipeline: model -> gait -> device -> objective -> optimize -> study -> report -> cli.
+Layers: core -> model -> device -> gait -> optimize -> report -> study -> cli (docs/architecture.md).
 """
 
 from importlib.metadata import PackageNotFoundError, version
@@ -19,6 +19,6 @@ def __getattr__(name: str):
     """``walkassist.codesign`` (:func:`walkassist.optimize.codesign`), imported on first use so that
     ``import walkassist`` stays light."""
     if name == "codesign":
-        from .optimize.codesign import codesign
+        from .study.codesign import codesign
         return codesign
     raise AttributeError(f"module 'walkassist' has no attribute {name!r}")

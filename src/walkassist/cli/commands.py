@@ -354,8 +354,6 @@ def _save_validated_gait(gait, out: Path):
     The gait folder and the two files are written into one temporary sibling of ``out`` that is
     renamed into place only when all are complete: an interrupted or failed command leaves no
     partial result (``gait.save`` into that temporary folder is itself atomic)."""
-    import json
-
     from ..core.atomic import replace_directory
     from ..gait import validate
 
@@ -363,9 +361,7 @@ def _save_validated_gait(gait, out: Path):
 
     def write(tmp: Path) -> None:
         gait.save(tmp)
-        (tmp / "validation.json").write_text(json.dumps(validation.as_dict(), indent=2, allow_nan=False) + "\n",
-                                             encoding="utf-8")
-        (tmp / "validation.txt").write_text(validation.table() + "\n", encoding="utf-8")
+        validation.write(tmp)
 
     replace_directory(out, "gait.json", write, "gait folder")
     return validation
@@ -522,7 +518,6 @@ def optimize_stiffness_command(gait_dirs: tuple[Path, ...], placement_file: Path
     """Step 2 (paper Eq. 5): speed-specific and general stiffness and free length for a fixed placement."""
     from ..gait import Gait
     from ..optimize import load_placement, optimize_stiffness
-    from ..optimize.stiffness import designs_at_bounds
     from ..study import default_config
 
     _check_out(out, "stiffness.json", "stiffness folder")
@@ -532,7 +527,7 @@ def optimize_stiffness_command(gait_dirs: tuple[Path, ...], placement_file: Path
                                 stiffness_bounds=tuple(default_config().stiffness.bounds_N_per_m))
     result.save(out)
     click.echo(f"stiffness designs written to {out / 'stiffness.json'}")
-    _echo_bound_note(designs_at_bounds(result.as_dict()))
+    _echo_bound_note(result.on_search_bound)
     _echo_warning(_validation_warning(gaits))
 
 
@@ -617,7 +612,7 @@ def codesign_command(speeds: str, height: float, mass: float, placement_file: Pa
     from ..errors import InputError
     from ..gait import PredictSettings
     from ..optimize import codesign, load_placement
-    from ..optimize.codesign import prior_sweep
+    from ..study.codesign import prior_sweep
     from ..report.codesign import write_codesign_report
 
     try:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
 from typing import Mapping, Sequence
@@ -614,6 +615,35 @@ class HumanModel:
                         "force_smoothing_N": self.contact.force_smoothing,
                         "points_fraction_from_heel": {n: f for n, f in self.contact.points}},
         }
+
+    @classmethod
+    def from_dict(cls, record: dict, field: str = "model") -> "HumanModel":
+        """The model of a :meth:`to_dict` record (as JSON reads it back), checked to rebuild it exactly.
+
+        Raises
+        ------
+        InputError
+            Naming ``field``, if the record is incomplete or its parameters differ from those of
+            the model they rebuild (a record of another walkassist version).
+        """
+        try:
+            c = record["contact"]
+            contact = ContactParameters(
+                stiffness=c["stiffness_N_per_m_pow_e"], exponent=c["exponent"], damping=c["damping_N_s_per_m"],
+                damping_depth=c["damping_depth_m"], friction=c["friction"], slip_velocity=c["slip_velocity_m_per_s"],
+                penetration_smoothing=c["penetration_smoothing_m"], force_smoothing=c["force_smoothing_N"],
+                points=tuple((name, fraction) for name, fraction in c["points_fraction_from_heel"].items()))
+            model = cls(record["height_m"], record["mass_kg"], contact, record["gravity_m_per_s2"],
+                        **{name: record.get(name, default) for name, default in MODEL_OPTIONS.items()})
+        except (KeyError, TypeError, AttributeError) as err:
+            raise InputError(field, f"incomplete model parameters ({err!r})", "the output of HumanModel.to_dict()") from None
+        rebuilt = json.loads(json.dumps(model.to_dict()))
+        record = {**MODEL_OPTIONS, **record}
+        if rebuilt != record:
+            diff = sorted(k for k in set(rebuilt) | set(record) if rebuilt.get(k) != record.get(k))
+            raise InputError(field, f"parameters that differ from the rebuilt model in {', '.join(diff)}",
+                             "parameters of a HumanModel of this walkassist version")
+        return model
 
 
 def _point_contact(model: HumanModel, states, side: str, name: str, point):

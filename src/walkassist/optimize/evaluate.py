@@ -6,23 +6,24 @@ gait's model, whatever its height and mass. What remains to decide is the free l
 
 Free-length rule
 ----------------
-* **Placement** (a :class:`~walkassist.optimize.PlacementResult`, a ``placement.json`` record or
-  a :class:`~walkassist.device.Design`): the design's ``d_s`` re-derives the free length from the
+* **Placement** (a :class:`~walkassist.optimize.PlacementResult`, e.g. read by
+  :func:`~walkassist.optimize.load_placement`, or a :class:`~walkassist.device.Design`): the
+  design's ``d_s`` re-derives the free length from the
   evaluated gait, per leg (paper Eq. 4),
 
       l_s = l_initial (1 + 0.1 d_s),
 
   ``l_initial`` being that leg's spring length at its own initial contact on this gait. On the
   gait the placement was optimized on this reproduces its free lengths and its Eq. 2 exactly.
-* **Stiffness design** (a ``stiffness.json`` record or a
-  :class:`~walkassist.optimize.StiffnessResult`): its free lengths are physical lengths in m,
+* **Stiffness design** (a :class:`~walkassist.optimize.StiffnessResult`, e.g. read by
+  :func:`~walkassist.optimize.load_stiffness`): its free lengths are physical lengths in m,
   what a real device has. Worn by the body it was designed for, they are kept in m. Worn by
-  another body (the record's ``model``, which :func:`stiffness_with_placement` takes from the
-  placement file, differs from the gait's model), a spring cut for a 1.80 m adult does not fit a
+  another body (the result's ``model``, which :func:`~.stiffness.stiffness_with_placement` takes
+  from the placement file, differs from the gait's model), a spring cut for a 1.80 m adult does not fit a
   1.50 m one, so the free length is carried over as a fraction of the spring's length at initial
   contact instead: the speed-specific design's stored ``d_s``, or for the general design the
   ``d_s_equivalent`` of its free length at the gait's speed (linearly interpolated between the
-  design speeds, held constant beyond them), and then Eq. 4 on the evaluated gait. A record
+  design speeds, held constant beyond them), and then Eq. 4 on the evaluated gait. A result
   without ``model`` is taken as made for the gait's body.
 * **A pair of** :class:`~walkassist.device.Spring`: worn as given (body-frame points in m, free
   lengths in m); the first is the right leg's, the second the left leg's.
@@ -39,20 +40,15 @@ from pathlib import Path
 import numpy as np
 
 from ..device.assist import AssistedGait, assist
-from ..device.design import (
-    FREE_LENGTH_SCALE,
-    Design,
-    initial_length,
-    springs_for_design,
-)
+from ..device.design import FREE_LENGTH_SCALE, Attachment, Design, initial_length, springs_for_design
 from ..device.design_space import SIDES
 from ..device.spring import Spring
 from ..errors import InputError
 from ..gait import Gait
 from ..model import JOINT_NAMES
-from .files import STIFFNESS_FORMAT, check_stiffness_record, same_model, save_evaluation
+from .files import same_model, save_evaluation
 from .placement import PlacementResult
-from .stiffness import StiffnessResult, design_springs
+from .stiffness import StiffnessResult
 
 #: The designs of a stiffness.json record: one per speed, or one for all speeds (paper Eq. 5).
 DESIGN_KINDS = ("speed_specific", "general")
@@ -61,12 +57,6 @@ FREE_LENGTH_RULES = {
     "d_s": "l_s = l_initial (1 + 0.1 d_s) on this gait (paper Eq. 4)",
     "metres": "the design's free lengths in m",
 }
-#: Placement-record keys a design needs (``v`` in m, stiffness in N/m).
-_PLACEMENT_DESIGN_KEYS = ("u1", "v1_m", "u2", "v2_m", "d_s", "stiffness_N_per_m")
-#: Stiffness records' placement must equal the placement file's u-v coordinates to this (u, m).
-_SAME_PLACEMENT_TOLERANCE = 1e-12
-
-
 @dataclass(frozen=True)
 class DesignEvaluation:
     """A design worn on a gait: the springs as worn and Eq. 2 without and with them.
@@ -82,7 +72,7 @@ class DesignEvaluation:
     design_body : str
         ``"same"`` or ``"different"``: whether the design was made for this gait's body (model
         parameters equal); ``"unknown"`` when the design does not say.
-    uv : dict or None
+    uv : Attachment or None
         ``u1, v1 (m), u2, v2 (m)`` of the design; None for a pair of springs.
     initial_lengths : tuple of float
         ``l_initial`` of the right and left spring on this gait, m.
@@ -92,7 +82,7 @@ class DesignEvaluation:
     design_kind: str
     free_length_rule: str
     design_body: str
-    uv: dict | None
+    uv: Attachment | None
     initial_lengths: tuple
 
     @property
@@ -138,13 +128,13 @@ class DesignEvaluation:
     def as_dict(self) -> dict:
         """JSON-ready record (SI units in the key names; ``evaluation.json`` holds it)."""
         model = self.gait.model
-        uv = self.uv or {}
+        uv = self.uv.as_record() if self.uv is not None else dict.fromkeys(("u1", "v1_m", "u2", "v2_m"))
         return {
             "speed_m_s": float(self.gait.speed), "height_m": model.height, "mass_kg": model.mass,
             "gait_source": self.gait_source, "gait_method": self.gait_method,
             "design_kind": self.design_kind, "design_body": self.design_body,
             "free_length_rule": self.free_length_rule,
-            "u1": uv.get("u1"), "v1_m": uv.get("v1"), "u2": uv.get("u2"), "v2_m": uv.get("v2"),
+            **uv,
             "springs": [{"name": s.name, "body1": s.body1, "point1_m": list(s.point1), "body2": s.body2,
                          "point2_m": list(s.point2), "stiffness_N_per_m": s.stiffness,
                          "free_length_m": s.resting_length, "initial_length_m": l0, "d_s": d_s}
@@ -166,8 +156,8 @@ class DesignEvaluation:
                  f"{self.gait.speed:.2f} m/s ({source}); design body: {self.design_body}",
                  f"free length: {FREE_LENGTH_RULES[self.free_length_rule]}"]
         if self.uv is not None:
-            lines.append(f"u1 {self.uv['u1']:.3f}, v1 {100 * self.uv['v1']:+.2f} cm; "
-                         f"u2 {self.uv['u2']:.3f}, v2 {100 * self.uv['v2']:+.2f} cm")
+            lines.append(f"u1 {self.uv.u1:.3f}, v1 {100 * self.uv.v1:+.2f} cm; "
+                         f"u2 {self.uv.u2:.3f}, v2 {100 * self.uv.v2:+.2f} cm")
         lines.append(f"{'spring':<10} {'ends':<18} {'k kN/m':>7} {'l_s m':>7} {'l_init m':>8} {'d_s':>6}")
         for s, l0, d_s in zip(self.springs, self.initial_lengths, self.d_s):
             lines.append(f"{s.name:<10} {s.body1 + ' - ' + s.body2:<18} {s.stiffness / 1000:7.2f} "
@@ -194,16 +184,17 @@ def evaluate_design(gait, design, *, design_kind: str | None = None) -> DesignEv
     ----------
     gait : walkassist.gait.Gait
         Any gait: predicted, tracked, normative or measured, any body and speed (m/s).
-    design : PlacementResult, dict, StiffnessResult, Design or pair of Spring
-        A step-1 result or a ``placement.json`` record (:func:`walkassist.optimize.load_placement`);
-        a ``stiffness.json`` record (:func:`walkassist.optimize.load_stiffness`, optionally with a
-        ``model``, see :func:`stiffness_with_placement`) or a ``StiffnessResult``; a
-        :class:`~walkassist.device.Design` (``v`` in m, stiffness in N/m); or the right and left
-        :class:`~walkassist.device.Spring` (body-frame points and free lengths in m).
+    design : PlacementResult, StiffnessResult, Design or pair of Spring
+        A step-1 result (:func:`~walkassist.optimize.optimize_placement`, or read by
+        :func:`~walkassist.optimize.load_placement`); a step-2 result
+        (:func:`~walkassist.optimize.optimize_stiffness`, or read by
+        :func:`~walkassist.optimize.load_stiffness`, optionally with its body,
+        :func:`~.stiffness.stiffness_with_placement`); a :class:`~walkassist.device.Design` (``v``
+        in m, stiffness in N/m); or the right and left :class:`~walkassist.device.Spring`
+        (body-frame points and free lengths in m).
     design_kind : {"speed_specific", "general"}, optional
-        Which design of a stiffness record: the speed-specific one at the gait's speed (which
-        must be one of the record's speeds exactly) or the general one. Only for stiffness
-        records.
+        Which design of a step-2 result: the speed-specific one at the gait's speed (which must be
+        one of the result's speeds exactly) or the general one. Only for step-2 results.
 
     Returns
     -------
@@ -212,10 +203,10 @@ def evaluate_design(gait, design, *, design_kind: str | None = None) -> DesignEv
     Raises
     ------
     InputError
-        ``gait`` not a Gait; ``design`` none of the above, or a record with missing or invalid
-        keys; ``design_kind`` missing for a stiffness record, given for another design, or not
-        one of :data:`DESIGN_KINDS`; a speed-specific design at a speed the record lacks (the
-        message lists its speeds); springs on bodies the model does not have.
+        ``gait`` not a Gait; ``design`` none of the above; ``design_kind`` missing for a step-2
+        result, given for another design, or not one of :data:`DESIGN_KINDS`; a speed-specific
+        design at a speed the result lacks (the message lists its speeds); springs on bodies the
+        model does not have.
 
     Notes
     -----
@@ -229,73 +220,26 @@ def evaluate_design(gait, design, *, design_kind: str | None = None) -> DesignEv
     """
     if not isinstance(gait, Gait):
         raise InputError("gait", type(gait).__name__, "a walkassist.gait.Gait (e.g. Gait.load(folder))")
-    is_stiffness = isinstance(design, StiffnessResult) or (
-        isinstance(design, dict) and ("speed_specific" in design or design.get("format") == STIFFNESS_FORMAT))
-    if is_stiffness:
+    if isinstance(design, StiffnessResult):
         if design_kind not in DESIGN_KINDS:
             raise InputError("design_kind", design_kind, f"one of {', '.join(DESIGN_KINDS)} for a stiffness design")
-        record = design.as_dict() if isinstance(design, StiffnessResult) else check_stiffness_record(design, "design")
-        return _evaluate_stiffness_design(gait, record, design_kind)
+        return _evaluate_stiffness_design(gait, design, design_kind)
     if design_kind is not None:
-        raise InputError("design_kind", design_kind, "None unless the design is a stiffness.json record "
-                         "or a StiffnessResult")
+        raise InputError("design_kind", design_kind, "None unless the design is a StiffnessResult")
     if isinstance(design, PlacementResult):
-        body = "unknown" if design.gait is None else _body_relation(gait, design.gait.model.to_dict())
+        body = "unknown" if design.model is None else _body_relation(gait, design.model)
         return _scaled(gait, design.design, design.d_s, "placement", body)
-    if isinstance(design, dict):
-        missing = [k for k in _PLACEMENT_DESIGN_KEYS if k not in design]
-        if missing:
-            raise InputError("design", sorted(design), f"a placement.json record with {', '.join(_PLACEMENT_DESIGN_KEYS)} "
-                             f"(missing {', '.join(missing)}), or a stiffness.json record")
-        placement = Design(design["u1"], design["v1_m"], design["u2"], design["v2_m"], design["d_s"],
-                           design["stiffness_N_per_m"])
-        body = _body_relation(gait, design["model"]) if "model" in design else "unknown"
-        return _scaled(gait, placement, placement.d_s, "placement", body)
     if isinstance(design, Design):
         return _scaled(gait, design, design.d_s, "design", "unknown")
     if isinstance(design, (tuple, list)) and len(design) == 2 and all(isinstance(s, Spring) for s in design):
         return _evaluate_springs(gait, tuple(design))
-    raise InputError("design", type(design).__name__, "a PlacementResult, a placement.json or stiffness.json record "
-                     "(dict), a StiffnessResult, a walkassist.device.Design or a (right, left) pair of Spring")
+    raise InputError("design", type(design).__name__, "a PlacementResult, a StiffnessResult, a walkassist.device.Design "
+                     "or a (right, left) pair of Spring")
 
 
-def stiffness_with_placement(stiffness_record: dict, placement_record: dict) -> dict:
-    """A ``stiffness.json`` record with the body model of the ``placement.json`` it was made from.
-
-    Step 2 keeps the step-1 placement and works on the same body, but ``stiffness.json`` does not
-    store the model; with it, :func:`evaluate_design` can tell whether the design is worn by the
-    body it was made for (module Notes).
-
-    Parameters
-    ----------
-    stiffness_record : dict
-        From :func:`walkassist.optimize.load_stiffness`.
-    placement_record : dict
-        From :func:`walkassist.optimize.load_placement`.
-
-    Returns
-    -------
-    dict
-        ``stiffness_record`` plus ``"model"`` (the placement's ``model``).
-
-    Raises
-    ------
-    InputError
-        If the stiffness record's ``placement`` is not the placement's ``u1, v1_m, u2, v2_m``
-        (the two files belong to different designs).
-    """
-    check_stiffness_record(stiffness_record, "stiffness")
-    for key in ("u1", "v1_m", "u2", "v2_m"):
-        ours, theirs = stiffness_record["placement"][key], placement_record[key]
-        if abs(ours - theirs) > _SAME_PLACEMENT_TOLERANCE:
-            raise InputError(f"stiffness.json placement.{key}", ours,
-                             f"the {key} of placement.json, {theirs!r} (the stiffness design of another placement)")
-    return {**stiffness_record, "model": placement_record["model"]}
-
-
-def _body_relation(gait, model_record) -> str:
-    """``"same"`` if ``model_record`` (a ``model.to_dict()``) holds the gait's model parameters, else ``"different"``."""
-    return "same" if same_model(model_record, gait.model) else "different"
+def _body_relation(gait, model) -> str:
+    """``"same"`` if ``model`` has the gait's model parameters, else ``"different"``."""
+    return "same" if same_model(model.to_dict(), gait.model) else "different"
 
 
 def _scaled(gait, design: Design, d_s: float, kind: str, body: str) -> DesignEvaluation:
@@ -303,42 +247,32 @@ def _scaled(gait, design: Design, d_s: float, kind: str, body: str) -> DesignEva
     base = springs_for_design(gait, replace(design, d_s=0.0))  # l_s = l_initial
     initial = tuple(s.resting_length for s in base)
     springs = tuple(replace(s, resting_length=l0 * (1.0 + FREE_LENGTH_SCALE * d_s)) for s, l0 in zip(base, initial))
-    return DesignEvaluation(assist(gait, springs), kind, "d_s", body, _uv_of(design), initial)
+    return DesignEvaluation(assist(gait, springs), kind, "d_s", body, design.attachment, initial)
 
 
-def _uv_of(design: Design) -> dict:
-    return {"u1": design.u1, "v1": design.v1, "u2": design.u2, "v2": design.v2}
-
-
-def _evaluate_stiffness_design(gait, record: dict, kind: str) -> DesignEvaluation:
-    """The speed-specific (at the gait's speed) or general design of a checked stiffness record."""
-    placement = record["placement"]
-    body = _body_relation(gait, record["model"]) if "model" in record else "unknown"
-    if kind == "speed_specific":
-        entry = next((e for e in record["speed_specific"] if e["speed_m_s"] == gait.speed), None)
-        if entry is None:
-            raise InputError("gait.speed", gait.speed, "one of the speeds of the speed-specific designs in "
-                             f"stiffness.json, {[e['speed_m_s'] for e in record['speed_specific']]} m/s "
-                             "(or the general design)")
-        stiffness, lengths = entry["stiffness_N_per_m"], (entry["free_length_m"], entry["free_length_left_m"])
-    else:
-        general = record["general"]
-        stiffness, lengths = general["stiffness_N_per_m"], (general["free_length_m"],) * 2
-    design = Design(placement["u1"], placement["v1_m"], placement["u2"], placement["v2_m"], 0.0, stiffness)
+def _evaluate_stiffness_design(gait, result: StiffnessResult, kind: str) -> DesignEvaluation:
+    """The speed-specific (at the gait's speed) or general design of a step-2 result."""
+    body = "unknown" if result.model is None else _body_relation(gait, result.model)
+    stiffness, _ = result.design(kind, gait.speed)
+    placement = result.placement
+    design = Design(placement.u1, placement.v1, placement.u2, placement.v2, 0.0, stiffness)
     if body == "different":
-        d_s = entry["d_s"] if kind == "speed_specific" else _general_d_s(general, gait.speed)
+        if kind == "speed_specific":
+            d_s = next(e.d_s for e in result.speed_specific if e.speed == gait.speed)
+        else:
+            d_s = _general_d_s(result, gait.speed)
         return _scaled(gait, design, d_s, kind, body)
-    return _as_worn(gait, design_springs(gait, placement, stiffness, *lengths), kind, body, _uv_of(design))
+    return _as_worn(gait, result.springs(gait.model, kind, gait.speed), kind, body, placement)
 
 
-def _general_d_s(general: dict, speed: float) -> float:
+def _general_d_s(result: StiffnessResult, speed: float) -> float:
     """The general design's ``d_s_equivalent`` at ``speed`` (m/s), interpolated linearly between its
     design speeds and held constant beyond them."""
-    per_speed = sorted(general["per_speed"], key=lambda e: e["speed_m_s"])
+    per_speed = sorted(result.general, key=lambda e: e.speed)
     if not per_speed:
         raise InputError("stiffness.json general.per_speed", [], "the d_s_equivalent at one speed at least "
                          "(needed to wear the general design on another body)")
-    return float(np.interp(speed, [e["speed_m_s"] for e in per_speed], [e["d_s_equivalent"] for e in per_speed]))
+    return float(np.interp(speed, [e.speed for e in per_speed], [e.d_s for e in per_speed]))
 
 
 def _evaluate_springs(gait, springs: tuple[Spring, Spring]) -> DesignEvaluation:
@@ -358,4 +292,4 @@ def _as_worn(gait, springs, kind: str, body: str, uv: dict | None) -> DesignEval
     return DesignEvaluation(assist(gait, springs), kind, "metres", body, uv, initial)
 
 
-__all__ = ["DESIGN_KINDS", "FREE_LENGTH_RULES", "DesignEvaluation", "evaluate_design", "stiffness_with_placement"]
+__all__ = ["DESIGN_KINDS", "FREE_LENGTH_RULES", "DesignEvaluation", "evaluate_design"]

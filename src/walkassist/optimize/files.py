@@ -20,7 +20,7 @@ Placement folder (:func:`save_placement`, ``PlacementResult.save``)
     The gait's model plus one OpenSim ``PathSpring`` per leg (stiffness K, resting length l_s
     of that leg, dissipation 0, path points at the attachment points).
 
-``stiffness.json`` (:func:`save_stiffness`, read back by :func:`load_stiffness`)
+``stiffness.json`` (:func:`save_stiffness`, read back by :func:`~.stiffness.load_stiffness`)
 -------------------------------------------------------------------------------
 Format name and version plus ``StiffnessResult.as_dict()``: the placement ``u1, v1_m, u2,
 v2_m``, per speed the speed-specific stiffness (N/m), ``d_s`` and free length of each leg (m),
@@ -33,8 +33,10 @@ body-frame points in m, stiffness in N/m, free lengths in m) and Eq. 2 without a
 W/kg, per joint, reduction in %).
 
 Every number is written with ``repr`` (exact round trip). The folder is written into a hidden
-temporary sibling directory and renamed into place (as :func:`walkassist.gait.storage.save_gait`),
-so an interrupted save leaves the previous result or nothing, never a partial folder.
+temporary sibling directory and renamed into place (as :func:`walkassist.gait.data.storage.save_gait`),
+so an interrupted save leaves the previous result or nothing, never a partial folder. The writers
+take the result objects; the readers that return them are beside their classes
+(:func:`~.placement.load_placement`, :func:`~.stiffness.load_stiffness`), on the checks here.
 """
 
 from __future__ import annotations
@@ -49,7 +51,7 @@ import numpy as np
 from ..core.atomic import replace_directory
 from ..device.assist import assist
 from ..device.design import D_S_RANGE
-from ..device.design_space import U_RANGE, V_RANGE, DesignSpace
+from ..device.design_space import U_RANGE, V_RANGE
 from ..errors import InputError
 from ..formats import write_table
 from ..formats.tables import TRANSLATIONS
@@ -181,7 +183,7 @@ def _save_record(directory, filename: str, format_name: str, content: dict, fiel
     return replace_directory(directory, filename, lambda out: (out / filename).write_text(text, encoding="utf-8"))
 
 
-def _number(field: str, value, low: float, high: float, unit: str = "", open_low: bool = False) -> float:
+def check_number(field: str, value, low: float, high: float, unit: str = "", open_low: bool = False) -> float:
     ok = not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value) \
         and (low < value if open_low else low <= value) and value <= high
     if not ok:
@@ -190,7 +192,7 @@ def _number(field: str, value, low: float, high: float, unit: str = "", open_low
     return float(value)
 
 
-def _read_record(path, field: str, filename: str, command: str, keys, format_name: str) -> tuple[Path, dict]:
+def read_record(path, field: str, filename: str, command: str, keys, format_name: str) -> tuple[Path, dict]:
     """Read the JSON object ``filename`` (``path`` is the file or its folder) and check that it holds
     ``keys`` and is of format ``format_name`` and version :data:`FORMAT_VERSION`.
 
@@ -228,61 +230,13 @@ def _read_record(path, field: str, filename: str, command: str, keys, format_nam
     return p, data
 
 
-def load_placement(path) -> dict:
-    """Read and validate a ``placement.json`` (or the placement folder holding it).
-
-    Parameters
-    ----------
-    path : str or path-like
-
-    Returns
-    -------
-    dict
-        The record as written by :func:`save_placement` (``v1_m``/``v2_m`` in m, stiffness in
-        N/m, the model parameters under ``model``); accepted by :func:`optimize_stiffness`.
-
-    Raises
-    ------
-    InputError
-        Naming the file and the field: not JSON or not a placement file; missing keys; ``u``
-        outside [0, 1], ``v`` outside [-0.05, 0.05] m, ``d_s`` outside [-1, 1], a negative
-        stiffness, a non-positive free length; model parameters this walkassist does not
-        rebuild; bodies or body-frame points that are not the u-v map of that model.
-    """
-    from ..gait.data.storage import _model_from_dict
-
-    p, data = _read_record(path, "placement", "placement.json", "walkassist optimize-placement", PLACEMENT_KEYS,
-                           PLACEMENT_FORMAT)
-    _check_placement_uv(f"{p}: ", data)
-    _number(f"{p}: d_s", data["d_s"], *D_S_RANGE)
-    _number(f"{p}: stiffness_N_per_m", data["stiffness_N_per_m"], 0.0, math.inf, " N/m")
-    for key in ("free_length_m", "free_length_left_m"):
-        _number(f"{p}: {key}", data[key], 0.0, math.inf, " m", open_low=True)
-    _number(f"{p}: speed_m_s", data["speed_m_s"], 0.0, math.inf, " m/s", open_low=True)
-    model = _model_from_dict(f"{p}: model", data["model"])
-    space = DesignSpace(model)
-    for end, (u, v) in (("1", ("u1", "v1_m")), ("2", ("u2", "v2_m"))):
-        body, point = space.point(data[u], data[v], "r")
-        if data[f"body{end}"] != body:
-            raise InputError(f"{p}: body{end}", data[f"body{end}"], f"{body!r} (the body of u{end} = {data[u]!r})")
-        stored = data[f"point{end}_m"]
-        try:
-            stored = np.asarray(stored, dtype=float)
-        except (TypeError, ValueError):
-            raise InputError(f"{p}: point{end}_m", stored, "two numbers (m)") from None
-        if stored.shape != (2,) or not np.all(np.abs(stored - point) <= POINT_TOLERANCE_M):
-            raise InputError(f"{p}: point{end}_m", data[f"point{end}_m"],
-                             f"the body-frame point of (u{end}, v{end}) on this model, {list(point)} m")
-    return data
-
-
-def _check_placement_uv(prefix: str, record: dict) -> None:
+def check_placement_uv(prefix: str, record: dict) -> None:
     """``u1``, ``u2`` in [0, 1] and ``v1_m``, ``v2_m`` in [-0.05, 0.05] m, else :class:`InputError`
     naming ``prefix + key``."""
     for key in ("u1", "u2"):
-        _number(f"{prefix}{key}", record[key], *U_RANGE)
+        check_number(f"{prefix}{key}", record[key], *U_RANGE)
     for key in ("v1_m", "v2_m"):
-        _number(f"{prefix}{key}", record[key], *V_RANGE, " m")
+        check_number(f"{prefix}{key}", record[key], *V_RANGE, " m")
 
 
 def _entry(container, key: str, field: str, kind: type = dict):
@@ -322,49 +276,26 @@ def check_stiffness_record(record, where: str = "stiffness") -> dict:
     placement = _entry(record, "placement", f"{where}: placement")
     for key in ("u1", "v1_m", "u2", "v2_m"):
         _entry(placement, key, f"{where}: placement.{key}", object)
-    _check_placement_uv(f"{where}: placement.", placement)
+    check_placement_uv(f"{where}: placement.", placement)
     for i, design in enumerate(_entry(record, "speed_specific", f"{where}: speed_specific", list)):
         name = f"{where}: speed_specific[{i}]"
         checks = (("speed_m_s", 0.0, " m/s", True), ("stiffness_N_per_m", 0.0, " N/m", False),
                   ("free_length_m", 0.0, " m", True), ("free_length_left_m", 0.0, " m", True))
         for key, low, unit, open_low in checks:
-            _number(f"{name}.{key}", _entry(design, key, f"{name}.{key}", object), low, math.inf, unit, open_low)
-        _number(f"{name}.d_s", _entry(design, "d_s", f"{name}.d_s", object), *D_S_RANGE)
+            check_number(f"{name}.{key}", _entry(design, key, f"{name}.{key}", object), low, math.inf, unit, open_low)
+        check_number(f"{name}.d_s", _entry(design, "d_s", f"{name}.d_s", object), *D_S_RANGE)
     general = _entry(record, "general", f"{where}: general")
-    _number(f"{where}: general.stiffness_N_per_m", _entry(general, "stiffness_N_per_m",
+    check_number(f"{where}: general.stiffness_N_per_m", _entry(general, "stiffness_N_per_m",
             f"{where}: general.stiffness_N_per_m", object), 0.0, math.inf, " N/m")
-    _number(f"{where}: general.free_length_m", _entry(general, "free_length_m", f"{where}: general.free_length_m",
+    check_number(f"{where}: general.free_length_m", _entry(general, "free_length_m", f"{where}: general.free_length_m",
             object), 0.0, math.inf, " m", open_low=True)
     for i, entry in enumerate(_entry(general, "per_speed", f"{where}: general.per_speed", list)):
         name = f"{where}: general.per_speed[{i}]"
-        _number(f"{name}.speed_m_s", _entry(entry, "speed_m_s", f"{name}.speed_m_s", object), 0.0, math.inf,
+        check_number(f"{name}.speed_m_s", _entry(entry, "speed_m_s", f"{name}.speed_m_s", object), 0.0, math.inf,
                 " m/s", open_low=True)
-        _number(f"{name}.d_s_equivalent", _entry(entry, "d_s_equivalent", f"{name}.d_s_equivalent", object),
+        check_number(f"{name}.d_s_equivalent", _entry(entry, "d_s_equivalent", f"{name}.d_s_equivalent", object),
                 -math.inf, math.inf)
     return record
-
-
-def load_stiffness(path) -> dict:
-    """Read and validate a ``stiffness.json`` (or the step-2 folder holding it).
-
-    Parameters
-    ----------
-    path : str or path-like
-
-    Returns
-    -------
-    dict
-        The record as written by :func:`save_stiffness` (stiffness in N/m, free lengths in m).
-
-    Raises
-    ------
-    InputError
-        Naming the file and the field: not JSON or not a stiffness file, missing keys, or a value
-        that :func:`check_stiffness_record` rejects.
-    """
-    p, data = _read_record(path, "stiffness", "stiffness.json", "walkassist optimize-stiffness", STIFFNESS_KEYS,
-                           STIFFNESS_FORMAT)
-    return check_stiffness_record(data, str(p))
 
 
 def save_evaluation(evaluation, directory) -> Path:
@@ -380,6 +311,6 @@ def save_evaluation(evaluation, directory) -> Path:
 
 
 __all__ = ["EVALUATION_FORMAT", "FORMAT_VERSION", "PLACEMENT_FILES", "PLACEMENT_FORMAT", "PLACEMENT_KEYS",
-           "STIFFNESS_FORMAT", "STIFFNESS_KEYS", "check_model", "check_stiffness_record", "gait_fingerprint",
-           "load_placement", "load_stiffness", "placement_record", "same_model", "save_evaluation",
-           "save_placement", "save_stiffness"]
+           "STIFFNESS_FORMAT", "STIFFNESS_KEYS", "check_model", "check_number", "check_placement_uv",
+           "check_stiffness_record", "gait_fingerprint", "placement_record", "read_record", "same_model",
+           "save_evaluation", "save_placement", "save_stiffness"]

@@ -39,6 +39,7 @@ of wearable elastic elements. :func:`stiffness_sensitivity` repeats the search a
 
 from __future__ import annotations
 
+import math
 import time as _time
 from dataclasses import dataclass, field
 
@@ -47,11 +48,14 @@ from scipy.optimize import differential_evolution, minimize
 
 from ..core.workers import fork_pool
 from ..device.assist import assist_design
-from ..device.design import D_S_RANGE, Design
-from ..device.design_space import BAND_WIDTH, BANDS, V_RANGE, band_of, validate_scalar
+from ..device.design import D_S_RANGE, Attachment, Design
+from ..device.design_space import BAND_WIDTH, BANDS, V_RANGE, DesignSpace, band_of, validate_scalar
 from ..device.spring import Spring
 from ..errors import InputError
+from ..model import HumanModel
 from .batch import SMOOTH_WIDTH_M, BatchObjective
+from .files import (PLACEMENT_FORMAT, PLACEMENT_KEYS, POINT_TOLERANCE_M, check_number, check_placement_uv, read_record,
+                    save_placement)
 
 DEFAULT_STIFFNESS_N_PER_M = 5000.0
 VARIABLES = ("u1", "v1", "u2", "v2", "d_s")
@@ -212,7 +216,9 @@ class PlacementResult:
     settings : dict
         Optimizer settings used.
     gait : Gait or None
-        The gait optimized on (needed by :meth:`save`).
+        The gait optimized on (needed by :meth:`save`); None for a result read from a file.
+    model : HumanModel or None
+        The body the placement was made for (the gait's model, or the file's).
     """
 
     speed: float
@@ -238,6 +244,7 @@ class PlacementResult:
     restarts: list = field(default_factory=list)
     settings: dict = field(default_factory=dict)
     gait: object = field(default=None, repr=False, compare=False)
+    model: HumanModel | None = field(default=None, repr=False, compare=False)
 
     @property
     def reduction_pct(self) -> float:
@@ -249,15 +256,42 @@ class PlacementResult:
         return Design(self.u1, self.v1, self.u2, self.v2, self.d_s, self.stiffness)
 
     @property
+    def attachment(self) -> Attachment:
+        """The two ends, ``(u1, v1, u2, v2)``."""
+        return Attachment(self.u1, self.v1, self.u2, self.v2)
+
+    @property
     def free_length(self) -> float:
         """Free length of the right leg's spring, m."""
         return self.free_length_r
 
     def springs(self) -> tuple[Spring, Spring]:
         """Right and left springs (``model.to_opensim(path, devices=result.springs())``)."""
-        body_l = tuple(b[:-2] + "_l" if b.endswith("_r") else b for b in (self.body1, self.body2))
-        return (Spring("device_r", self.body1, self.point1, self.body2, self.point2, self.stiffness, self.free_length_r),
-                Spring("device_l", body_l[0], self.point1, body_l[1], self.point2, self.stiffness, self.free_length_l))
+        return self.attachment.springs(DesignSpace(self.model), self.stiffness, (self.free_length_r, self.free_length_l))
+
+    @classmethod
+    def from_record(cls, record: dict, model: HumanModel | None = None) -> "PlacementResult":
+        """The result of its :meth:`as_dict` record (as ``placement.json`` and ``sensitivity.json``
+        hold it, checked by :func:`load_placement`), made for ``model``."""
+        restarts = [RestartOptimum(r["seed"], {k: r[k + ("_m" if k.startswith("v") else "")] for k in VARIABLES},
+                                   r["global_objective_W"], r["objective_W"], r["evaluations"])
+                    for r in record.get("restarts", [])]
+        mass = model.mass if model is not None else record["objective_baseline_W"] / record["objective_baseline_W_per_kg"]
+        return cls(speed=record["speed_m_s"], mass=mass, stiffness=record["stiffness_N_per_m"], u1=record["u1"],
+                   v1=record["v1_m"], u2=record["u2"], v2=record["v2_m"], d_s=record["d_s"], body1=record["body1"],
+                   point1=tuple(record["point1_m"]), body2=record["body2"], point2=tuple(record["point2_m"]),
+                   free_length_r=record["free_length_m"], free_length_l=record["free_length_left_m"],
+                   objective_baseline=record["objective_baseline_W"], objective_assisted=record["objective_assisted_W"],
+                   per_joint_baseline=record.get("per_joint_baseline_W", {}),
+                   per_joint_assisted=record.get("per_joint_assisted_W", {}), evaluations=record["evaluations"],
+                   wall_time_s=record.get("wall_time_s", 0.0), restarts=restarts, settings=record.get("settings", {}),
+                   model=model)
+
+    @property
+    def on_search_bound(self) -> list[str]:
+        """The design variables on a search bound or a u band edge (:func:`placement_at_bounds`)."""
+        return placement_at_bounds({"u1": self.u1, "v1_m": self.v1, "u2": self.u2, "v2_m": self.v2, "d_s": self.d_s},
+                                   bands=self.settings.get("bands"))
 
     def as_dict(self) -> dict:
         """JSON-ready summary (SI units in the key names)."""
@@ -284,8 +318,7 @@ class PlacementResult:
                           "global_objective_W": r.global_objective_W, "objective_W": r.objective_W,
                           "evaluations": r.evaluations} for r in self.restarts],
             "settings": self.settings,
-            "on_search_bound": placement_at_bounds({"u1": self.u1, "v1_m": self.v1, "u2": self.u2, "v2_m": self.v2,
-                                                    "d_s": self.d_s}, bands=self.settings.get("bands")),
+            "on_search_bound": self.on_search_bound,
         }
 
 
@@ -298,7 +331,6 @@ class PlacementResult:
         Path
             The folder written.
         """
-        from .files import save_placement
         return save_placement(self, directory)
 
 
@@ -445,7 +477,54 @@ def _result(gait, objective: BatchObjective, x: dict, stiffness: float, runs, wa
         free_length_r=right.resting_length, free_length_l=left.resting_length,
         objective_baseline=gait.objective, objective_assisted=assisted.objective,
         per_joint_baseline=gait.objective_per_joint, per_joint_assisted=assisted.objective_per_joint,
-        evaluations=objective.evaluations, wall_time_s=wall, restarts=list(runs), settings=settings, gait=gait)
+        evaluations=objective.evaluations, wall_time_s=wall, restarts=list(runs), settings=settings, gait=gait,
+        model=gait.model)
+
+
+def load_placement(path) -> PlacementResult:
+    """Read and validate a ``placement.json`` (or the placement folder holding it).
+
+    Parameters
+    ----------
+    path : str or path-like
+
+    Returns
+    -------
+    PlacementResult
+        The step-1 result as :func:`optimize_placement` returned it, with ``model`` the body it was
+        made for and ``gait`` None (the file holds the gait's fingerprint, not the gait).
+
+    Raises
+    ------
+    InputError
+        Naming the file and the field: not JSON or not a placement file; missing keys; ``u``
+        outside [0, 1], ``v`` outside [-0.05, 0.05] m, ``d_s`` outside [-1, 1], a negative
+        stiffness, a non-positive free length; model parameters this walkassist does not
+        rebuild; bodies or body-frame points that are not the u-v map of that model.
+    """
+    p, data = read_record(path, "placement", "placement.json", "walkassist optimize-placement", PLACEMENT_KEYS,
+                          PLACEMENT_FORMAT)
+    check_placement_uv(f"{p}: ", data)
+    check_number(f"{p}: d_s", data["d_s"], *D_S_RANGE)
+    check_number(f"{p}: stiffness_N_per_m", data["stiffness_N_per_m"], 0.0, math.inf, " N/m")
+    for key in ("free_length_m", "free_length_left_m"):
+        check_number(f"{p}: {key}", data[key], 0.0, math.inf, " m", open_low=True)
+    check_number(f"{p}: speed_m_s", data["speed_m_s"], 0.0, math.inf, " m/s", open_low=True)
+    model = HumanModel.from_dict(data["model"], f"{p}: model")
+    space = DesignSpace(model)
+    for end, (u, v) in (("1", ("u1", "v1_m")), ("2", ("u2", "v2_m"))):
+        body, point = space.point(data[u], data[v], "r")
+        if data[f"body{end}"] != body:
+            raise InputError(f"{p}: body{end}", data[f"body{end}"], f"{body!r} (the body of u{end} = {data[u]!r})")
+        stored = data[f"point{end}_m"]
+        try:
+            stored = np.asarray(stored, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(f"{p}: point{end}_m", stored, "two numbers (m)") from None
+        if stored.shape != (2,) or not np.all(np.abs(stored - point) <= POINT_TOLERANCE_M):
+            raise InputError(f"{p}: point{end}_m", data[f"point{end}_m"],
+                             f"the body-frame point of (u{end}, v{end}) on this model, {list(point)} m")
+    return PlacementResult.from_record(data, model)
 
 
 #: Every unordered pair of distinct bands, (b1, b2) with b1 < b2: the spring is the same from
@@ -603,4 +682,4 @@ def placement_table(results: dict[float, PlacementResult]) -> str:
 
 __all__ = ["BAND_EDGE_MARGIN", "BAND_PAIRS", "BOUNDS", "BandPairOptimum", "DEFAULT_STIFFNESS_N_PER_M",
            "PlacementResult", "RestartOptimum", "VARIABLES", "band_bounds", "band_pair_table", "check_bands",
-           "optimize_placement", "placement_at_bounds", "placement_table", "rank_band_pairs", "stiffness_sensitivity"]
+           "load_placement", "optimize_placement", "placement_at_bounds", "placement_table", "rank_band_pairs", "stiffness_sensitivity"]

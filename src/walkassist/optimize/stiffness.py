@@ -18,18 +18,19 @@ from __future__ import annotations
 
 import time as _time
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.optimize import minimize
 
-from ..device.design import D_S_RANGE, FREE_LENGTH_SCALE, initial_length
-from ..device.design_space import SIDES, DesignSpace, check_uv, validate_scalar
+from ..device.design import D_S_RANGE, FREE_LENGTH_SCALE, Attachment, initial_length
+from ..device.design_space import SIDES, DesignSpace, validate_scalar
 from ..device.spring import Spring
 from ..errors import InputError
 from ..gait.data.result import Gait
+from ..model import HumanModel
 from .batch import BatchObjective
-from .files import check_model
+from .files import STIFFNESS_FORMAT, STIFFNESS_KEYS, check_model, check_stiffness_record, read_record, save_stiffness
 
 #: Default stiffness search range, N/m (0 to 10 x the step-1 default).
 STIFFNESS_BOUNDS_N_PER_M = (0.0, 50_000.0)
@@ -92,7 +93,7 @@ class SpeedDesign:
     objective_baseline, objective : float
         Eq. 2 without and with the device, W.
     mass : float
-        kg.
+        kg (of the gait's body).
     """
 
     speed: float
@@ -112,7 +113,8 @@ class SpeedDesign:
         return {"speed_m_s": self.speed, "stiffness_N_per_m": self.stiffness, "d_s": self.d_s,
                 "free_length_m": self.free_length_r, "free_length_left_m": self.free_length_l,
                 "objective_baseline_W": self.objective_baseline, "objective_W": self.objective,
-                "objective_W_per_kg": self.objective / self.mass, "reduction_pct": self.reduction_pct}
+                "objective_W_per_kg": self.objective / self.mass, "reduction_pct": self.reduction_pct,
+                "mass_kg": self.mass}
 
 
 @dataclass
@@ -121,8 +123,8 @@ class StiffnessResult:
 
     Attributes
     ----------
-    placement : dict
-        ``u1, v1 (m), u2, v2 (m)``.
+    placement : Attachment
+        The step-1 ends ``u1, v1 (m), u2, v2 (m)``.
     speed_specific : list of SpeedDesign
     general_stiffness : float
         N/m.
@@ -133,9 +135,12 @@ class StiffnessResult:
     evaluations : int
     wall_time_s : float
     settings : dict
+    model : HumanModel or None
+        The body the designs were made for (the gaits' model; for a result read from a file, the
+        placement's, :func:`stiffness_with_placement`; None if unknown).
     """
 
-    placement: dict
+    placement: Attachment
     speed_specific: list
     general_stiffness: float
     general_free_length: float
@@ -143,6 +148,7 @@ class StiffnessResult:
     evaluations: int
     wall_time_s: float
     settings: dict = field(default_factory=dict)
+    model: HumanModel | None = field(default=None, repr=False, compare=False)
 
     @property
     def general_mean_objective(self) -> float:
@@ -151,22 +157,43 @@ class StiffnessResult:
 
     def save(self, directory):
         """Write ``directory/stiffness.json`` atomically (:func:`walkassist.optimize.files.save_stiffness`)."""
-        from .files import save_stiffness
         return save_stiffness(self, directory)
+
+    def design(self, kind: str, speed: float | None = None) -> tuple[float, tuple[float, float]]:
+        """Stiffness (N/m) and the right and left free lengths (m) of the ``"speed_specific"`` design
+        at ``speed`` (m/s, one of the designs' speeds exactly) or of the ``"general"`` one."""
+        if kind == "general":
+            return self.general_stiffness, (self.general_free_length, self.general_free_length)
+        if kind != "speed_specific":
+            raise InputError("design", kind, '"speed_specific" or "general"')
+        for entry in self.speed_specific:
+            if entry.speed == speed:
+                return entry.stiffness, (entry.free_length_r, entry.free_length_l)
+        raise InputError("gait.speed", speed, "one of the speeds of the speed-specific designs, "
+                         f"{[e.speed for e in self.speed_specific]} m/s (or the general design)")
+
+    def springs(self, model: HumanModel, kind: str, speed: float | None = None) -> tuple[Spring, Spring]:
+        """The right and left springs of a design (:meth:`design`) on ``model``'s bodies."""
+        stiffness, lengths = self.design(kind, speed)
+        return self.placement.springs(DesignSpace(model), stiffness, lengths)
+
+    @property
+    def on_search_bound(self) -> list[str]:
+        """The designs on a bound of their search range (:func:`designs_at_bounds`)."""
+        return self.as_dict()["on_search_bound"]
 
     def as_dict(self) -> dict:
         """JSON-ready record (SI units in the key names); ``on_search_bound`` lists the designs on a
         bound of their search range (:func:`designs_at_bounds`)."""
         record = {
-            "placement": {"u1": self.placement["u1"], "v1_m": self.placement["v1"],
-                          "u2": self.placement["u2"], "v2_m": self.placement["v2"]},
+            "placement": self.placement.as_record(),
             "speed_specific": [d.as_dict() for d in self.speed_specific],
             "general": {"stiffness_N_per_m": self.general_stiffness, "free_length_m": self.general_free_length,
                         "mean_objective_W": self.general_mean_objective,
                         "per_speed": [{"speed_m_s": d.speed, "d_s_equivalent": d.d_s, "objective_W": d.objective,
                                        "objective_W_per_kg": d.objective / d.mass,
                                        "objective_baseline_W": d.objective_baseline,
-                                       "reduction_pct": d.reduction_pct} for d in self.general]},
+                                       "reduction_pct": d.reduction_pct, "mass_kg": d.mass} for d in self.general]},
             "evaluations": self.evaluations,
             "wall_time_s": self.wall_time_s,
             "settings": self.settings,
@@ -200,28 +227,14 @@ def _gait_list(gaits) -> list:
     return [gait for _, gait in items]
 
 
-def _placement(placement, gaits) -> dict:
-    """``u1, v1, u2, v2`` of a PlacementResult, a plain dict, or a placement.json record
-    (``v1_m``/``v2_m``; its ``model``, if present, must be every gait's model)."""
-    if isinstance(placement, dict):
-        source = dict(placement)
-        for key in ("v1", "v2"):
-            if key not in source and f"{key}_m" in source:
-                source[key] = source[f"{key}_m"]
-        if "model" in placement:
-            for i, g in enumerate(gaits):
-                check_model(f"placement.model (gaits[{i}])", placement["model"], g.model)
-    elif all(hasattr(placement, k) for k in ("u1", "v1", "u2", "v2")):
-        source = {k: getattr(placement, k) for k in ("u1", "v1", "u2", "v2")}
-    else:
-        raise InputError("placement", placement, "a PlacementResult or a dict with u1, v1, u2, v2")
-    try:
-        x = {k: validate_scalar(k, source[k]) for k in ("u1", "v1", "u2", "v2")}
-    except KeyError as missing:
-        raise InputError("placement", sorted(source), f"keys u1, v1 (or v1_m), u2, v2 (or v2_m) (missing {missing})") from None
-    check_uv(x["u1"], x["v1"], "u1", "v1")
-    check_uv(x["u2"], x["v2"], "u2", "v2")
-    return x
+def _placement(placement, gaits) -> Attachment:
+    """The ends of ``placement`` (:meth:`Attachment.of`); a placement that knows its body must
+    have been made for every gait's model."""
+    model = getattr(placement, "model", None)
+    if model is not None:
+        for i, g in enumerate(gaits):
+            check_model(f"placement.model (gaits[{i}])", model.to_dict(), g.model)
+    return Attachment.of(placement)
 
 
 def _grid_then_simplex(func, grid: int, maxfev: int):
@@ -246,9 +259,9 @@ def optimize_stiffness(gaits, placement, stiffness_bounds=STIFFNESS_BOUNDS_N_PER
     gaits : sequence of Gait, or mapping of speed to Gait
         One per speed (any number >= 1); a mapping (e.g. from
         :func:`walkassist.gait.predict_speeds`) is taken in the order of its values.
-    placement : PlacementResult or dict
-        ``u1, v1 (m), u2, v2 (m)``, or a record from :func:`walkassist.optimize.load_placement`
-        (``v1_m``, ``v2_m``; its model must be the gaits' model).
+    placement : PlacementResult, Attachment or Design
+        The ends ``u1, v1 (m), u2, v2 (m)``; a placement that knows its body (a PlacementResult, e.g.
+        from :func:`~.placement.load_placement`) must have been made for the gaits' model.
     stiffness_bounds : tuple of float
         Search range of ``k``, N/m (``0 <= low < high``).
     grid : int
@@ -270,11 +283,11 @@ def optimize_stiffness(gaits, placement, stiffness_bounds=STIFFNESS_BOUNDS_N_PER
         raise InputError("grid", grid, "an integer >= 5")
     start = _time.perf_counter()
     objectives = [BatchObjective(g) for g in gaits]
-    u = (x["u1"], x["v1"], x["u2"], x["v2"])
+    u = (x.u1, x.v1, x.u2, x.v2)
     space = DesignSpace(gaits[0].model)
     l_init = []
     for g in gaits:
-        ends = [(space.point(x["u1"], x["v1"], s), space.point(x["u2"], x["v2"], s)) for s in SIDES]
+        ends = [(space.point(x.u1, x.v1, s), space.point(x.u2, x.v2, s)) for s in SIDES]
         l_init.append([initial_length(g, b1, p1, b2, p2, s) for ((b1, p1), (b2, p2)), s in zip(ends, SIDES)])
     l_init = np.array(l_init)
 
@@ -309,43 +322,87 @@ def optimize_stiffness(gaits, placement, stiffness_bounds=STIFFNESS_BOUNDS_N_PER
     settings = {"method": "grid + Nelder-Mead (exact law)", "grid": grid, "maxfev": maxfev,
                 "stiffness_bounds_N_per_m": [low, high], "general_free_length_bounds_m": [l_low, l_high]}
     return StiffnessResult(x, specific, k_general, length, general, sum(o.evaluations for o in objectives),
-                           _time.perf_counter() - start, settings)
+                           _time.perf_counter() - start, settings, model=gaits[0].model)
 
 
-def design_springs(gait, placement: dict, stiffness: float, free_length_r: float, free_length_l: float):
-    """The right and left :class:`~walkassist.device.Spring` of a placement with given stiffness and free lengths.
+def load_stiffness(path) -> StiffnessResult:
+    """Read and validate a ``stiffness.json`` (or the step-2 folder holding it).
 
     Parameters
     ----------
-    gait : walkassist.gait.Gait
-    placement : dict
-        ``u1``, ``v1_m``, ``u2``, ``v2_m`` (as in placement.json / stiffness.json).
-    stiffness : float
-        N/m.
-    free_length_r, free_length_l : float
-        m.
+    path : str or path-like
+
+    Returns
+    -------
+    StiffnessResult
+        As :func:`optimize_stiffness` returned it, with ``model`` None (the file does not hold the
+        body; :func:`stiffness_with_placement` adds the placement's).
+
+    Raises
+    ------
+    InputError
+        Naming the file and the field: not JSON or not a stiffness file, missing keys, or a value
+        that :func:`~.files.check_stiffness_record` rejects.
     """
-    space = DesignSpace(gait.model)
-    springs = []
-    for side, rest in (("r", free_length_r), ("l", free_length_l)):
-        body1, point1 = space.point(placement["u1"], placement["v1_m"], side)
-        body2, point2 = space.point(placement["u2"], placement["v2_m"], side)
-        springs.append(Spring(f"device_{side}", body1, point1, body2, point2, float(stiffness), float(rest)))
-    return tuple(springs)
+    p, data = read_record(path, "stiffness", "stiffness.json", "walkassist optimize-stiffness", STIFFNESS_KEYS,
+                          STIFFNESS_FORMAT)
+    check_stiffness_record(data, str(p))
+    general = data["general"]
+
+    def mass_of(entry) -> float:
+        if "mass_kg" in entry:
+            return entry["mass_kg"]
+        # a file written before the mass was recorded: the objective over its per-kg value
+        if entry.get("objective_W_per_kg"):
+            return entry["objective_W"] / entry["objective_W_per_kg"]
+        return float("nan")
+
+    specific = [SpeedDesign(e["speed_m_s"], e["stiffness_N_per_m"], e["d_s"], e["free_length_m"], e["free_length_left_m"],
+                            e.get("objective_baseline_W", float("nan")), e.get("objective_W", float("nan")), mass_of(e))
+                for e in data["speed_specific"]]
+    per_speed = [SpeedDesign(e["speed_m_s"], general["stiffness_N_per_m"], e["d_s_equivalent"], general["free_length_m"],
+                             general["free_length_m"], e.get("objective_baseline_W", float("nan")),
+                             e.get("objective_W", float("nan")), mass_of(e))
+                 for e in general["per_speed"]]
+    return StiffnessResult(Attachment.of(data["placement"], f"{p}: placement"), specific, general["stiffness_N_per_m"],
+                           general["free_length_m"], per_speed, data.get("evaluations", 0), data.get("wall_time_s", 0.0),
+                           data.get("settings", {}))
 
 
-def stiffness_design_springs(gait, stiffness_json: dict, design: str):
-    """Springs of the ``"speed_specific"`` or ``"general"`` design of stiffness.json at ``gait``'s speed."""
-    placement = stiffness_json["placement"]
-    if design == "general":
-        general = stiffness_json["general"]
-        return design_springs(gait, placement, general["stiffness_N_per_m"], general["free_length_m"],
-                              general["free_length_m"])
-    if design != "speed_specific":
-        raise InputError("design", design, '"speed_specific" or "general"')
-    for entry in stiffness_json["speed_specific"]:
-        if entry["speed_m_s"] == gait.speed:
-            return design_springs(gait, placement, entry["stiffness_N_per_m"], entry["free_length_m"],
-                                  entry["free_length_left_m"])
-    raise InputError("gait.speed", gait.speed, f"one of the speeds in stiffness.json: "
-                     f"{[e['speed_m_s'] for e in stiffness_json['speed_specific']]}")
+#: A stiffness design's placement must equal its placement file's u-v coordinates to this (u, m).
+SAME_PLACEMENT_TOLERANCE = 1e-12
+
+
+def stiffness_with_placement(stiffness: StiffnessResult, placement) -> StiffnessResult:
+    """A step-2 result with the body model of the placement it was made from.
+
+    Step 2 keeps the step-1 placement and works on the same body, but ``stiffness.json`` does not
+    store the model; with it, :func:`walkassist.optimize.evaluate_design` can tell whether the
+    design is worn by the body it was designed for.
+
+    Parameters
+    ----------
+    stiffness : StiffnessResult
+        From :func:`load_stiffness`.
+    placement : PlacementResult
+        From :func:`~.placement.load_placement` (with its ``model``).
+
+    Returns
+    -------
+    StiffnessResult
+        ``stiffness`` with ``model`` the placement's.
+
+    Raises
+    ------
+    InputError
+        If the stiffness design's placement is not the placement's ``u1, v1, u2, v2`` (the two
+        files belong to different designs).
+    """
+    if not isinstance(stiffness, StiffnessResult):
+        raise InputError("stiffness", stiffness, "a StiffnessResult (walkassist.optimize.load_stiffness)")
+    for key, unit in (("u1", ""), ("v1", "_m"), ("u2", ""), ("v2", "_m")):
+        ours, theirs = getattr(stiffness.placement, key), getattr(placement, key)
+        if abs(ours - theirs) > SAME_PLACEMENT_TOLERANCE:
+            raise InputError(f"stiffness.json placement.{key}{unit}", ours,
+                             f"the {key}{unit} of placement.json, {theirs!r} (the stiffness design of another placement)")
+    return replace(stiffness, model=placement.model)

@@ -23,7 +23,8 @@ from typing import Mapping
 
 from ..core.labels import speed_key
 from ..errors import InputError
-from .evaluate import evaluate_design, stiffness_with_placement
+from .evaluate import evaluate_design
+from .stiffness import stiffness_with_placement
 
 #: The gait sources a transfer table compares, and the direction of the headline figure.
 SOURCES = ("predicted", "normative")
@@ -49,8 +50,9 @@ def transfer_table(gaits: Mapping[str, Mapping[float, object]], designs: Mapping
         ``{"predicted": {speed: Gait}, "normative": {speed: Gait}}``, speeds in m/s, the same
         speeds for both.
     designs : mapping
-        ``{"predicted": (placement record, stiffness record), "normative": (...)}`` as in
-        ``placement.json`` and ``stiffness.json``.
+        ``{"predicted": (PlacementResult, StiffnessResult), "normative": (...)}``, e.g. read from
+        each source's ``placement.json`` and ``stiffness.json`` (:func:`~.placement.load_placement`,
+        :func:`~.stiffness.load_stiffness`).
     placement_speed : float
         The speed of step 1, m/s.
 
@@ -74,8 +76,8 @@ def transfer_table(gaits: Mapping[str, Mapping[float, object]], designs: Mapping
     directions = (("predicted_on_normative", "predicted", "normative"),
                   ("normative_on_predicted", "normative", "predicted"))
     step1 = {name: _pair(gaits[b][placement_speed], placements[a], placements[b], None) for name, a, b in directions}
-    ends = {source: {placements[source]["body1"]: placements[source]["v1_m"],
-                     placements[source]["body2"]: placements[source]["v2_m"]} for source in SOURCES}
+    ends = {source: {placements[source].body1: placements[source].v1, placements[source].body2: placements[source].v2}
+            for source in SOURCES}
     same_bodies = sorted(ends["predicted"]) == sorted(ends["normative"])
     step1.update({
         "speed_m_s": placement_speed,

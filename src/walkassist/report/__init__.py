@@ -1,7 +1,8 @@
 """Report: the paper's figures from our runs, the findings compared with the paper's, ``report.md``.
 
-``write_report(StudyResults.load(...), directory)`` writes every figure (PNG and PDF by default),
-``report.md`` and ``findings.json``; the ``report`` stage of :mod:`walkassist.study` calls it.
+``write_report(results, directory)`` writes every figure (PNG and PDF by default),
+``report.md`` and ``findings.json`` from a :class:`StudyResults` (built by
+:mod:`walkassist.study.results`); the ``report`` stage of :mod:`walkassist.study` calls it.
 """
 
 from .figures import make_figures

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib.pyplot as plt
+from matplotlib.figure import Figure
 
 from ..core.labels import speed_key, speed_label
 from ..device import assist
@@ -33,7 +33,8 @@ STAGES = {"fixed_motion": ("paper's design, fixed motion", {"color": "0.15", "li
 
 def codesign_figure(row):
     """Right-leg angles and the human's internal joint moments (N m/kg) of the three stages at one speed."""
-    fig, axes = plt.subplots(2, 3, figsize=(11, 6), sharex=True)
+    fig = Figure(figsize=(11, 6))
+    axes = fig.subplots(2, 3, sharex=True)
     cases = (("fixed_motion", row.baseline, row.two_step_springs), ("repredicted", row.repredicted, row.two_step_springs),
              ("codesign", row.codesigned, row.codesign_springs))
     for key, gait, springs in cases:

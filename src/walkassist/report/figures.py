@@ -1,7 +1,8 @@
 """The paper's figures (Figs. 2, 4, 5, 6, 7), the comparison with Bovi 2011, and a stick-figure GIF.
 
-All figures are drawn with matplotlib's Agg backend (no display needed) from a
-:class:`~walkassist.report.results.StudyResults`, and saved in every requested format.
+All figures are :class:`matplotlib.figure.Figure` objects drawn without pyplot (so no display is
+needed and the user's backend is left alone) from a :class:`~walkassist.report.results.StudyResults`,
+and saved in every requested format.
 
 Notes
 -----
@@ -21,13 +22,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
-import numpy as np  # noqa: E402
-
-from ..errors import InputError  # noqa: E402
-from .results import CASE_LABELS, StudyResults, cycle_percent  # noqa: E402
+from ..errors import InputError
+from .results import CASE_LABELS, StudyResults, cycle_percent
 
 #: Right-leg joints of the figures: (label, coordinate, angle sign, moment sign) turning our values
 #: into flexion-positive angles and extension/plantarflexion-positive internal moments (module Notes).
@@ -47,7 +46,7 @@ FORMATS = ("png", "pdf", "svg")
 
 def speed_colors(speeds) -> dict[float, tuple]:
     """A distinct colour per speed (slow: dark blue, fast: yellow-green)."""
-    cmap = plt.get_cmap("viridis")
+    cmap = matplotlib.colormaps["viridis"]
     values = np.linspace(0.05, 0.8, max(len(speeds), 2))
     return {v: cmap(values[i]) for i, v in enumerate(speeds)}
 
@@ -79,13 +78,12 @@ def joint_power(moments: np.ndarray, gait, coordinate: str) -> np.ndarray:
 
 
 def save_figure(fig, directory: Path, name: str, formats) -> list[str]:
-    """Write ``fig`` as ``directory/name.<format>`` for every format (PNG at 150 dpi), close it, return the file names."""
+    """Write ``fig`` as ``directory/name.<format>`` for every format (PNG at 150 dpi), return the file names."""
     paths = []
     for fmt in formats:
         path = directory / f"{name}.{fmt}"
         fig.savefig(path, dpi=150 if fmt == "png" else None)
         paths.append(path.name)
-    plt.close(fig)
     return paths
 
 
@@ -101,7 +99,8 @@ def _cycle_axis(ax, ylabel: str) -> None:
 def fig2_joint_angles(results: StudyResults):
     """Paper Fig. 2: right-leg hip, knee and ankle angles (deg) over the cycle at every speed."""
     colors = speed_colors(results.speeds)
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4), constrained_layout=True)
+    fig = Figure(figsize=(13, 4), constrained_layout=True)
+    axes = fig.subplots(1, 3)
     for ax, joint in zip(axes, LEG_JOINTS):
         for v, gait in results.gaits.items():
             ax.plot(cycle_percent(gait), joint_angle_deg(gait, joint), color=colors[v], label=f"{v:g} m/s")
@@ -166,9 +165,9 @@ def fig4_placement(results: StudyResults):
     gait = results.gaits[v]
     model = gait.model
     springs = results.springs(v, "placement")
-    with_device = results.assisted(v, "placement")
+    with_device = results.assisted_gait(v, "placement")
     p = results.placement
-    fig = plt.figure(figsize=(13, 5.5), constrained_layout=True)
+    fig = Figure(figsize=(13, 5.5), constrained_layout=True)
     grid = fig.add_gridspec(2, 2, width_ratios=(1.0, 1.6))
     body = fig.add_subplot(grid[:, 0])
     q0 = gait.q[0].copy()
@@ -179,8 +178,8 @@ def fig4_placement(results: StudyResults):
     body.set_xlabel("x (m)")
     body.set_ylabel("y (m)")
     body.set_title(f"initial contact (right heel strike), {v:g} m/s\n"
-                   f"spring from {p['body1']} (u1 = {p['u1']:.3f}, v1 = {100 * p['v1_m']:+.1f} cm)\n"
-                   f"to {p['body2']} (u2 = {p['u2']:.3f}, v2 = {100 * p['v2_m']:+.1f} cm)", fontsize=9)
+                   f"spring from {p.body1} (u1 = {p.u1:.3f}, v1 = {100 * p.v1:+.1f} cm)\n"
+                   f"to {p.body2} (u2 = {p.u2:.3f}, v2 = {100 * p.v2:+.1f} cm)", fontsize=9)
     body.plot([], [], color="tab:red", label="spring, right leg")  # legend entries only
     body.plot([], [], color="tab:red", linestyle="--", label="spring, left leg")
     body.plot([], [], color="0.1", linewidth=2.5, label="right leg")
@@ -197,8 +196,8 @@ def fig4_placement(results: StudyResults):
         power_ax.plot(pct, joint_power(moments, gait, "hip_flexion_r") / mass, label=label, **style)
     _cycle_axis(moment_ax, "hip moment (N m/kg)\nextension +")
     _cycle_axis(power_ax, "hip power (W/kg)")
-    moment_ax.set_title(f"right hip, {v:g} m/s: Eq. 2 objective {p['objective_baseline_W']:.1f} -> "
-                        f"{p['objective_assisted_W']:.1f} W ({p['reduction_pct']:.1f} % less)", fontsize=10)
+    moment_ax.set_title(f"right hip, {v:g} m/s: Eq. 2 objective {p.objective_baseline:.1f} -> "
+                        f"{p.objective_assisted:.1f} W ({p.reduction_pct:.1f} % less)", fontsize=10)
     moment_ax.legend(fontsize=8)
     return fig
 
@@ -207,13 +206,13 @@ def fig4_placement(results: StudyResults):
 def fig5_hip_speeds(results: StudyResults):
     """Paper Fig. 5: right hip moment and power at every speed, no device / speed-specific / general."""
     speeds = results.speeds
-    fig, axes = plt.subplots(2, len(speeds), figsize=(3.6 * len(speeds) + 1, 6), sharey="row", squeeze=False,
-                             constrained_layout=True)
+    fig = Figure(figsize=(3.6 * len(speeds) + 1, 6), constrained_layout=True)
+    axes = fig.subplots(2, len(speeds), sharey="row", squeeze=False)
     for j, v in enumerate(speeds):
         gait = results.gaits[v]
         pct = cycle_percent(gait)
         for case in ("none", "speed_specific", "general"):
-            moments = gait.moments if case == "none" else results.assisted(v, case).moments
+            moments = gait.moments if case == "none" else results.assisted_gait(v, case).moments
             axes[0, j].plot(pct, joint_moment(moments, gait.model, "hip") / gait.model.mass,
                             label=CASE_LABELS[case], **CASE_STYLES[case])
             axes[1, j].plot(pct, joint_power(moments, gait, "hip_flexion_r") / gait.model.mass,
@@ -233,7 +232,8 @@ def fig6_energy(results: StudyResults):
     cases = ("none", "speed_specific", "general")
     width = 0.26
     x = np.arange(len(speeds))
-    fig, ax = plt.subplots(figsize=(max(6.0, 1.8 * len(speeds) + 2), 4.5), constrained_layout=True)
+    fig = Figure(figsize=(max(6.0, 1.8 * len(speeds) + 2), 4.5), constrained_layout=True)
+    ax = fig.subplots()
     top = 0.0
     for i, case in enumerate(cases):
         values = np.array([results.objective(v, case) for v in speeds])
@@ -264,22 +264,23 @@ def fig7_force_displacement(results: StudyResults):
     design spans the union. ``F = k max(0, l - l_s)``.
     """
     colors = speed_colors(results.speeds)
-    fig, ax = plt.subplots(figsize=(7.5, 4.8), constrained_layout=True)
+    fig = Figure(figsize=(7.5, 4.8), constrained_layout=True)
+    ax = fig.subplots()
     lengths = []
     for v in results.speeds:
         d = results.speed_design(v, "speed_specific")
-        state = results.assisted(v, "speed_specific").states[0]
+        state = results.assisted_gait(v, "speed_specific").states[0]
         lengths.append(state.length)
-        grid = np.linspace(min(state.length.min(), d["free_length_m"]), state.length.max(), 200)
-        ax.plot(grid, d["stiffness_N_per_m"] * np.maximum(grid - d["free_length_m"], 0.0), color=colors[v],
-                label=f"speed-specific {v:g} m/s: k = {d['stiffness_N_per_m'] / 1000:.2f} kN/m, "
-                      f"l_s = {100 * d['free_length_m']:.1f} cm")
-    general = results.stiffness["general"]
+        grid = np.linspace(min(state.length.min(), d.free_length_r), state.length.max(), 200)
+        ax.plot(grid, d.stiffness * np.maximum(grid - d.free_length_r, 0.0), color=colors[v],
+                label=f"speed-specific {v:g} m/s: k = {d.stiffness / 1000:.2f} kN/m, "
+                      f"l_s = {100 * d.free_length_r:.1f} cm")
+    general = results.stiffness
     all_lengths = np.concatenate(lengths)
-    grid = np.linspace(min(all_lengths.min(), general["free_length_m"]), all_lengths.max(), 300)
-    ax.plot(grid, general["stiffness_N_per_m"] * np.maximum(grid - general["free_length_m"], 0.0), color="black",
-            linestyle="--", label=f"general: k = {general['stiffness_N_per_m'] / 1000:.2f} kN/m, "
-                                  f"l_s = {100 * general['free_length_m']:.1f} cm")
+    grid = np.linspace(min(all_lengths.min(), general.general_free_length), all_lengths.max(), 300)
+    ax.plot(grid, general.general_stiffness * np.maximum(grid - general.general_free_length, 0.0), color="black",
+            linestyle="--", label=f"general: k = {general.general_stiffness / 1000:.2f} kN/m, "
+                                  f"l_s = {100 * general.general_free_length:.1f} cm")
     ax.set_xlabel("spring length l (m), right leg: from the free length to the longest length reached")
     ax.set_ylabel("spring force (N)")
     ax.grid(True, alpha=0.3)
@@ -299,7 +300,8 @@ def fig_bovi(results: StudyResults, speed: float):
     pct = cycle_percent(gait)
     mass = model.mass
     weight = mass * model.gravity
-    fig, axes = plt.subplots(4, 3, figsize=(12, 12))
+    fig = Figure(figsize=(12, 12))
+    axes = fig.subplots(4, 3)
     fig.subplots_adjust(left=0.07, right=0.98, bottom=0.05, top=0.95, wspace=0.32, hspace=0.3)
     rows = (("angle", "deg", {"hip": "hip_flexion_deg", "knee": "knee_flexion_deg", "ankle": "ankle_dorsiflexion_deg"}),
             ("moment", "N m/kg, ext./plantarfl. +",
@@ -372,7 +374,8 @@ def stick_animation(assisted, path: Path, frames: int = 30, fps: int = 15) -> No
     index = np.linspace(0, len(gait.time) - 1, frames).round().astype(int)
     tx = model.coordinate_names.index("pelvis_tx")
     # A fixed layout: constrained layout would be recomputed for every frame.
-    fig, ax = plt.subplots(figsize=(4.5, 5), dpi=80)
+    fig = Figure(figsize=(4.5, 5), dpi=80)
+    ax = fig.subplots()
     fig.subplots_adjust(left=0.16, right=0.97, bottom=0.1, top=0.93)
     ax.axhline(0.0, color="0.5")
     ax.set_xlim(-0.8, 0.8)
@@ -404,7 +407,6 @@ def stick_animation(assisted, path: Path, frames: int = 30, fps: int = 15) -> No
         return [*body, *lines, title]
 
     FuncAnimation(fig, draw, frames=frames).save(path, writer=PillowWriter(fps=fps))
-    plt.close(fig)
 
 
 # -------------------------------------------------------------------------------- all of them
@@ -443,7 +445,7 @@ def make_figures(results: StudyResults, directory, formats=("png", "pdf"), anima
         name = f"bovi_{speed_label(v)}"
         out[name] = save_figure(fig_bovi(results, v), directory, name, formats)
     if animation:
-        stick_animation(results.assisted(results.placement_speed, "placement"), directory / "walking.gif")
+        stick_animation(results.assisted_gait(results.placement_speed, "placement"), directory / "walking.gif")
         out["walking"] = ["walking.gif"]
     return out
 
@@ -479,7 +481,8 @@ def fig_landscape(landscape, ax=None, title: str | None = None):
     if not isinstance(landscape, PlacementLandscape):
         raise InputError("landscape", type(landscape).__name__, "a walkassist.optimize.PlacementLandscape")
     if ax is None:
-        fig, ax = plt.subplots(figsize=(6.4, 5.4), constrained_layout=True)
+        fig = Figure(figsize=(6.4, 5.4), constrained_layout=True)
+        ax = fig.subplots()
     else:
         fig = ax.figure
     edges = np.linspace(0.0, 1.0, landscape.resolution + 1)

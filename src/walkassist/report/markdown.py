@@ -28,8 +28,6 @@ import numpy as np
 
 from ..core.labels import speed_key
 from ..device.design_space import JOINTS_BETWEEN_BANDS, band_of
-from ..optimize.placement import placement_at_bounds
-from ..optimize.stiffness import designs_at_bounds
 from .figures import joint_moment, joint_power, make_figures
 from .results import StudyResults, cycle_percent, window_integral
 
@@ -114,7 +112,7 @@ def _hip_windows(results: StudyResults) -> dict:
     mass, period = gait.model.mass, gait.stride_time
     pct = cycle_percent(gait)
     out = {}
-    for case, moments in (("without", gait.moments), ("with", results.assisted(v, "placement").moments)):
+    for case, moments in (("without", gait.moments), ("with", results.assisted_gait(v, "placement").moments)):
         power = joint_power(moments, gait, "hip_flexion_r")
         moment = joint_moment(moments, gait.model, "hip")
         out[case] = {
@@ -160,19 +158,19 @@ def compare_findings(results: StudyResults) -> list[Finding]:
     names = list(gait0.model.coordinate_names)
 
     # -- step 1 ---------------------------------------------------------------------------
-    bands = sorted(int(band_of(p[k])) for k in ("u1", "u2"))
+    bands = sorted(int(band_of(u)) for u in (p.u1, p.u2))
     spanned = list(JOINTS_BETWEEN_BANDS[bands[0]:bands[1]])
     verdict = ("agree" if spanned == ["hip_flexion"] else "partly" if "hip_flexion" in spanned else "differ")
     made["placement_hip"] = (
-        f"ends on {p['body1']} (u1 = {p['u1']:.3f}, v1 = {100 * p['v1_m']:+.1f} cm) and {p['body2']} "
-        f"(u2 = {p['u2']:.3f}, v2 = {100 * p['v2_m']:+.1f} cm); spans {', '.join(spanned) or 'no joint'}",
+        f"ends on {p.body1} (u1 = {p.u1:.3f}, v1 = {100 * p.v1:+.1f} cm) and {p.body2} "
+        f"(u2 = {p.u2:.3f}, v2 = {100 * p.v2:+.1f} cm); spans {', '.join(spanned) or 'no joint'}",
         verdict, "agree: the spring spans the hip and no other joint; partly: the hip and others; differ: not the hip",
-        {"body1": p["body1"], "body2": p["body2"], "joints_spanned": spanned})
+        {"body1": p.body1, "body2": p.body2, "joints_spanned": spanned})
 
-    reduction = float(p["reduction_pct"])
+    reduction = float(p.reduction_pct)
     made["reduction_8_8"] = (
-        f"{reduction:.2f} % at {v0:g} m/s and {p['stiffness_N_per_m']:g} N/m "
-        f"({p['objective_baseline_W']:.2f} -> {p['objective_assisted_W']:.2f} W)",
+        f"{reduction:.2f} % at {v0:g} m/s and {p.stiffness:g} N/m "
+        f"({p.objective_baseline:.2f} -> {p.objective_assisted:.2f} W)",
         "agree" if abs(reduction - PAPER_REDUCTION_PCT) <= REDUCTION_AGREE_RELATIVE * PAPER_REDUCTION_PCT else "differ",
         f"agree within +-{100 * REDUCTION_AGREE_RELATIVE:.0f} % of 8.8 % (relative)", {"reduction_pct": reduction})
 
@@ -186,12 +184,12 @@ def compare_findings(results: StudyResults) -> list[Finding]:
                                                "negative (flexor) hip moment impulse 20-70 %", "N m s/kg")
     made["hip_moment_20_70"] = (ours, verdict, rule, values)
 
-    assisted0 = results.assisted(v0, "placement")
+    assisted0 = results.assisted_gait(v0, "placement")
     k = names.index("lumbar_extension")
     moment_before = _mean_abs(gait0.time, gait0.moments[:, k])
     moment_after = _mean_abs(gait0.time, assisted0.moments[:, k])
-    power_before = p["per_joint_baseline_W"]["lumbar_extension"]
-    power_after = p["per_joint_assisted_W"]["lumbar_extension"]
+    power_before = p.per_joint_baseline["lumbar_extension"]
+    power_after = p.per_joint_assisted["lumbar_extension"]
     reduced = [moment_after < moment_before, power_after < power_before]
     made["lumbar_reduced"] = (
         f"mean |lumbar moment| {moment_before:.2f} -> {moment_after:.2f} N m; lumbar positive power "
@@ -203,8 +201,8 @@ def compare_findings(results: StudyResults) -> list[Finding]:
     changes = {}
     for joint in ("knee_angle", "ankle_angle"):
         cols = [names.index(f"{joint}_{s}") for s in ("r", "l")]
-        power_b = sum(p["per_joint_baseline_W"][names[c]] for c in cols)
-        power_a = sum(p["per_joint_assisted_W"][names[c]] for c in cols)
+        power_b = sum(p.per_joint_baseline[names[c]] for c in cols)
+        power_a = sum(p.per_joint_assisted[names[c]] for c in cols)
         rms_b = sum(_rms(gait0.time, gait0.moments[:, c]) for c in cols)
         rms_d = sum(_rms(gait0.time, assisted0.moments[:, c] - gait0.moments[:, c]) for c in cols)
         changes[joint] = {"positive_power_change_pct": 100.0 * (power_a - power_b) / power_b if power_b > 0 else 0.0,
@@ -224,7 +222,7 @@ def compare_findings(results: StudyResults) -> list[Finding]:
         gait = results.gaits[v]
         base = float(gait.objective_per_joint["hip_flexion_r"])
         for design in ("speed_specific", "general"):
-            after = results.assisted(v, design)
+            after = results.assisted_gait(v, design)
             hip_changes[f"{design} {v:g}"] = {
                 "hip_positive_power_reduction_pct": 100.0 * (1.0 - after.objective_per_joint["hip_flexion_r"] / base)
                 if base > 0 else 0.0,
@@ -242,10 +240,10 @@ def compare_findings(results: StudyResults) -> list[Finding]:
 
     ss = {v: results.speed_design(v, "speed_specific") for v in speeds}
     gen = {v: results.speed_design(v, "general") for v in speeds}
-    gaps = {v: ss[v]["reduction_pct"] - gen[v]["reduction_pct"] for v in speeds}
+    gaps = {v: ss[v].reduction_pct - gen[v].reduction_pct for v in speeds}
     made["specific_beats_general"] = (
         "reduction speed-specific vs general: " + ", ".join(
-            f"{v:g} m/s {_p2(ss[v]['reduction_pct'])} vs {_p2(gen[v]['reduction_pct'])} %" for v in speeds),
+            f"{v:g} m/s {_p2(ss[v].reduction_pct)} vs {_p2(gen[v].reduction_pct)} %" for v in speeds),
         "agree" if all(g >= -1e-9 for g in gaps.values()) else "differ",
         "agree: speed-specific reduction >= general at every speed",
         {"gap_pct_points": {speed_key(v): g for v, g in gaps.items()}})
@@ -257,17 +255,17 @@ def compare_findings(results: StudyResults) -> list[Finding]:
         "agree: strictly increasing with speed", {"objective_W": dict(zip(map("{:g}".format, speeds), baseline))})
 
     common = [v for v in PAPER_REDUCTION_ORDER if v in ss]
-    ours_order = sorted(common, key=lambda v: -ss[v]["reduction_pct"])
+    ours_order = sorted(common, key=lambda v: -ss[v].reduction_pct)
     made["reduction_order"] = (
-        "speed-specific reductions: " + ", ".join(f"{v:g} m/s {_p2(ss[v]['reduction_pct'])} %" for v in speeds)
+        "speed-specific reductions: " + ", ".join(f"{v:g} m/s {_p2(ss[v].reduction_pct)} %" for v in speeds)
         + "; order " + " > ".join(f"{v:g}" for v in ours_order),
         ("agree" if ours_order == common else "differ") if len(common) > 1 else "n/a",
         "agree: same order of the paper's speeds that we computed", {"order_m_s": ours_order})
 
     half = len(speeds) // 2
     if len(speeds) > 1:
-        slow = float(np.mean([ss[v]["reduction_pct"] for v in speeds[:half]]))
-        fast = float(np.mean([ss[v]["reduction_pct"] for v in speeds[len(speeds) - half:]]))
+        slow = float(np.mean([ss[v].reduction_pct for v in speeds[:half]]))
+        fast = float(np.mean([ss[v].reduction_pct for v in speeds[len(speeds) - half:]]))
         made["faster_better"] = (f"mean speed-specific reduction: slower half {_p2(slow)} %, faster half {_p2(fast)} %",
                                  "agree" if fast > slow else "differ",
                                  "agree: the faster half of the speeds has the larger mean reduction",
@@ -284,7 +282,7 @@ def compare_findings(results: StudyResults) -> list[Finding]:
     else:
         made["gap_largest_0_9"] = ("0.9 m/s not in the study", "n/a", "needs 0.9 m/s and another speed", {})
 
-    stiffness = [ss[v]["stiffness_N_per_m"] for v in speeds]
+    stiffness = [ss[v].stiffness for v in speeds]
     made["stiffness_rises"] = (
         "speed-specific stiffness: " + ", ".join(f"{v:g} m/s {k / 1000:.2f} kN/m" for v, k in zip(speeds, stiffness)),
         ("agree" if _strictly_increasing(stiffness) else "partly" if stiffness[-1] > stiffness[0] else "differ")
@@ -292,7 +290,7 @@ def compare_findings(results: StudyResults) -> list[Finding]:
         "agree: strictly increasing; partly: fastest above slowest",
         {"stiffness_N_per_m": dict(zip(map("{:g}".format, speeds), stiffness))})
 
-    lengths = np.array([ss[v]["free_length_m"] for v in speeds])
+    lengths = np.array([ss[v].free_length_r for v in speeds])
     spread = float(100.0 * np.ptp(lengths) / np.mean(lengths))
     made["free_length_same"] = (
         "speed-specific free length: " + ", ".join(f"{v:g} m/s {100 * l:.1f} cm" for v, l in zip(speeds, lengths))
@@ -301,12 +299,12 @@ def compare_findings(results: StudyResults) -> list[Finding]:
         f"agree: (max - min) / mean at most {ALMOST_SAME_PCT:g} %", {"spread_pct": spread})
 
     mismatch = {}
-    general = results.stiffness["general"]
+    general = results.stiffness
     for v in speeds:
-        state = results.assisted(v, "speed_specific").states[0]
+        state = results.assisted_gait(v, "speed_specific").states[0]
         grid = np.linspace(state.length.min(), state.length.max(), 200)
-        f_ss = ss[v]["stiffness_N_per_m"] * np.maximum(grid - ss[v]["free_length_m"], 0.0)
-        f_gen = general["stiffness_N_per_m"] * np.maximum(grid - general["free_length_m"], 0.0)
+        f_ss = ss[v].stiffness * np.maximum(grid - ss[v].free_length_r, 0.0)
+        f_gen = general.general_stiffness * np.maximum(grid - general.general_free_length, 0.0)
         scale = max(float(f_ss.max()), float(f_gen.max()))
         mismatch[v] = float(np.mean(np.abs(f_gen - f_ss)) / scale) if scale > 0 else 0.0
     if {1.1, 1.3} <= set(speeds) and len(speeds) > 2:
@@ -328,11 +326,11 @@ def _cell(value) -> str:
     return str(value).replace("|", "\\|")
 
 
-def _placement_bound_notes(placement: dict, sensitivity: dict) -> list[str]:
+def _placement_bound_notes(placement, sensitivity: dict) -> list[str]:
     """The step-1 optima (the fixed stiffness and its sensitivity rows) with a design variable on
-    its search bound or a u band edge (:func:`walkassist.optimize.placement_at_bounds`)."""
-    rows = [(placement["stiffness_N_per_m"], placement_at_bounds(placement)),
-            *((r["stiffness_N_per_m"], placement_at_bounds(r)) for r in sensitivity.values())]
+    its search bound or a u band edge (``PlacementResult.on_search_bound``)."""
+    rows = [(placement.stiffness, placement.on_search_bound),
+            *((r.stiffness, r.on_search_bound) for r in sensitivity.values())]
     lines = [f"{k / 1000:g} kN/m: {'; '.join(flags)}" for k, flags in rows if flags]
     if not lines:
         return []
@@ -341,11 +339,11 @@ def _placement_bound_notes(placement: dict, sensitivity: dict) -> list[str]:
             "centre where the attachment passes to the next body.", ""]
 
 
-def _bound_notes(stiffness: dict) -> list[str]:
-    lines = designs_at_bounds(stiffness)
+def _bound_notes(stiffness) -> list[str]:
+    lines = stiffness.on_search_bound
     if not lines:
         return []
-    low, high = stiffness["settings"]["stiffness_bounds_N_per_m"]
+    low, high = stiffness.settings["stiffness_bounds_N_per_m"]
     return [f"**On the search bound** ({low / 1000:g}-{high / 1000:g} kN/m): " + "; ".join(lines)
             + ". The optimum may lie outside the range: widen `[stiffness].bounds_N_per_m` to find it.", ""]
 
@@ -366,16 +364,16 @@ def _figure(files: dict, name: str, caption: str) -> str:
 def _design_rows(results: StudyResults) -> list[tuple]:
     """(quantity, value) rows of one source's step-1 and step-2 designs."""
     p = results.placement
-    general = results.stiffness["general"]
-    rows = [("step 1 spring", f"{p['body1']} (u1 {p['u1']:.3f}, v1 {100 * p['v1_m']:+.1f} cm) -> {p['body2']} "
-                              f"(u2 {p['u2']:.3f}, v2 {100 * p['v2_m']:+.1f} cm), d_s {p['d_s']:+.2f}"),
-            (f"step 1 reduction at {results.placement_speed:g} m/s", f"{_p2(p['reduction_pct'])} %")]
+    general = results.stiffness
+    rows = [("step 1 spring", f"{p.body1} (u1 {p.u1:.3f}, v1 {100 * p.v1:+.1f} cm) -> {p.body2} "
+                              f"(u2 {p.u2:.3f}, v2 {100 * p.v2:+.1f} cm), d_s {p.d_s:+.2f}"),
+            (f"step 1 reduction at {results.placement_speed:g} m/s", f"{_p2(p.reduction_pct)} %")]
     for v in results.speeds:
         d = results.speed_design(v, "speed_specific")
-        rows.append((f"speed-specific at {v:g} m/s", f"{d['stiffness_N_per_m'] / 1000:.1f} kN/m, "
-                     f"{100 * d['free_length_m']:.1f} cm, {_p2(d['reduction_pct'])} %"))
-    rows.append(("general design", f"{general['stiffness_N_per_m'] / 1000:.1f} kN/m, {100 * general['free_length_m']:.1f} cm; "
-                 + ", ".join(f"{_p2(results.speed_design(v, 'general')['reduction_pct'])} %" for v in results.speeds)))
+        rows.append((f"speed-specific at {v:g} m/s", f"{d.stiffness / 1000:.1f} kN/m, "
+                     f"{100 * d.free_length_r:.1f} cm, {_p2(d.reduction_pct)} %"))
+    rows.append(("general design", f"{general.general_stiffness / 1000:.1f} kN/m, {100 * general.general_free_length:.1f} cm; "
+                 + ", ".join(f"{_p2(results.speed_design(v, 'general').reduction_pct)} %" for v in results.speeds)))
     return rows
 
 
@@ -454,7 +452,7 @@ def render_report(results: StudyResults, findings: list[Finding], files: dict, v
     out = [f"# Reproduction of Guzelbulut, Shimono & Suzuki (Appl. Sci. 2023, 13, 4198) with walkassist {version}",
            "",
            f"Body: {model.height:g} m, {model.mass:g} kg. Speeds: {', '.join(f'{v:g}' for v in speeds)} m/s. "
-           f"Step 1 at {results.placement_speed:g} m/s with {p['stiffness_N_per_m']:g} N/m. "
+           f"Step 1 at {results.placement_speed:g} m/s with {p.stiffness:g} N/m. "
            "Every number below is computed from this run's files.", ""]
     verdicts = [f.verdict for f in findings]
     out += ["## At a glance", "",
@@ -465,7 +463,7 @@ def render_report(results: StudyResults, findings: list[Finding], files: dict, v
                "to come from the gait rather than from the device optimization."),
             f"- Paper findings: {verdicts.count('agree')} agree, {verdicts.count('partly')} partly, "
             f"{verdicts.count('differ')} differ, {verdicts.count('n/a')} not applicable (of {len(findings)}).",
-            f"- Step 1: spring from {p['body1']} to {p['body2']}, Eq. 2 reduced by {_p2(p['reduction_pct'])} % "
+            f"- Step 1: spring from {p.body1} to {p.body2}, Eq. 2 reduced by {_p2(p.reduction_pct)} % "
             f"(paper: {PAPER_REDUCTION_PCT} %).",
             f"- Kinetic realism (joint moments and powers, hip negative work, stance against Bovi et al. 2011): "
             f"**{sum(bool(results.validation[v].get('kinetics_passed')) for v in speeds)} of {len(speeds)}** gaits pass; "
@@ -504,20 +502,20 @@ def render_report(results: StudyResults, findings: list[Finding], files: dict, v
 
     out += ["## 2. Step 1: placement", "",
             _table(("quantity", "value"), [
-                ("speed", f"{p['speed_m_s']:g} m/s"), ("stiffness (fixed)", f"{p['stiffness_N_per_m']:g} N/m"),
-                ("end 1", f"{p['body1']}: u1 = {p['u1']:.4f}, v1 = {100 * p['v1_m']:+.2f} cm"),
-                ("end 2", f"{p['body2']}: u2 = {p['u2']:.4f}, v2 = {100 * p['v2_m']:+.2f} cm"),
-                ("d_s", f"{p['d_s']:+.3f}"), ("free length (right leg)", f"{100 * p['free_length_m']:.2f} cm"),
-                ("Eq. 2 without / with device", f"{p['objective_baseline_W']:.3f} / {p['objective_assisted_W']:.3f} W"),
-                ("reduction", f"{_p2(p['reduction_pct'])} %"), ("designs evaluated", f"{p['evaluations']}")]), "",
+                ("speed", f"{p.speed:g} m/s"), ("stiffness (fixed)", f"{p.stiffness:g} N/m"),
+                ("end 1", f"{p.body1}: u1 = {p.u1:.4f}, v1 = {100 * p.v1:+.2f} cm"),
+                ("end 2", f"{p.body2}: u2 = {p.u2:.4f}, v2 = {100 * p.v2:+.2f} cm"),
+                ("d_s", f"{p.d_s:+.3f}"), ("free length (right leg)", f"{100 * p.free_length_r:.2f} cm"),
+                ("Eq. 2 without / with device", f"{p.objective_baseline:.3f} / {p.objective_assisted:.3f} W"),
+                ("reduction", f"{_p2(p.reduction_pct)} %"), ("designs evaluated", f"{p.evaluations}")]), "",
             "Eq. 2 per joint (W):", "",
             _table(("joint", "without device", "with device", "change (%)"),
-                   [(j, f"{p['per_joint_baseline_W'][j]:.3f}", f"{p['per_joint_assisted_W'][j]:.3f}",
-                     f"{100 * (p['per_joint_assisted_W'][j] / p['per_joint_baseline_W'][j] - 1):+.1f}"
-                     if p['per_joint_baseline_W'][j] > 0 else "-") for j in p["per_joint_baseline_W"]]), ""]
+                   [(j, f"{p.per_joint_baseline[j]:.3f}", f"{p.per_joint_assisted[j]:.3f}",
+                     f"{100 * (p.per_joint_assisted[j] / p.per_joint_baseline[j] - 1):+.1f}"
+                     if p.per_joint_baseline[j] > 0 else "-") for j in p.per_joint_baseline]), ""]
     if results.sensitivity:
-        rows = [(f"{float(f) * p['stiffness_N_per_m']:g}", r["body1"], f"{r['u1']:.3f}", f"{100 * r['v1_m']:+.1f}",
-                 r["body2"], f"{r['u2']:.3f}", f"{100 * r['v2_m']:+.1f}", f"{_p2(r['reduction_pct'])}")
+        rows = [(f"{float(f) * p.stiffness:g}", r.body1, f"{r.u1:.3f}", f"{100 * r.v1:+.1f}",
+                 r.body2, f"{r.u2:.3f}", f"{100 * r.v2:+.1f}", f"{_p2(r.reduction_pct)}")
                 for f, r in [("1", p), *results.sensitivity.items()]]
         out += ["Sensitivity of the optimal placement to the fixed stiffness:", "",
                 _table(("stiffness (N/m)", "body 1", "u1", "v1 (cm)", "body 2", "u2", "v2 (cm)", "reduction (%)"),
@@ -532,23 +530,23 @@ def render_report(results: StudyResults, findings: list[Finding], files: dict, v
         out += [f"![stick-figure animation]({files['walking'][0]})", "",
                 "*One cycle with the step-1 springs (line width grows with tension).*", ""]
 
-    general = results.stiffness["general"]
+    general = results.stiffness
     out += ["## 3. Step 2: stiffness and free length per speed", "",
             _table(("speed (m/s)", "design", "stiffness (kN/m)", "free length (cm)", "Eq. 2 (W)", "Eq. 2 (W/kg)",
                     "reduction (%)"),
                    [row for v in speeds for row in (
                        (f"{v:g}", "none", "-", "-", f"{results.objective(v, 'none'):.3f}",
                         f"{results.objective(v, 'none') / model.mass:.4f}", "-"),
-                       (f"{v:g}", "speed-specific", f"{results.speed_design(v, 'speed_specific')['stiffness_N_per_m'] / 1000:.3f}",
-                        f"{100 * results.speed_design(v, 'speed_specific')['free_length_m']:.2f}",
+                       (f"{v:g}", "speed-specific", f"{results.speed_design(v, 'speed_specific').stiffness / 1000:.3f}",
+                        f"{100 * results.speed_design(v, 'speed_specific').free_length_r:.2f}",
                         f"{results.objective(v, 'speed_specific'):.3f}",
                         f"{results.objective(v, 'speed_specific') / model.mass:.4f}",
-                        f"{_p2(results.speed_design(v, 'speed_specific')['reduction_pct'])}"),
-                       (f"{v:g}", "general", f"{general['stiffness_N_per_m'] / 1000:.3f}",
-                        f"{100 * general['free_length_m']:.2f}", f"{results.objective(v, 'general'):.3f}",
+                        f"{_p2(results.speed_design(v, 'speed_specific').reduction_pct)}"),
+                       (f"{v:g}", "general", f"{general.general_stiffness / 1000:.3f}",
+                        f"{100 * general.general_free_length:.2f}", f"{results.objective(v, 'general'):.3f}",
                         f"{results.objective(v, 'general') / model.mass:.4f}",
-                        f"{_p2(results.speed_design(v, 'general')['reduction_pct'])}"))]), "",
-            f"General design (paper Eq. 5): mean Eq. 2 over the speeds {general['mean_objective_W']:.3f} W.", "",
+                        f"{_p2(results.speed_design(v, 'general').reduction_pct)}"))]), "",
+            f"General design (paper Eq. 5): mean Eq. 2 over the speeds {general.general_mean_objective:.3f} W.", "",
             *_bound_notes(results.stiffness),
             _figure(files, "fig5_hip_speeds", "Fig. 5: right hip moment (internal, extension positive) and power at "
                     "each speed, without device and with the speed-specific and general designs."), "",

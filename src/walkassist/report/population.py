@@ -1,8 +1,8 @@
 """Report of a population study: figures and ``report.md`` from its rows and summary.
 
 Input is plain data, one dict per body x speed (the columns of ``population.csv``) and the
-study's ``summary.json``, so the report can be redrawn from the files alone. Figures (matplotlib,
-Agg): the bodies and the distribution of reductions per design (``distributions``), the
+study's ``summary.json``, so the report can be redrawn from the files alone. Figures (matplotlib
+Figure objects, no pyplot): the bodies and the distribution of reductions per design (``distributions``), the
 reduction against height and against mass (``reduction_vs_body``), and each person's loss
 against their own optimum (``loss_vs_own``).
 """
@@ -12,8 +12,9 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
 
-from .figures import plt
+from .figures import save_figure
 
 #: The designs compared, their row keys and labels.
 DESIGNS = (("own", "own_reduction_pct", "own optimum, paper's steps 1 + 2"),
@@ -32,7 +33,8 @@ def _converged(rows) -> list[dict]:
 
 def fig_distributions(rows):
     """Bodies (height against mass, by size) and the histogram of reductions per design."""
-    fig, (ax_b, ax_r) = plt.subplots(1, 2, figsize=(10, 4))
+    fig = Figure(figsize=(10, 4))
+    (ax_b, ax_r) = fig.subplots(1, 2)
     bodies = {r["body"]: r for r in rows}
     for size in sorted({r["size"] for r in bodies.values()}):
         members = [r for r in bodies.values() if r["size"] == size]
@@ -56,7 +58,8 @@ def fig_distributions(rows):
 
 def fig_reduction_vs_body(rows):
     """Reduction with each design against standing height and against body mass."""
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    fig = Figure(figsize=(10, 4))
+    axes = fig.subplots(1, 2, sharey=True)
     done = _converged(rows)
     for ax, key, label in zip(axes, ("height_m", "mass_kg"), ("standing height (m)", "body mass (kg)")):
         for name, column, design_label in DESIGNS:
@@ -71,7 +74,8 @@ def fig_reduction_vs_body(rows):
 
 def fig_loss_vs_own(rows):
     """Reduction with the population designs against each person's own optimum (loss = distance below the diagonal)."""
-    fig, ax = plt.subplots(figsize=(5, 4.5))
+    fig = Figure(figsize=(5, 4.5))
+    ax = fig.subplots()
     done = _converged(rows)
     own = [r["own_best_reduction_pct"] for r in done]
     for name, column, label in DESIGNS[2:]:
@@ -84,16 +88,6 @@ def fig_loss_vs_own(rows):
     ax.legend(fontsize=8)
     fig.tight_layout()
     return fig
-
-
-def _save(fig, directory: Path, name: str, formats) -> list[str]:
-    """Save ``fig`` as ``directory/name.<format>`` for every format, close it, return the file names."""
-    names = []
-    for fmt in formats:
-        fig.savefig(directory / f"{name}.{fmt}", dpi=150 if fmt == "png" else None)
-        names.append(f"{name}.{fmt}")
-    plt.close(fig)
-    return names
 
 
 FIGURES = {"distributions": fig_distributions, "reduction_vs_body": fig_reduction_vs_body, "loss_vs_own": fig_loss_vs_own}
@@ -178,7 +172,7 @@ def write_population_report(rows, summary: dict, directory, formats=("png",)) ->
         Figure name -> files written.
     """
     directory = Path(directory)
-    figures = {name: _save(make(rows), directory, name, formats) for name, make in FIGURES.items()}
+    figures = {name: save_figure(make(rows), directory, name, formats) for name, make in FIGURES.items()}
     (directory / "report.md").write_text(render_population_report(summary, figures), encoding="utf-8")
     return figures
 

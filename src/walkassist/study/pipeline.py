@@ -39,10 +39,24 @@ from dataclasses import fields
 from pathlib import Path
 
 from ..core.labels import speed_key, speed_label
+from ..device import assist
 from ..errors import InputError
+from ..formats import write_table
+from ..formats.tables import TRANSLATIONS
+from ..gait import CollocationSettings, Gait, PredictSettings, normative, predict_best, validate
 from ..gait.problems.multistart import continuation_plan
-from ..optimize.stiffness import design_springs, stiffness_design_springs
-from .stages import Stage, StageContext
+from ..gait.problems.starts import DEFAULT_STARTS
+from ..optimize import (load_placement, load_stiffness, optimize_placement, optimize_stiffness, placement_table,
+                        stiffness_sensitivity, transfer_table)
+from ..optimize.landscape import placement_landscape
+from ..optimize.placement import placement_at_bounds
+from ..optimize.stiffness import designs_at_bounds
+from ..report import write_report
+from ..report.codesign import write_codesign_report
+from ..report.figures import fig_landscape, save_figure, stick_animation
+from .codesign import codesign, prior_sweep
+from .results import load_study_results
+from .stages import Stage, StageContext, read_marker
 
 #: Stiffness factors of the step-1 sensitivity study (half and double the fixed stiffness).
 SENSITIVITY_FACTORS = (0.5, 2.0)
@@ -77,8 +91,6 @@ def predict_settings(gait_config):
     InputError
         If a ``[gait]`` key is neither a PredictSettings nor a CollocationSettings field.
     """
-    from ..gait import CollocationSettings, PredictSettings
-
     predict_fields = {f.name: f for f in fields(PredictSettings) if f.name != "collocation"}
     collocation_fields = {f.name: f for f in fields(CollocationSettings)}
     top, collocation = {}, {}
@@ -111,19 +123,16 @@ def _read_json(path: Path):
 
 # ------------------------------------------------------------------------------------- gaits
 def _gait_stage(context: StageContext) -> None:
-    from ..gait import Gait, predict_best, validate
-    from ..gait.problems.starts import DEFAULT_STARTS
 
     config = context.config
     speed, source = context.params["speed_m_s"], context.params["initial_guess"]
     starts = list(DEFAULT_STARTS) if source == NORMATIVE else [Gait.load(context.upstream[source]), *DEFAULT_STARTS]
     # predict(model, speed)'s solves (predict_best's defaults) with any continuation start first; one
     # process: the starts share the prediction NLP (built once); the study runs speeds in parallel
-    gait = predict_best(config.model.human_model(), speed, starts, settings=predict_settings(config.gait), processes=1)
+    gait = predict_best(config.model.human_model(), speed, starts, settings=predict_settings(config.gait), processes=1,
+                        cache=context.cache)
     gait.save(context.out)
-    validation = validate(gait)
-    _write_json(context.out / "validation.json", validation.as_dict())
-    (context.out / "validation.txt").write_text(validation.table() + "\n", encoding="utf-8")
+    validate(gait).write(context.out)
 
 
 def _gait_summary(directory: Path) -> dict:
@@ -139,16 +148,13 @@ def _gait_summary(directory: Path) -> dict:
 
 
 def _normative_gait_stage(context: StageContext) -> None:
-    from ..gait import normative, validate
 
     model = context.config.model.human_model()
     for speed in context.params["speeds_m_s"]:
         gait = normative(model, speed)
         folder = context.out / gait_stage_name(speed) if context.params["per_speed_folders"] else context.out
         gait.save(folder)
-        validation = validate(gait)
-        _write_json(folder / "validation.json", validation.as_dict())
-        (folder / "validation.txt").write_text(validation.table() + "\n", encoding="utf-8")
+        validate(gait).write(folder)
 
 
 def gait_stages(config) -> list[Stage]:
@@ -213,9 +219,6 @@ def write_assisted_tables(directory: Path, assisted, prefix: str = "") -> None:
     powers ``tau_human,i qd_i`` (W); device.csv each spring's length (m), lengthening speed
     (m/s), tension (N), stored energy (J) and power delivered to the body ``-F dl/dt`` (W).
     """
-    from ..formats import write_table
-    from ..formats.tables import TRANSLATIONS
-
     gait = assisted.gait
     names = gait.model.coordinate_names
     t = gait.time
@@ -236,8 +239,6 @@ def write_assisted_tables(directory: Path, assisted, prefix: str = "") -> None:
 
 
 def _placement_stage(context: StageContext) -> None:
-    from ..gait import Gait
-    from ..optimize import optimize_placement, placement_table, stiffness_sensitivity
 
     cfg = context.config.placement
     gait = Gait.load(gait_folder(context, cfg.speed_m_s))
@@ -259,10 +260,9 @@ PLACEMENT_SUMMARY_KEYS = ("speed_m_s", "stiffness_N_per_m", "u1", "v1_m", "u2", 
 
 
 def _placement_summary(directory: Path) -> dict:
-    from ..optimize.files import load_placement
-    from ..optimize.placement import placement_at_bounds
 
-    data = load_placement(directory / "placement.json")
+    load_placement(directory)  # the summary of a valid placement file only
+    data = _read_json(directory / "placement.json")
     entry = {k: data[k] for k in PLACEMENT_SUMMARY_KEYS}
     entry["on_search_bound"] = placement_at_bounds(data)
     sensitivity = _read_json(directory / "sensitivity.json")["results"]
@@ -289,9 +289,6 @@ def placement_stages(config, gaits: str = "study") -> list[Stage]:
 
 
 def _landscape_stage(context: StageContext) -> None:
-    from ..gait import Gait
-    from ..optimize.landscape import placement_landscape
-    from ..report.figures import fig_landscape, save_figure
 
     cfg = context.config.placement
     gait = Gait.load(gait_folder(context, cfg.speed_m_s))
@@ -325,27 +322,20 @@ def _nested_summary(prefix: str, summarize, directory: Path) -> dict:
 
 # ---------------------------------------------------------------------------------- stiffness
 def _stiffness_stage(context: StageContext) -> None:
-    from ..device import assist
-    from ..gait import Gait
-    from ..optimize import optimize_stiffness
 
     config = context.config
     speeds = sorted(config.gait.speeds_m_s)
     gaits = [Gait.load(gait_folder(context, v)) for v in speeds]
-    placement = _read_json(context.upstream[context.params["placement"]] / "placement.json")
-    result = optimize_stiffness(gaits, {"u1": placement["u1"], "v1": placement["v1_m"], "u2": placement["u2"],
-                                        "v2": placement["v2_m"]},
-                                stiffness_bounds=tuple(config.stiffness.bounds_N_per_m))
+    placement = load_placement(context.upstream[context.params["placement"]])
+    result = optimize_stiffness(gaits, placement, stiffness_bounds=tuple(config.stiffness.bounds_N_per_m))
     result.save(context.out)
-    data = _read_json(context.out / "stiffness.json")
     for gait in gaits:
         for design in DESIGNS:
-            write_assisted_tables(context.out, assist(gait, stiffness_design_springs(gait, data, design)),
+            write_assisted_tables(context.out, assist(gait, result.springs(gait.model, design, gait.speed)),
                                   prefix=f"{design}_{speed_label(gait.speed)}_")
 
 
 def _stiffness_summary(directory: Path) -> dict:
-    from ..optimize.stiffness import designs_at_bounds
 
     data = _read_json(directory / "stiffness.json")
     specific = {speed_key(d["speed_m_s"]): {k: d[k] for k in ("stiffness_N_per_m", "free_length_m",
@@ -393,16 +383,13 @@ def normative_stages(config) -> list[Stage]:
 
 
 def _transfer_stage(context: StageContext) -> None:
-    from ..gait import Gait
-    from ..optimize import transfer_table
 
     speeds = sorted(context.config.gait.speeds_m_s)
     up = context.upstream
     gaits = {"predicted": {v: Gait.load(up[gait_stage_name(v)]) for v in speeds},
              "normative": {v: Gait.load(up[NORMATIVE_GAITS] / gait_stage_name(v)) for v in speeds}}
-    designs = {"predicted": (_read_json(up["placement"] / "placement.json"), _read_json(up["stiffness"] / "stiffness.json")),
-               "normative": (_read_json(up["normative_placement"] / "placement.json"),
-                             _read_json(up["normative_stiffness"] / "stiffness.json"))}
+    designs = {"predicted": (load_placement(up["placement"]), load_stiffness(up["stiffness"])),
+               "normative": (load_placement(up["normative_placement"]), load_stiffness(up["normative_stiffness"]))}
     _write_json(context.out / "transfer.json", transfer_table(gaits, designs, context.config.placement.speed_m_s))
 
 
@@ -412,15 +399,11 @@ def _transfer_summary(directory: Path) -> dict:
 
 # ------------------------------------------------------------------------------- device in the loop
 def _codesign_stage(context: StageContext) -> None:
-    from ..gait import Gait
-    from ..optimize.codesign import codesign, prior_sweep
-    from ..report.codesign import write_codesign_report
 
     config = context.config
     speeds = sorted(config.gait.speeds_m_s)
     gaits = {v: Gait.load(context.upstream[gait_stage_name(v)]) for v in speeds}
-    p = _read_json(context.upstream["placement"] / "placement.json")
-    placement = {"u1": p["u1"], "v1": p["v1_m"], "u2": p["u2"], "v2": p["v2_m"]}
+    placement = load_placement(context.upstream["placement"])
     settings = predict_settings(config.gait)
     model = gaits[speeds[0]].model
     bounds = tuple(config.stiffness.bounds_N_per_m)
@@ -466,29 +449,22 @@ def codesign_stages(config) -> list[Stage]:
 
 # ------------------------------------------------------------------------------------- report
 def _animation_stage(context: StageContext) -> None:
-    from ..device import assist
-    from ..gait import Gait
-    from ..report.figures import stick_animation
 
     gait = Gait.load(context.upstream[gait_stage_name(context.config.placement.speed_m_s)])
-    p = _read_json(context.upstream["placement"] / "placement.json")
-    springs = design_springs(gait, p, p["stiffness_N_per_m"], p["free_length_m"], p["free_length_left_m"])
-    stick_animation(assist(gait, springs), context.out / "walking.gif")
+    stick_animation(assist(gait, load_placement(context.upstream["placement"]).springs()), context.out / "walking.gif")
 
 
 def _report_stage(context: StageContext) -> None:
-    from ..report import StudyResults, write_report
-    from .stages import read_marker
 
     config = context.config
     speeds = sorted(config.gait.speeds_m_s)
     up = context.upstream
     timing = {name: float(read_marker(path)["compute_s"]) for name, path in up.items()}
-    results = StudyResults.load({v: up[gait_stage_name(v)] for v in speeds}, up["placement"], up["stiffness"],
-                                timing_s=timing)
+    results = load_study_results({v: up[gait_stage_name(v)] for v in speeds}, up["placement"], up["stiffness"],
+                                 timing_s=timing)
     if "transfer" in up:
-        results.normative = StudyResults.load({v: up[NORMATIVE_GAITS] / gait_stage_name(v) for v in speeds},
-                                              up["normative_placement"], up["normative_stiffness"])
+        results.normative = load_study_results({v: up[NORMATIVE_GAITS] / gait_stage_name(v) for v in speeds},
+                                               up["normative_placement"], up["normative_stiffness"])
         results.transfer = _read_json(up["transfer"] / "transfer.json")
     landscapes = {source: up[name] for source, name in (("predicted", "landscape"), ("normative", "normative_landscape"))
                   if name in up}

@@ -272,8 +272,7 @@ def solve_task(spec: dict) -> dict:
         design_s = time.perf_counter() - start
         own = {"placement": placement.as_dict(), "stiffness": stiffness.as_dict(), "joint": joint.as_dict()}
         (folder / "own.json").write_text(json.dumps(own, indent=1, allow_nan=False) + "\n", encoding="utf-8")
-        (folder / "validation.json").write_text(json.dumps(validate(gait).as_dict(), indent=1, allow_nan=False) + "\n",
-                                                encoding="utf-8")
+        validate(gait).write(folder)
         files = {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
     return {"status": "converged", "files": files, "solve_s": solve_s, "design_s": design_s, "worker": worker}
 

@@ -32,8 +32,9 @@ from pathlib import Path
 from typing import Any, Callable, Iterator, Literal, Mapping, Sequence, TextIO
 
 from ..core.guards import check_output_files
-from ..core.workers import fork_pool
+from ..core.workers import fork_pool, worker_context
 from ..errors import InputError
+from ..gait.nlp.cache import NLPCache
 
 #: Completion marker inside each finished stage directory.
 MARKER = ".done"
@@ -93,6 +94,9 @@ class StageContext:
         Finished output directory of each declared upstream stage.
     params : Mapping[str, object]
         The stage's explicit parameters.
+    cache : NLPCache
+        The gait NLPs built by the stages run before in this process (one cache per process of
+        :func:`run_stages`): a stage's solves reuse them.
     """
 
     name: str
@@ -100,6 +104,7 @@ class StageContext:
     config: Any
     upstream: Mapping[str, Path]
     params: Mapping[str, Any]
+    cache: NLPCache = field(default_factory=NLPCache, compare=False, repr=False)
 
 
 @dataclass(frozen=True)
@@ -339,12 +344,15 @@ def _valid_marker(directory: Path, fp: str) -> dict | None:
     return marker
 
 
-def _execute(stage: Stage, config: Any, out: Path, fp: str, version: str) -> dict:
+def _execute(stage: Stage, config: Any, out: Path, fp: str, version: str, cache: NLPCache | None = None) -> dict:
+    """Run one stage into a temporary folder and move it to ``OUT/<name>`` with its marker; the
+    stage's NLPs come from ``cache`` (in a pool's worker: the worker's, :func:`worker_context`)."""
+    cache = worker_context() if cache is None else cache
     tmp = Path(tempfile.mkdtemp(prefix=f".{stage.name}.tmp-", dir=out))
     try:
         start = time.perf_counter()
         stage.function(StageContext(stage.name, tmp, config, {u: out / u for u in stage.upstream},
-                                    dict(stage.params)))
+                                    dict(stage.params), cache))
         compute = time.perf_counter() - start
         files = _files(tmp)
         check_output_files(f"stage {stage.name!r}", tmp, list(files))
@@ -390,6 +398,7 @@ class _Run:
         self.index = {s.name: k for k, s in enumerate(self.stages, start=1)}
         self.records: dict[str, StageRecord] = {}
         self.started: dict[str, float] = {}
+        self.cache = NLPCache()  # the stages run in this process; a pool's workers inherit a copy
 
     def up_to_date(self, stage: Stage) -> dict | None:
         """The stage's valid marker when it can be skipped, else None."""
@@ -413,7 +422,7 @@ class _Run:
                 self.end(stage, marker, "skipped")
             else:
                 self.end(stage, _execute(stage, self.config, self.out, self.fingerprints[stage.name],
-                                         self.version), "ran")
+                                         self.version, self.cache), "ran")
 
     def parallel(self, jobs: int) -> None:
         import queue
@@ -423,7 +432,7 @@ class _Run:
         failure: BaseException | None = None
         finished: queue.Queue = queue.Queue()
         try:
-            with fork_pool(jobs) as pool:
+            with fork_pool(jobs, self.cache) as pool:
                 while pending or running:
                     while failure is None and len(running) < jobs:
                         stage = next((s for s in pending if all(u in self.records for u in s.upstream)), None)

@@ -57,8 +57,7 @@ from ...formats import (
     write_table,
 )
 from ...formats.tables import TRANSLATIONS
-from ...model import ContactParameters, HumanModel
-from ...model.human import MODEL_OPTIONS
+from ...model import HumanModel
 from ...model.opensim import write_osim
 
 #: Where a gait comes from: the contact model's ground forces (``predicted``, ``tracked``), the
@@ -266,27 +265,6 @@ def _write_files(gait, out: Path) -> None:
     (out / "gait.json").write_text(text + "\n", encoding="utf-8")
 
 
-def _model_from_dict(field: str, d: dict) -> HumanModel:
-    try:
-        c = d["contact"]
-        contact = ContactParameters(
-            stiffness=c["stiffness_N_per_m_pow_e"], exponent=c["exponent"], damping=c["damping_N_s_per_m"],
-            damping_depth=c["damping_depth_m"], friction=c["friction"], slip_velocity=c["slip_velocity_m_per_s"],
-            penetration_smoothing=c["penetration_smoothing_m"], force_smoothing=c["force_smoothing_N"],
-            points=tuple((name, fraction) for name, fraction in c["points_fraction_from_heel"].items()))
-        model = HumanModel(d["height_m"], d["mass_kg"], contact, d["gravity_m_per_s2"],
-                           **{name: d.get(name, default) for name, default in MODEL_OPTIONS.items()})
-    except (KeyError, TypeError, AttributeError) as err:
-        raise InputError(field, f"incomplete model parameters ({err!r})", "the output of HumanModel.to_dict()") from None
-    rebuilt = json.loads(json.dumps(model.to_dict()))
-    d = {**MODEL_OPTIONS, **d}
-    if rebuilt != d:
-        diff = sorted(k for k in set(rebuilt) | set(d) if rebuilt.get(k) != d.get(k))
-        raise InputError(field, f"parameters that differ from the rebuilt model in {', '.join(diff)}",
-                         "parameters of a HumanModel of this walkassist version")
-    return model
-
-
 def _read_meta(path: Path) -> dict:
     try:
         meta = json.loads(path.read_text(encoding="utf-8"))
@@ -364,7 +342,7 @@ def read_gait_fields(directory) -> dict:
     missing = [f for f in files if not (d / f).is_file()]
     if missing:
         raise InputError(str(d), f"missing files {', '.join(missing)}", f"a gait directory with {', '.join(files)}")
-    model = _model_from_dict(f"{d / 'gait.json'}: model", meta["model"])
+    model = HumanModel.from_dict(meta["model"], f"{d / 'gait.json'}: model")
     names = model.coordinate_names
     keys = _contact_keys(model, source, meta["contact_points"])
     if meta["contact_points"] != keys:

@@ -34,8 +34,10 @@ height)`` of the gait and scores (targets: :class:`ValidationTargets`):
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass, fields
+from pathlib import Path
 from typing import Mapping
 
 import numpy as np
@@ -45,6 +47,9 @@ from ...model import JOINT_NAMES
 from ...model.power import positive_part_integral, positive_power
 from .reference import MOMENT_SIGNS, GaitReference, reference_at
 from .result import Gait
+
+#: The files :meth:`GaitValidation.write` writes into a gait folder.
+VALIDATION_FILES = ("validation.json", "validation.txt")
 
 #: Joints of both legs whose positive work is compared (the reference has no lumbar/neck data).
 LEG_JOINTS = ("hip_flexion_r", "knee_angle_r", "ankle_angle_r", "hip_flexion_l", "knee_angle_l", "ankle_angle_l")
@@ -254,6 +259,14 @@ class GaitValidation:
         lines.append(f"overall: {'PASS' if self.passed else 'FAIL'} (motion); "
                      f"kinetic realism: {'PASS' if self.kinetics_passed else 'FAIL'}")
         return "\n".join(lines)
+
+    def write(self, folder) -> None:
+        """Write ``validation.json`` (:meth:`as_dict`) and ``validation.txt`` (:meth:`table`) into an
+        existing folder (a gait folder, or the temporary folder of an atomic write)."""
+        folder = Path(folder)
+        (folder / VALIDATION_FILES[0]).write_text(json.dumps(self.as_dict(), indent=2, allow_nan=False) + "\n",
+                                                  encoding="utf-8")
+        (folder / VALIDATION_FILES[1]).write_text(self.table() + "\n", encoding="utf-8")
 
 
 def validate(gait: Gait, targets: ValidationTargets | None = None) -> GaitValidation:

@@ -51,30 +51,20 @@ import numpy as np
 
 from ..core.atomic import replace_directory
 from ..core.labels import speed_key, speed_label
-from ..core.workers import fork_pool
+from ..core.workers import map_in_workers
 from ..device.assist import assist
 from ..device.design import FREE_LENGTH_SCALE, Attachment, initial_length
 from ..device.design_space import DesignSpace, band_of
 from ..device.spring import Spring, mirrored_body
-from ..device.variables import (
-    DESIGN_VARIABLES,
-    design_map,
-    design_of,
-    design_values,
-)
+from ..device.variables import DESIGN_VARIABLES, design_map, design_of, design_values
 from ..errors import InputError, SolverError
-from ..gait import Gait, PredictSettings, normative, predict, predict_speeds, validate
+from ..gait import Gait, NLPCache, PredictSettings, normative, predict, predict_speeds, validate
 from ..gait.data.speeds import distinct_speeds, gait_per_speed
 from ..gait.problems.codesign import predict_codesign, predict_codesign_shared
 from ..model import HumanModel
-from .joint import joint_design
-from .placement import (
-    BAND_PAIRS,
-    BANDS,
-    optimize_placement,
-    rank_band_pairs,
-)
-from .stiffness import STIFFNESS_BOUNDS_N_PER_M, optimize_stiffness
+from ..optimize.joint import joint_design
+from ..optimize.placement import BAND_PAIRS, BANDS, optimize_placement, rank_band_pairs
+from ..optimize.stiffness import STIFFNESS_BOUNDS_N_PER_M, optimize_stiffness
 
 #: Phase samples over the cycle for the angle and moment changes (RMS).
 PHASE_SAMPLES = 101
@@ -214,8 +204,10 @@ class CodesignResult:
     Attributes
     ----------
     model : HumanModel
-    placement : dict
-        Step 1: u1, v1, u2, v2 (m) and where it came from.
+    placement : Attachment
+        Step 1's ends (u1, v1, u2, v2).
+    placement_source : dict
+        Where step 1 came from (``source``, and ``speed_m_s`` when it was optimized).
     speeds : dict of float to SpeedCodesign
     wall_time_s : float
     settings : dict
@@ -229,12 +221,13 @@ class CodesignResult:
     band_search : dict, optional
         The co-design in other band pairs (``codesign(band_pairs=N)``, N > 1): ``ranking`` (every
         band pair's step 1 on the placement gait, best first, :func:`~.placement.rank_band_pairs`)
-        and ``pairs`` (pair label, e.g. ``"thigh-pelvis"`` -> ``(placement dict, {speed:
+        and ``pairs`` (pair label, e.g. ``"thigh-pelvis"`` -> ``(Attachment, source dict, {speed:
         SpeedCodesign or SolverError})``); None without.
     """
 
     model: HumanModel
-    placement: dict
+    placement: Attachment
+    placement_source: dict
     speeds: dict
     wall_time_s: float
     settings: dict = field(default_factory=dict)
@@ -269,7 +262,7 @@ class CodesignResult:
     def as_dict(self) -> dict:
         """What ``codesign.json`` holds: per speed (keys as in ``summary.json``) the three reductions,
         the designs and the stages' Eq. 2, changes and validation."""
-        record = {"model": self.model.to_dict(), "placement": self.placement,
+        record = {"model": self.model.to_dict(), "placement": {**self.placement.as_record(), **self.placement_source},
                   "speeds": {speed_key(v): r.as_dict() for v, r in self.speeds.items()},
                   "wall_time_s": self.wall_time_s, "settings": self.settings}
         if self.prior_sweep is not None:
@@ -286,14 +279,15 @@ class CodesignResult:
         Eq. 2 (step 1's pair included)."""
         if self.band_search is None:
             return None
-        pairs = {pair_label(_bands_of(self.placement)): (self.placement, self.speeds), **self.band_search["pairs"]}
+        pairs = {pair_label(_bands_of(self.placement)): (self.placement, self.placement_source, self.speeds),
+                 **self.band_search["pairs"]}
         record, best = {}, {}
-        for label, (placement, rows) in pairs.items():
-            record[label] = {"placement": placement, "speeds": {
+        for label, (placement, source, rows) in pairs.items():
+            record[label] = {"placement": {**placement.as_record(), **source}, "speeds": {
                 speed_key(v): (r.as_dict() if isinstance(r, SpeedCodesign) else {"status": "failed", "error": str(r)})
                 for v, r in rows.items()}}
         for v in self.speeds:
-            done = {label: rows[v] for label, (_, rows) in pairs.items() if isinstance(rows.get(v), SpeedCodesign)}
+            done = {label: rows[v] for label, (_, _, rows) in pairs.items() if isinstance(rows.get(v), SpeedCodesign)}
             label = min(done, key=lambda k: done[k].codesigned_W)
             best[speed_key(v)] = {"pair": label, "codesign_reduction_pct": done[label].reduction(done[label].codesigned_W)}
         return {"ranking": [e.as_dict() for e in self.band_search["ranking"]], "pairs": record, "best": best}
@@ -342,7 +336,7 @@ class CodesignResult:
         for v, r in (self.shared or {}).items():
             for stage, gait in (("shared_repredicted", r.repredicted), ("shared_codesign", r.codesigned)):
                 gait.save(directory / "gaits" / speed_label(v) / stage)
-        for label, (_, rows) in ((self.band_search or {}).get("pairs") or {}).items():
+        for label, (_, _, rows) in ((self.band_search or {}).get("pairs") or {}).items():
             for v, r in rows.items():
                 if isinstance(r, SpeedCodesign):
                     for stage, gait in (("repredicted", r.repredicted), ("codesign", r.codesigned)):
@@ -371,7 +365,7 @@ def _bands_of(placement: Attachment) -> tuple[int, int]:
     return int(band_of(placement.u1)), int(band_of(placement.u2))
 
 
-def _one_speed(model, speed, gait, placement, stiffness, free_length, stiffness_bounds, settings):
+def _one_speed(cache, model, speed, gait, placement, stiffness, free_length, stiffness_bounds, settings):
     """The three designs at one speed (:class:`SpeedCodesign`), or the SolverError of a failed solve."""
     space = DesignSpace(model)
     body1, point1 = space.point(placement.u1, placement.v1, "r")
@@ -381,12 +375,12 @@ def _one_speed(model, speed, gait, placement, stiffness, free_length, stiffness_
     two_step = {**placement.as_record(), "stiffness_N_per_m": stiffness, "free_length_m": free_length,
                 "d_s": (free_length / free_length_0 - 1.0) / FREE_LENGTH_SCALE}
     try:
-        repredicted = predict(model, speed, settings=settings, initial_guess=gait, device=springs)
+        repredicted = predict(model, speed, settings=settings, initial_guess=gait, device=springs, cache=cache)
         design = design_map(model, placement, stiffness_bounds, free_length_0)
         # a step-2 optimum on a bound (d_s = 1, k at its limit) maps onto the bound up to rounding
         start = np.clip(design_values(placement, stiffness, free_length, free_length_0), design.lower, design.upper)
         codesigned, d = predict_codesign(model, speed, springs, design, start, initial_guess=repredicted,
-                                         settings=settings)
+                                         settings=settings, cache=cache)
     except SolverError as error:
         return error
     chosen, co_springs = _codesigned(model, d, placement, free_length_0, codesigned)
@@ -425,14 +419,14 @@ def _d_s(gait: Gait, spring: Spring) -> float:
     return (spring.resting_length / l_initial - 1.0) / FREE_LENGTH_SCALE
 
 
-def _shared(model, speeds, gaits, placement, step2, stiffness_bounds, settings, processes) -> dict:
+def _shared(cache, model, speeds, gaits, placement, step2, stiffness_bounds, settings, processes) -> dict:
     """The general design (paper Eq. 5) worn on the unassisted motions, with the gaits
     re-predicted, and one design co-designed with the gaits of all speeds (module Method):
     :class:`SpeedCodesign` per speed."""
     stiffness, length = step2.general_stiffness, step2.general_free_length
     springs = placement.springs(DesignSpace(model), stiffness, (length, length))
     jobs = [(model, v, settings, gaits[v], springs) for v in speeds]
-    repredicted = dict(zip(speeds, _in_workers(_continued, jobs, processes)))
+    repredicted = dict(zip(speeds, map_in_workers(_continued, jobs, processes, cache)))
     for outcome in repredicted.values():
         if isinstance(outcome, SolverError):
             raise outcome
@@ -440,7 +434,7 @@ def _shared(model, speeds, gaits, placement, step2, stiffness_bounds, settings, 
     design = design_map(model, placement, stiffness_bounds, length, (l_low / length, l_high / length))
     start = np.clip(design_values(placement, stiffness, length, length), design.lower, design.upper)
     codesigned, d = predict_codesign_shared(model, speeds, springs, design, start, initial_guesses=repredicted,
-                                            settings=settings)
+                                            settings=settings, cache=cache)
     general = {**placement.as_record(), "stiffness_N_per_m": stiffness, "free_length_m": length}
     order = [gaits[v] for v in speeds]
     found = joint_design(order, [s.name for s in springs], [(s.body1, s.body2) for s in springs], design,
@@ -509,25 +503,17 @@ def _worn_by_normative(rows: dict, designs, kind: str) -> None:
             row.normative = on_normative(row, gaits[v], reference[v].reduction_pct)
 
 
-def _in_workers(function, jobs, processes: int) -> list:
-    """``[function(*job) for job in jobs]``, in a fork pool when there are several of each."""
-    if processes > 1 and len(jobs) > 1:
-        with fork_pool(min(processes, len(jobs))) as pool:
-            return pool.starmap(function, jobs, chunksize=1)
-    return [function(*job) for job in jobs]
-
-
-def _continued(model, speed, settings, start, device=None):
+def _continued(cache, model, speed, settings, start, device=None):
     """:func:`walkassist.gait.predict` from ``start`` (with ``device`` on), or its SolverError."""
     try:
-        return predict(model, speed, settings=settings, initial_guess=start, device=device)
+        return predict(model, speed, settings=settings, initial_guess=start, device=device, cache=cache)
     except SolverError as error:
         return error
 
 
 def codesign(model: HumanModel, speeds, *, settings: PredictSettings | None = None, gaits=None, placement=None,
              placement_speed: float = 1.3, stiffness_bounds=STIFFNESS_BOUNDS_N_PER_M, processes: int = 2,
-             shared: bool = False, band_pairs: int = 1, progress=None) -> CodesignResult:
+             shared: bool = False, band_pairs: int = 1, progress=None, cache: NLPCache | None = None) -> CodesignResult:
     """The paper's two-step design with fixed and re-predicted motion, and the co-design, per speed
     (and with ``shared`` for all speeds at once).
 
@@ -541,9 +527,10 @@ def codesign(model: HumanModel, speeds, *, settings: PredictSettings | None = No
     gaits : mapping of float to Gait, optional
         The unassisted gaits (predicted with ``settings``), one per speed; predicted by
         :func:`walkassist.gait.predict_speeds` otherwise.
-    placement : PlacementResult or dict, optional
-        Step 1 (u1, v1 in m, u2, v2 in m); by default :func:`~.placement.optimize_placement` on the
-        gait at the speed nearest ``placement_speed``.
+    placement : PlacementResult, Attachment, Design or placement.json record, optional
+        Step 1's ends (u1, v1 in m, u2, v2 in m); by default
+        :func:`~walkassist.optimize.placement.optimize_placement` on the gait at the speed nearest
+        ``placement_speed``.
     placement_speed : float
         m/s.
     stiffness_bounds : pair of float
@@ -563,6 +550,8 @@ def codesign(model: HumanModel, speeds, *, settings: PredictSettings | None = No
         another pair is recorded as failed, not raised).
     progress : callable, optional
         Called as ``progress(message)`` between the stages.
+    cache : NLPCache, optional
+        The gait NLPs built so far in this process, shared by every solve (a new one if None).
 
     Returns
     -------
@@ -577,6 +566,7 @@ def codesign(model: HumanModel, speeds, *, settings: PredictSettings | None = No
     settings = settings or PredictSettings()
     if not isinstance(settings, PredictSettings):
         raise InputError("settings", settings, "a walkassist.gait.PredictSettings")
+    cache = NLPCache() if cache is None else cache
     speeds = distinct_speeds(speeds)
     if isinstance(processes, bool) or not isinstance(processes, int) or processes < 1:
         raise InputError("processes", processes, "an integer >= 1")
@@ -587,7 +577,7 @@ def codesign(model: HumanModel, speeds, *, settings: PredictSettings | None = No
     say = progress or (lambda message: None)
     if gaits is None:
         say("unassisted gaits")
-        gaits = predict_speeds(model, speeds, settings=settings, processes=processes)
+        gaits = predict_speeds(model, speeds, settings=settings, processes=processes, cache=cache)
     gaits = gait_per_speed("gaits", gaits, speeds)
     nearest = min(speeds, key=lambda v: (abs(v - placement_speed), v))
     if placement is None:
@@ -598,14 +588,14 @@ def codesign(model: HumanModel, speeds, *, settings: PredictSettings | None = No
         found, where = placement, {"source": "given"}
     uv = Attachment.of(found)
     say("step 2 stiffness; re-predicted and co-designed gaits")
-    step2, outcomes = _in_pair(model, speeds, gaits, uv, tuple(stiffness_bounds), settings, processes)
+    step2, outcomes = _in_pair(cache, model, speeds, gaits, uv, tuple(stiffness_bounds), settings, processes)
     for outcome in outcomes.values():
         if isinstance(outcome, SolverError):
             raise outcome
     rows = None
     if shared:
         say("one design for all speeds: general design re-predicted and co-designed")
-        rows = _shared(model, speeds, gaits, uv, step2, tuple(stiffness_bounds), settings, processes)
+        rows = _shared(cache, model, speeds, gaits, uv, step2, tuple(stiffness_bounds), settings, processes)
     search = None
     if band_pairs > 1:
         say(f"step 1 in every band pair at {nearest:g} m/s")
@@ -616,27 +606,27 @@ def codesign(model: HumanModel, speeds, *, settings: PredictSettings | None = No
             label = pair_label(entry.bands)
             say(f"co-design in the band pair {label}")
             pair_uv = Attachment.of(entry.placement)
-            _, pair_rows = _in_pair(model, speeds, gaits, pair_uv, tuple(stiffness_bounds), settings, processes)
-            search["pairs"][label] = ({**pair_uv, "source": "rank_band_pairs", "speed_m_s": nearest}, pair_rows)
+            _, pair_rows = _in_pair(cache, model, speeds, gaits, pair_uv, tuple(stiffness_bounds), settings, processes)
+            search["pairs"][label] = (pair_uv, {"source": "rank_band_pairs", "speed_m_s": nearest}, pair_rows)
     say("the devices worn by the normative adult")
     designs = normative_designs(model, speeds, placement_speed)
     _worn_by_normative(outcomes, designs, "speed_specific")
     _worn_by_normative(rows or {}, designs, "general")
-    for _, pair_rows in ((search or {}).get("pairs") or {}).values():
+    for _, _, pair_rows in ((search or {}).get("pairs") or {}).values():
         _worn_by_normative(pair_rows, designs, "speed_specific")
-    return CodesignResult(model, {**uv, **where}, outcomes, _time.perf_counter() - start,
+    return CodesignResult(model, uv, where, outcomes, _time.perf_counter() - start,
                           {"nodes": settings.collocation.nodes, "tracking_weight": settings.tracking_weight,
                            "stiffness_bounds_N_per_m": list(stiffness_bounds), "processes": processes,
                            "shared": shared, "band_pairs": band_pairs}, shared=rows, band_search=search)
 
 
-def _in_pair(model, speeds, gaits, placement, stiffness_bounds, settings, processes):
+def _in_pair(cache, model, speeds, gaits, placement, stiffness_bounds, settings, processes):
     """Step 2 at ``placement`` and the three designs per speed: ``(StiffnessResult, {speed:
     SpeedCodesign or SolverError})``."""
     step2 = optimize_stiffness([gaits[v] for v in speeds], placement, stiffness_bounds)
     jobs = [(model, v, gaits[v], placement, d.stiffness, d.free_length_r, stiffness_bounds, settings)
             for v, d in zip(speeds, step2.speed_specific)]
-    return step2, dict(zip(speeds, _in_workers(_one_speed, jobs, processes)))
+    return step2, dict(zip(speeds, map_in_workers(_one_speed, jobs, processes, cache)))
 
 
 def sweep_rows(result: CodesignResult) -> dict:
@@ -687,6 +677,7 @@ def prior_sweep(model: HumanModel, speeds, weights=(1000.0, 100.0, 10.0), *, set
         raise InputError("weights", weights, "distinct finite prior weights >= 0, at least one")
     settings = settings or PredictSettings()
     say = progress or (lambda message: None)
+    cache = NLPCache()  # one for every weight's solves
     sweep, first = {}, None
     for w in weights:
         say(f"prior weight {w:g}")
@@ -694,14 +685,15 @@ def prior_sweep(model: HumanModel, speeds, weights=(1000.0, 100.0, 10.0), *, set
         if first is not None:
             say("unassisted gaits from the first weight's")
             jobs = [(model, v, weighted, r.baseline) for v, r in first.speeds.items()]
-            gaits = dict(zip(first.speeds, _in_workers(_continued, jobs, processes)))
+            gaits = dict(zip(first.speeds, map_in_workers(_continued, jobs, processes, cache)))
             for outcome in gaits.values():
                 if isinstance(outcome, SolverError):
                     raise outcome
         result = codesign(model, speeds, settings=weighted, gaits=gaits,
                           placement=placement if first is None else first.placement,
                           stiffness_bounds=stiffness_bounds, processes=processes, progress=progress,
-                          shared=shared if first is None else False, band_pairs=band_pairs if first is None else 1)
+                          shared=shared if first is None else False, band_pairs=band_pairs if first is None else 1,
+                          cache=cache)
         first = first or result
         sweep[f"{w:g}"] = sweep_rows(result)
     first.prior_sweep = sweep
