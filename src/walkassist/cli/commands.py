@@ -710,6 +710,39 @@ def population_command(config_file: str | None, out: Path, scheduler: str | None
                            f"worst {stats['worst']:.1f} % ({stats['n']} gaits)")
 
 
+@cli.command("explore", short_help="The design space in the browser: drag a band's ends on the walking body.")
+@click.argument("runs", nargs=-1, required=True, metavar="RUN...",
+                type=click.Path(exists=True, file_okay=False, path_type=Path))
+@click.option("--designs", "designs_dir", type=click.Path(file_okay=False, path_type=Path),
+              default=Path("walkassist-designs"), show_default=True,
+              help="Folder the page saves designs into (NAME/placement.json, ...) and lists them from.")
+@click.option("--host", default="127.0.0.1", show_default=True,
+              help="Address to listen on (anything but a loopback address serves these folders to the network).")
+@click.option("--port", type=click.IntRange(0, 65535), default=0, show_default=True,
+              help="TCP port (0: a free one).")
+@click.option("--no-browser", is_flag=True, help="Only print the address; do not open a browser.")
+@click.option("--landscape-resolution", type=click.IntRange(5, 200), default=None, metavar="N",
+              help="Cells per u axis of the step-1 landscapes computed in the page, a multiple of 5 "
+                   "(default: 40, the study's).")
+def explore_command(runs: tuple[Path, ...], designs_dir: Path, host: str, port: int, no_browser: bool,
+                    landscape_resolution: int | None) -> None:
+    """Open the design space of a study folder, or of gait folders, in the browser (docs/explore.md).
+
+    RUN is a study folder (`walkassist reproduce --out`), a gait folder or a placement folder; give
+    several to switch between them. The page reads only these folders and writes only into --designs."""
+    from ..optimize.landscape import DEFAULT_RESOLUTION
+    from .explore import Explorer, build_catalogue
+
+    try:
+        from .explore.server import serve  # optional heavy dependency: the [explore] extra (web server)
+    except ImportError as exc:
+        raise click.ClickException(f"walkassist explore needs the [explore] extra (missing {exc.name}): "
+                                   "pip install 'walkassist[explore]'") from None
+    explorer = Explorer(build_catalogue(runs, designs_dir),
+                        DEFAULT_RESOLUTION if landscape_resolution is None else landscape_resolution)
+    serve(explorer, host, port, open_browser=not no_browser, say=click.echo, warn=lambda line: click.echo(line, err=True))
+
+
 def main(argv: list[str] | None = None) -> int:
     """Console-script entry point (``walkassist``); returns the exit status."""
     return cli.main(args=argv, prog_name="walkassist", standalone_mode=False)
