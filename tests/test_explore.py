@@ -36,7 +36,7 @@ def make_study(root: Path) -> Path:
     """A study folder as `walkassist reproduce` lays it out, without solving a gait: synthetic gaits at
     1.1 and 1.3 m/s, the normative adult's, a quick step 1 and step 2 and a stored landscape."""
     model = HumanModel()
-    gaits = {v: synthetic_gait(model, v, frames=61, seed=1) for v in (1.1, 1.3)}
+    gaits = {v: synthetic_gait(model, v, frames=41, seed=1) for v in (1.1, 1.3)}
     for v, gait in gaits.items():
         gait.save(root / f"gait_{v:.2f}")
         normative(model, v).save(root / "normative_gaits" / f"gait_{v:.2f}")
@@ -123,10 +123,11 @@ def test_catalogue_lists_the_study_gaits_designs_and_landscape(explorer, study):
     assert [g["stored_landscape"] for g in view["gaits"]].count(True) == 1
     assert {d["id"] for d in view["designs"]} == {"s0:placement", "s0:stiffness:speed_specific",
                                                   "s0:stiffness:general"}
-    # the page starts on the study's step-1 design
+    # the page starts on the study's step-1 design, on the gait it was optimized on
     placement = load_placement(study / "placement")
     start = view["start_design"]
     assert (start["u1"], start["v2_m"], start["d_s"]) == (placement["u1"], placement["v2_m"], placement["d_s"])
+    assert explorer.catalogue.gait(view["start_gait"]).folder == study / "gait_1.30"
 
 
 def test_a_gait_folder_alone_gets_the_normative_adult_at_its_speed(study, tmp_path):

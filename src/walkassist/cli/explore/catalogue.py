@@ -219,9 +219,8 @@ def _stored_landscape(folder: Path) -> tuple[float, Path] | None:
 
 def _add_study(catalogue: Catalogue, folder: Path, index: int) -> None:
     name = folder.name
-    for sub, label, landscape_folder in (("", "study {name}: {{}}", "landscape"),
-                                         ("normative_gaits", "study {name}: normative adult, {{}}",
-                                          "normative_landscape")):
+    for sub, label, landscape_folder in (("", "{name}: {{}}", "landscape"),
+                                         ("normative_gaits", "{name}: normative adult, {{}}", "normative_landscape")):
         landscape = _stored_landscape(folder / landscape_folder)
         gaits = _study_gait_folders(folder / sub) if (folder / sub).is_dir() else []
         for gait_folder in gaits:
@@ -232,15 +231,15 @@ def _add_study(catalogue: Catalogue, folder: Path, index: int) -> None:
             record = load_placement(folder / sub)
             if catalogue.step1_stiffness is None and sub == "placement":
                 catalogue.step1_stiffness = float(record["stiffness_N_per_m"])
-            catalogue.designs.append(DesignEntry(f"s{index}:{sub}", f"study {name}: {title} (d_s)", folder / sub,
+            catalogue.designs.append(DesignEntry(f"s{index}:{sub}", f"{name}: {title} (d_s)", folder / sub,
                                                  "placement"))
     for sub, title in (("stiffness", "step 2"), ("normative_stiffness", "step 2 on the normative adult")):
         if (folder / sub / "stiffness.json").is_file():
             load_stiffness(folder / sub)
             catalogue.designs.append(DesignEntry(f"s{index}:{sub}:speed_specific",
-                                                 f"study {name}: {title}, speed-specific at the gait's speed (d_s)",
+                                                 f"{name}: {title}, speed-specific at the gait's speed (d_s)",
                                                  folder / sub, "speed_specific"))
-            catalogue.designs.append(DesignEntry(f"s{index}:{sub}:general", f"study {name}: {title}, general (m)",
+            catalogue.designs.append(DesignEntry(f"s{index}:{sub}:general", f"{name}: {title}, general (m)",
                                                  folder / sub, "general"))
 
 

@@ -35,8 +35,8 @@ from ...device.spring import D_S_RANGE
 from ...errors import InputError
 from ...gait.storage import foot_loads, resultant_loads
 from ...model import JOINT_NAMES
-from ...optimize import (DEFAULT_STIFFNESS_N_PER_M, PlacementResult, evaluate_design, load_placement, load_stiffness,
-                         placement_landscape, save_placement, save_stiffness)
+from ...optimize import (DEFAULT_STIFFNESS_N_PER_M, PlacementResult, evaluate_design, gait_fingerprint, load_placement,
+                         load_stiffness, placement_landscape, save_placement, save_stiffness)
 from ...optimize.landscape import DEFAULT_RESOLUTION
 from ...optimize.stiffness import STIFFNESS_BOUNDS_N_PER_M, SpeedDesign, StiffnessResult, design_springs
 from ...report.figures import LEG_JOINTS, joint_moment, stick_segments
@@ -190,21 +190,25 @@ class Explorer:
 
     # ------------------------------------------------------------------ catalogue and gaits
     def catalogue_view(self) -> dict:
-        """The gaits and designs, the limits of the design variables and the start design."""
-        start = self._start_design()
-        return {**self.catalogue.as_dict(), "start_design": start.as_json(),
+        """The gaits and designs, the limits of the design variables, the start design and gait."""
+        design, gait_id = self._start()
+        return {**self.catalogue.as_dict(), "start_design": design.as_json(), "start_gait": gait_id,
                 "step1_stiffness_N_per_m": self.step1_stiffness, "landscape_resolution": self.landscape_resolution,
                 "limits": {"u": [0.0, 1.0], "v_m": list(V_RANGE), "d_s": list(D_S_RANGE),
                            "band_width": BAND_WIDTH, "bands": [stem for stem, _, _ in BANDS]},
                 "free_length_modes": list(FREE_LENGTH_MODES), "joints": list(JOINT_NAMES)}
 
-    def _start_design(self) -> PageDesign:
-        """The first study's step-1 design if the folders hold one, else :data:`START_DESIGN`."""
+    def _start(self) -> tuple[PageDesign, str]:
+        """The first study's step-1 design on the gait it was optimized on (same fingerprint), if the
+        folders hold one; else :data:`START_DESIGN` on the first gait."""
         first_gait = self.catalogue.gaits[0].id
         for entry in self.catalogue.designs:
             if entry.kind == "placement":
-                return self.load_design(entry.id, first_gait)
-        return PageDesign.from_json({**START_DESIGN, "stiffness_N_per_m": self.step1_stiffness})
+                fingerprint = load_placement(entry.folder)["gait"]
+                gait_id = next((g.id for g in self.catalogue.gaits if gait_fingerprint(g.gait) == fingerprint),
+                               first_gait)
+                return self.load_design(entry.id, gait_id), gait_id
+        return PageDesign.from_json({**START_DESIGN, "stiffness_N_per_m": self.step1_stiffness}), first_gait
 
     def gait_view(self, gait_id) -> dict:
         """The drawing of a gait: stick figure and ground forces per frame, the joints' own moments

@@ -9,12 +9,16 @@ const COLORS = { base: "#222", a: "#d32f2f", b: "#ef6c00", device: "#1565c0", r:
 
 const state = {
   catalogue: null, gait: null, view: null, design: null, result: null,
-  pinned: null, pinnedResult: null, frame: 0, playing: false, landscape: null, landscapeFor: null,
+  pinned: null, pinnedResult: null, frame: 0, playing: false, landscape: null, requests: 0,
 };
 window.explore = state; // read by the browser tests
 
 // ------------------------------------------------------------------ talking to the server
 async function api(path, payload) {
+  state.requests += 1;
+  try { return await send(path, payload); } finally { state.requests -= 1; }
+}
+async function send(path, payload) {
   const options = payload === undefined ? {} : {
     method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(payload),
   };
@@ -397,7 +401,12 @@ function landscapeBest(land) {
 }
 function drawLandscape() {
   const land = state.landscape;
-  if (!land || land.gait !== state.gait) { Plotly.purge("chart-landscape"); return; }
+  const chart = document.getElementById("chart-landscape");
+  if (!land || land.gait !== state.gait) {
+    Plotly.purge(chart); // also drops its click handler
+    delete chart.dataset.clickable;
+    return;
+  }
   const centres = land.edges.slice(0, -1).map((e, i) => 0.5 * (e + land.edges[i + 1]));
   const z = centres.map((_, j) => centres.map((__, i) => land.reduction_pct[i][j])); // z[u2][u1]
   const traces = [{ type: "heatmap", x: centres, y: centres, z, colorscale: "Viridis", zsmooth: false,
@@ -407,12 +416,12 @@ function drawLandscape() {
   if (best) {
     traces.push({ type: "scatter", mode: "markers", x: [land.u1[best.i][best.j]], y: [land.u2[best.i][best.j]],
                   marker: { symbol: "star", size: 16, color: "#fff", line: { color: "#000", width: 1 } },
-                  name: `best ${fixed(best.value, 2)} %`, hoverinfo: "name" });
+                  name: `best ${fixed(best.value, 2)} %`, hoverinfo: "skip" });
   }
   for (const [design, name, color] of [[state.design, "A", COLORS.a], [state.pinned, "B", COLORS.b]]) {
     if (!design) { continue; }
     traces.push({ type: "scatter", mode: "markers", x: [Math.min(design.u1, design.u2)], y: [Math.max(design.u1, design.u2)],
-                  marker: { symbol: "x", size: 12, color, line: { color: "#fff", width: 1 } }, name, hoverinfo: "name" });
+                  marker: { symbol: "x", size: 12, color, line: { color: "#fff", width: 1 } }, name, hoverinfo: "skip" });
   }
   const bands = [0.2, 0.4, 0.6, 0.8];
   const shapes = bands.flatMap((u) => [
@@ -421,10 +430,9 @@ function drawLandscape() {
   const ticks = { tickvals: [0.1, 0.3, 0.5, 0.7, 0.9], ticktext: state.catalogue.limits.bands };
   Plotly.react("chart-landscape", traces, {
     margin: { t: 10, r: 10, b: 50, l: 60 }, shapes, showlegend: true, legend: { orientation: "h", y: -0.15 },
-    xaxis: { range: [0, 1], title: { text: "u1 (end 1)" }, ...ticks, constrain: "domain" },
-    yaxis: { range: [0, 1], title: { text: "u2 (end 2)" }, ...ticks, scaleanchor: "x" },
+    xaxis: { range: [0, 1], title: { text: "u1 (end 1)" }, ...ticks },
+    yaxis: { range: [0, 1], title: { text: "u2 (end 2)" }, ...ticks },
   }, PLOT_CONFIG);
-  const chart = document.getElementById("chart-landscape");
   if (!chart.dataset.clickable) {
     chart.dataset.clickable = "yes";
     chart.on("plotly_click", landscapeClicked);
@@ -585,6 +593,7 @@ async function start() {
   document.querySelectorAll("[data-export]").forEach((button) => button.addEventListener("click",
     () => exportFigure(button.dataset.export, button.dataset.format)));
   showDesign(state.design);
-  await selectGait(state.catalogue.gaits[0].id);
+  select.value = state.catalogue.start_gait;
+  await selectGait(state.catalogue.start_gait);
 }
 start();
