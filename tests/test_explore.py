@@ -22,8 +22,7 @@ from walkassist.cli.explore import Explorer, PageDesign, build_catalogue
 from walkassist.device import Design, DesignSpace
 from walkassist.device.synthetic import synthetic_gait
 from walkassist.errors import InputError
-from walkassist.gait import Gait, normative
-from walkassist.model import JOINT_NAMES
+from walkassist.gait import normative
 from walkassist.optimize import (BatchObjective, evaluate_design, load_placement, optimize_placement,
                                  optimize_stiffness, placement_landscape)
 
@@ -209,7 +208,7 @@ def test_device_moment_is_the_spring_force_times_its_moment_arm(explorer):
     dl_dq = (length(up) - length(down)) / (2 * step)
     force = np.array(shown["springs"][0]["force_N"])
     # figures' convention: hip extension positive, i.e. -tau_hip_flexion; tau_human = tau_gait + F dl/dq
-    assert np.array(shown["device_moments_Nm"]["hip"]) == pytest.approx(force * dl_dq, abs=1e-6)
+    assert np.array(shown["device_moments_Nm"]["hip"]) == pytest.approx(force * dl_dq, abs=2e-6)  # curves to 1e-6
 
 
 def test_spring_ends_are_the_attachment_points_on_the_moving_body(explorer):
@@ -218,11 +217,11 @@ def test_spring_ends_are_the_attachment_points_on_the_moving_body(explorer):
     shown = explorer.evaluate(gid, DESIGN)
     for spring in shown["springs"]:
         ends = np.array(spring["end2_m"]) - np.array(spring["end1_m"])
-        assert np.linalg.norm(ends, axis=1) == pytest.approx(spring["length_m"], rel=1e-12)
+        assert np.linalg.norm(ends, axis=1) == pytest.approx(spring["length_m"], abs=3e-6)  # curves to 1e-6 m
     space = DesignSpace(gait.model)
     body, point = space.point(DESIGN["u1"], DESIGN["v1_m"], "l")
     np.testing.assert_allclose(shown["springs"][1]["end1_m"], gait.model.point_kinematics(body, point, gait.q)[0],
-                               rtol=0, atol=1e-12)
+                               rtol=0, atol=1e-6)
 
 
 # ------------------------------------------------------------------------------ dragging

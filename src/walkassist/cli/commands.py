@@ -740,7 +740,8 @@ def explore_command(runs: tuple[Path, ...], designs_dir: Path, host: str, port: 
                                    "pip install 'walkassist[explore]'") from None
     explorer = Explorer(build_catalogue(runs, designs_dir),
                         DEFAULT_RESOLUTION if landscape_resolution is None else landscape_resolution)
-    serve(explorer, host, port, open_browser=not no_browser, say=click.echo, warn=lambda line: click.echo(line, err=True))
+    serve(explorer, host, port, open_browser=not no_browser, say=click.echo,
+          warn=lambda line: click.echo(line, err=True))
 
 
 def main(argv: list[str] | None = None) -> int:

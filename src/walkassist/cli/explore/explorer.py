@@ -50,6 +50,8 @@ START_DESIGN = {"u1": 0.5, "v1_m": 0.0, "u2": 0.7, "v2_m": 0.0, "d_s": 0.0}
 LANDSCAPES_KEPT = 16
 #: A dragged end on a band's proximal edge stays this far inside the band (u), as in the landscape.
 _INSIDE_BAND = 1e-9
+#: Decimals of the curves sent to draw (m, N, N m: 1 micrometre, 1 micronewton); the numbers stay exact.
+CURVE_DECIMALS = 6
 #: How a saved design's placement.json says where it came from.
 _SAVED_METHOD = "chosen in walkassist explore"
 
@@ -155,6 +157,11 @@ def _jsonable(array) -> list:
     return np.where(np.isfinite(array), array, None).tolist()
 
 
+def _curve(array) -> list:
+    """A curve to draw, rounded to :data:`CURVE_DECIMALS` (halves the time to encode an answer)."""
+    return _jsonable(np.round(np.asarray(array, dtype=float), CURVE_DECIMALS))
+
+
 class Explorer:
     """The page's computations over the gaits and designs of a :class:`~.catalogue.Catalogue`.
 
@@ -220,7 +227,7 @@ class Explorer:
         model = gait.model
         frames = len(gait.time)
         segments = [stick_segments(model, gait.q[k]) for k in range(frames)]
-        lines = [{"side": side, "points": _jsonable(np.array([segments[k][i][1] for k in range(frames)]))}
+        lines = [{"side": side, "points": _curve(np.array([segments[k][i][1] for k in range(frames)]))}
                  for i, (side, _) in enumerate(segments[0])]
         forces = {side: gait.foot_force(side) for side in SIDES}
         if gait.uses_contact_model:
@@ -237,16 +244,16 @@ class Explorer:
                 points = [model.point_kinematics(model.contact_body(s, name), p, gait.q)[0][:, 0]
                           for s, name, p in model.contact_points if s == side]
                 x = np.mean(points, axis=0)
-            feet.append({"side": side, "x_m": _jsonable(x), "force_N": _jsonable(forces[side]),
+            feet.append({"side": side, "x_m": _curve(x), "force_N": _curve(forces[side]),
                          "point_known": known})
-        own = {joint: _jsonable(joint_moment(gait.moments, model, joint)) for joint in LEG_JOINTS}
+        own = {joint: _curve(joint_moment(gait.moments, model, joint)) for joint in LEG_JOINTS}
         tx = model.coordinate_names.index("pelvis_tx")
         return {"id": entry.id, "label": entry.label, "speed_m_s": float(gait.speed), "source": gait.source,
                 "folder": None if entry.folder is None else str(entry.folder),
                 "height_m": model.height, "mass_kg": model.mass, "frames": frames,
                 "time_s": _jsonable(gait.time), "cycle_pct": _jsonable(100.0 * (gait.time - gait.time[0])
                                                                       / gait.stride_time),
-                "pelvis_x_m": _jsonable(gait.q[:, tx]), "segments": lines, "feet": feet,
+                "pelvis_x_m": _curve(gait.q[:, tx]), "segments": lines, "feet": feet,
                 "has_ground_forces": bool(gait.has_ground_forces), "body_weight_N": model.mass * 9.81,
                 "joint_moments_Nm": own, "objective_baseline_W": gait.objective,
                 "per_joint_baseline_W": gait.objective_per_joint}
@@ -272,7 +279,8 @@ class Explorer:
             per joint (W), and per leg the bodies, ``l_initial``, ``l_s``, ``d_s`` and the spring's
             ground ends, length (m) and force (N) at every frame; right-leg hip, knee and ankle
             moments of the human with the device and the device's share (N m, extension and
-            plantarflexion positive).
+            plantarflexion positive). The curves are rounded to :data:`CURVE_DECIMALS`, the
+            numbers are evaluate_design's.
         """
         entry = self.catalogue.gait(gait_id)
         page = PageDesign.from_json(design)
@@ -288,21 +296,22 @@ class Explorer:
                                           evaluation.d_s):
             legs.append({"name": spring.name, "body1": spring.body1, "body2": spring.body2,
                          "initial_length_m": l0, "free_length_m": spring.resting_length, "d_s": d_s,
-                         "end1_m": _jsonable(_ground(poses[spring.body1], spring.point1)),
-                         "end2_m": _jsonable(_ground(poses[spring.body2], spring.point2)),
-                         "length_m": _jsonable(state.length), "force_N": _jsonable(state.force)})
+                         "end1_m": _curve(_ground(poses[spring.body1], spring.point1)),
+                         "end2_m": _curve(_ground(poses[spring.body2], spring.point2)),
+                         "length_m": _curve(state.length), "force_N": _curve(state.force)})
         human = {joint: joint_moment(assisted.moments, model, joint) for joint in LEG_JOINTS}
         device = {joint: joint_moment(gait.moments, model, joint) - human[joint] for joint in LEG_JOINTS}
         baseline = self._views[entry.id]["objective_baseline_W"]
         assisted_w = evaluation.objective_assisted
         return {"gait": entry.id, "design": page.as_json(),
                 "objective_baseline_W": baseline, "objective_assisted_W": assisted_w,
-                "objective_baseline_W_per_kg": baseline / model.mass, "objective_assisted_W_per_kg": assisted_w / model.mass,
-                "reduction_pct": evaluation.reduction_pct, "per_joint_baseline_W": self._views[entry.id]["per_joint_baseline_W"],
+                "objective_baseline_W_per_kg": baseline / model.mass,
+                "objective_assisted_W_per_kg": assisted_w / model.mass, "reduction_pct": evaluation.reduction_pct,
+                "per_joint_baseline_W": self._views[entry.id]["per_joint_baseline_W"],
                 "per_joint_assisted_W": assisted.objective_per_joint,
                 "free_length_rule": evaluation.free_length_rule, "springs": legs,
-                "human_moments_Nm": {j: _jsonable(m) for j, m in human.items()},
-                "device_moments_Nm": {j: _jsonable(m) for j, m in device.items()}}
+                "human_moments_Nm": {j: _curve(m) for j, m in human.items()},
+                "device_moments_Nm": {j: _curve(m) for j, m in device.items()}}
 
     def _dragged(self, entry, page: PageDesign, drag) -> PageDesign:
         if not isinstance(drag, dict):

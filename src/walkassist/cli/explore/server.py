@@ -1,9 +1,9 @@
 """The explorer's web server: a small JSON API and the page, on Starlette, served by uvicorn.
 
 Starlette (routing, static files, trusted hosts), uvicorn (the ASGI server) and threadpoolctl
-(one BLAS thread per request) are the ``[explore]`` extra; the page draws its charts with plotly.js, the copy that the ``plotly`` Python
-package ships (``plotly/package_data/plotly.min.js``), served from this machine: the page needs no
-network.
+(one BLAS thread per request) are the ``[explore]`` extra; the page draws its charts with
+plotly.js, the copy that the ``plotly`` Python package ships (``plotly/package_data/plotly.min.js``),
+served from this machine: the page needs no network.
 
 API (every request and answer a JSON object; errors ``{"error": "<field> = <value> is invalid:
 <allowed>"}`` with status 400, or 500 for a fault of the explorer, and the server keeps serving):
@@ -16,7 +16,8 @@ route                    request                                      answer
 ``POST /api/evaluate``   ``gait``, ``design``, optional ``drag``      :meth:`Explorer.evaluate`
 ``POST /api/landscape``  ``gait``, optional ``stiffness_N_per_m``     :meth:`Explorer.landscape`
 ``POST /api/load``       ``design`` (an id), ``gait``                 ``{"design": ...}``
-``POST /api/save``       ``gait``, ``design``, ``name``, ``overwrite``  :meth:`Explorer.save`
+``POST /api/save``       ``gait``, ``design``, ``name``,              :meth:`Explorer.save`
+                         ``overwrite``
 =======================  ===========================================  ==========================
 
 Gaits and designs are named by the catalogue's ids, never by path. POST requests must say
