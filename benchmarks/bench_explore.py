@@ -9,13 +9,15 @@ design updates in all (``POST /api/evaluate``, the request the page sends for ev
 and drag step; every fourth one a drag) from ``--clients`` threads, each on its own keep-alive
 connection as a browser tab has, with seeded random designs over the whole design space. After
 a warm-up of 10 updates per client it prints the median, 95th percentile and largest latency,
-the failed requests and the server's resident memory before and after. Targets (issue:
+the server's CPU time per update (what the latency is made of when the machine is busy with other
+work), the failed requests and the server's resident memory before and after. Targets (issue:
 ``walkassist explore``): median < 50 ms, 95th percentile < 150 ms, no failed request, memory flat.
 Bounded: a fixed number of requests, each with a 60 s timeout, to 127.0.0.1 only.
 """
 
 import argparse
 import http.client
+import os
 import json
 import re
 import signal
@@ -41,6 +43,12 @@ def make_synthetic_study(root: Path) -> Path:
 
 def memory_mib(pid: int) -> float:
     return int(re.search(r"VmRSS:\s+(\d+)", Path(f"/proc/{pid}/status").read_text()).group(1)) / 1024
+
+
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU time of a process so far, s (Linux /proc)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def client(port: int, gait: str, seed: int, count: int, frames: int, out: list) -> None:
@@ -101,11 +109,11 @@ def main() -> None:
             frames = json.loads(connection.getresponse().read())["frames"]
             connection.close()
             burst(port, gait, args.clients, 10, frames, seed=1000)
-            before = memory_mib(process.pid)
+            before, cpu_before = memory_mib(process.pid), cpu_seconds(process.pid)
             start = time.perf_counter()
             results = burst(port, gait, args.clients, args.updates // args.clients, frames, seed=0)
             wall = time.perf_counter() - start
-            after = memory_mib(process.pid)
+            after, cpu = memory_mib(process.pid), cpu_seconds(process.pid) - cpu_before
         finally:
             process.send_signal(signal.SIGINT)
             process.wait(timeout=30)
@@ -115,8 +123,8 @@ def main() -> None:
           f"(gait {gait}, {frames} frames), {wall:.1f} s wall, {len(results) / wall:.0f} updates/s")
     print(f"latency: median {np.median(latency):.1f} ms (target < 50), 95th percentile "
           f"{np.percentile(latency, 95):.1f} ms (target < 150), largest {latency.max():.1f} ms")
-    print(f"failed requests: {failed}; server memory {before:.1f} MiB -> {after:.1f} MiB "
-          f"({after - before:+.1f} MiB)")
+    print(f"server CPU time {1000 * cpu / len(results):.1f} ms per update; failed requests: {failed}; "
+          f"server memory {before:.1f} MiB -> {after:.1f} MiB ({after - before:+.1f} MiB)")
 
 
 if __name__ == "__main__":

@@ -19,6 +19,7 @@ from test_cli import assert_one_line_error, invoke
 
 from walkassist import HumanModel
 from walkassist.cli.explore import Explorer, PageDesign, build_catalogue
+from walkassist.cli.explore.server import is_loopback
 from walkassist.device import Design, DesignSpace
 from walkassist.device.synthetic import synthetic_gait
 from walkassist.errors import InputError
@@ -484,3 +485,25 @@ def test_small_load_no_failure_and_flat_memory(server):
     assert [r[0] for r in results] == [200] * 240 and all(r[2] is not None for r in results)
     # flat: the server keeps nothing per request (a few MiB of allocator noise allowed)
     assert after - before < 16 * 1024
+
+
+def test_host_names_and_the_warning_for_a_non_loopback_address(study, tmp_path):
+    assert is_loopback("127.0.0.1") and is_loopback("localhost") and is_loopback("::1")
+    assert not is_loopback("0.0.0.0") and not is_loopback("192.0.2.10")
+    # a documentation-range address (RFC 5737) is not this machine's: the warning, then a one-line bind error
+    result = subprocess.run([sys.executable, "-m", "walkassist.cli", "explore", str(study / "gait_1.10"), "--host",
+                             "192.0.2.10", "--no-browser", "--designs", str(tmp_path / "d")],
+                            capture_output=True, text=True, timeout=120)
+    lines = result.stderr.splitlines()
+    assert result.returncode == 1 and len(lines) == 2, result.stderr
+    assert lines[0].startswith("warning: --host 192.0.2.10 is not a loopback address")
+    assert lines[1].startswith("error: ") and "Traceback" not in result.stderr
+
+
+def test_ctrl_c_stops_the_server_with_the_cli_s_interrupt_status(study, tmp_path):
+    with explore_server(study / "gait_1.10", "--designs", tmp_path / "d", "--host", "localhost") as (process, url):
+        assert url.startswith("http://localhost:")
+        assert request(url, "/api/catalogue")[0] == 200
+        process.send_signal(signal.SIGINT)
+        assert process.wait(timeout=30) == 130
+        assert process.stderr.read() == "interrupted\n"

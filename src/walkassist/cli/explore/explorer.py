@@ -373,10 +373,13 @@ class Explorer:
             with self._landscape_lock:
                 if key in self._landscapes:
                     return self._landscapes[key]
-            view = self._stored_landscape(entry, k) or self._computed_landscape(entry, k)
+            try:
+                view = self._stored_landscape(entry, k) or self._computed_landscape(entry, k)
+            finally:
+                with self._landscape_lock:
+                    self._computing.pop(key, None)
             with self._landscape_lock:
                 self._landscapes[key] = view
-                self._computing.pop(key, None)
                 while len(self._landscapes) > LANDSCAPES_KEPT:
                     self._landscapes.popitem(last=False)
         return view
@@ -408,8 +411,8 @@ class Explorer:
         """A design of the catalogue as a page design (a step-2 speed-specific one: at the gait's speed)."""
         entry = self.catalogue.design(design_id)
         gait = self.catalogue.gait(gait_id).gait
-        if entry.kind in ("placement", "saved") and not (entry.kind == "saved" and
-                                                        (entry.folder / "stiffness.json").is_file()):
+        in_metres = entry.kind == "general" or (entry.kind == "saved" and (entry.folder / "stiffness.json").is_file())
+        if not in_metres and entry.kind != "speed_specific":
             record = load_placement(entry.folder)
             return PageDesign(record["u1"], record["v1_m"], record["u2"], record["v2_m"],
                               record["stiffness_N_per_m"], "d_s", d_s=record["d_s"])
