@@ -723,25 +723,29 @@ def population_command(config_file: str | None, out: Path, scheduler: str | None
 @click.option("--no-browser", is_flag=True, help="Only print the address; do not open a browser.")
 @click.option("--landscape-resolution", type=click.IntRange(5, 200), default=None, metavar="N",
               help="Cells per u axis of the step-1 landscapes computed in the page, a multiple of 5 "
-                   "(default: 40, the study's).")
+                   "(default: 20; a study's stored landscapes are shown as they are).")
 def explore_command(runs: tuple[Path, ...], designs_dir: Path, host: str, port: int, no_browser: bool,
                     landscape_resolution: int | None) -> None:
     """Open the design space of a study folder, or of gait folders, in the browser (docs/explore.md).
 
     RUN is a study folder (`walkassist reproduce --out`), a gait folder or a placement folder; give
     several to switch between them. The page reads only these folders and writes only into --designs."""
-    from ..optimize.landscape import DEFAULT_RESOLUTION
     from .explore import Explorer, build_catalogue
+    from .explore.explorer import PAGE_LANDSCAPE_RESOLUTION
 
     try:
-        from .explore.server import serve  # optional heavy dependency: the [explore] extra (web server)
+        from .explore.server import listen, serve  # optional heavy dependency: the [explore] extra (web server)
     except ImportError as exc:
         raise click.ClickException(f"walkassist explore needs the [explore] extra (missing {exc.name}): "
                                    "pip install 'walkassist[explore]'") from None
-    explorer = Explorer(build_catalogue(runs, designs_dir),
-                        DEFAULT_RESOLUTION if landscape_resolution is None else landscape_resolution)
-    serve(explorer, host, port, open_browser=not no_browser, say=click.echo,
-          warn=lambda line: click.echo(line, err=True))
+    listening = listen(host, port, warn=lambda line: click.echo(line, err=True))
+    try:
+        explorer = Explorer(build_catalogue(runs, designs_dir),
+                            PAGE_LANDSCAPE_RESOLUTION if landscape_resolution is None else landscape_resolution)
+    except BaseException:
+        listening.sock.close()
+        raise
+    serve(explorer, listening, open_browser=not no_browser, say=click.echo)
 
 
 def main(argv: list[str] | None = None) -> int:

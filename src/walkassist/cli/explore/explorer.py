@@ -37,7 +37,6 @@ from ...gait.storage import foot_loads, resultant_loads
 from ...model import JOINT_NAMES
 from ...optimize import (DEFAULT_STIFFNESS_N_PER_M, PlacementResult, evaluate_design, gait_fingerprint, load_placement,
                          load_stiffness, placement_landscape, save_placement, save_stiffness)
-from ...optimize.landscape import DEFAULT_RESOLUTION
 from ...optimize.stiffness import STIFFNESS_BOUNDS_N_PER_M, SpeedDesign, StiffnessResult, design_springs
 from ...report.figures import LEG_JOINTS, joint_moment, stick_segments
 from ..._atomic import replace_directory
@@ -46,6 +45,10 @@ from .catalogue import FREE_LENGTH_MODES, Catalogue, check_design_name
 #: The design the page starts with when the folders hold none: thigh middle to pelvis middle
 #: (a hip band), d_s = 0, the step-1 stiffness.
 START_DESIGN = {"u1": 0.5, "v1_m": 0.0, "u2": 0.7, "v2_m": 0.0, "d_s": 0.0}
+#: Cells per u axis of the landscapes the page computes: a quarter of the evaluations of the study's
+#: 40 (0.31 against 1.07 million on a predicted gait; 2026-12-23), so that a new gait's landscape
+#: follows in seconds; a study's stored landscapes are shown at their own resolution.
+PAGE_LANDSCAPE_RESOLUTION = 20
 #: Landscapes kept per explorer (each a few tens of kB); the oldest is dropped beyond this.
 LANDSCAPES_KEPT = 16
 #: A dragged end on a band's proximal edge stays this far inside the band (u), as in the landscape.
@@ -180,7 +183,7 @@ class Explorer:
     are independent and the memory does not grow with them.
     """
 
-    def __init__(self, catalogue: Catalogue, landscape_resolution: int = DEFAULT_RESOLUTION):
+    def __init__(self, catalogue: Catalogue, landscape_resolution: int = PAGE_LANDSCAPE_RESOLUTION):
         if isinstance(landscape_resolution, bool) or not isinstance(landscape_resolution, int) \
                 or not 5 <= landscape_resolution <= 200 or landscape_resolution % len(BANDS):
             raise InputError("--landscape-resolution", landscape_resolution, "a multiple of 5 in [5, 200]")
@@ -505,4 +508,4 @@ def _stiffness_result(page: PageDesign, evaluation) -> StiffnessResult:
                             "stiffness_bounds_N_per_m": list(STIFFNESS_BOUNDS_N_PER_M)})
 
 
-__all__ = ["Explorer", "LANDSCAPES_KEPT", "PageDesign", "START_DESIGN"]
+__all__ = ["Explorer", "LANDSCAPES_KEPT", "PAGE_LANDSCAPE_RESOLUTION", "PageDesign", "START_DESIGN"]

@@ -35,6 +35,7 @@ import sys
 import threading
 import traceback
 import webbrowser
+from dataclasses import dataclass
 from pathlib import Path
 
 from starlette.applications import Starlette
@@ -154,30 +155,57 @@ def is_loopback(host: str) -> bool:
     return all(ipaddress.ip_address(a.split("%")[0]).is_loopback for a in addresses)
 
 
-def bind(host: str, port: int) -> socket.socket:
-    """A listening TCP socket on ``host:port`` (port 0: a free one)."""
+@dataclass
+class Listening:
+    """A bound, listening socket and what the server needs to know about it.
+
+    Attributes
+    ----------
+    sock : socket.socket
+    url : str
+        The page's address, ``http://HOST:PORT/``.
+    allowed_hosts : tuple of str
+        ``Host`` header names accepted (``"*"`` for a non-loopback address).
+    """
+
+    sock: socket.socket
+    url: str
+    allowed_hosts: tuple
+
+
+def listen(host: str = "127.0.0.1", port: int = 0, warn=print) -> Listening:
+    """Bind ``host:port`` (port 0: a free one) and listen; a warning goes to ``warn`` unless the host is
+    a loopback address. Done before the folders are read, so that a port in use fails at once."""
+    loopback = is_loopback(host)
+    if not loopback:
+        warn(f"warning: --host {host} is not a loopback address: anyone who can reach this machine can see the "
+             "folders named here and save designs into the designs folder")
     family = socket.AF_INET6 if ":" in host else socket.AF_INET
     sock = socket.socket(family, socket.SOCK_STREAM)
-    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-    sock.bind((host.strip("[]"), port))
-    sock.listen(128)
-    return sock
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        sock.bind((host.strip("[]"), port))
+        sock.listen(128)
+    except OSError:
+        sock.close()
+        raise
+    shown = f"[{host.strip('[]')}]" if ":" in host else host
+    url = f"http://{shown}:{sock.getsockname()[1]}/"
+    hosts = ("127.0.0.1", "localhost", "[::1]", "::1", host, shown) if loopback else ("*",)
+    return Listening(sock, url, hosts)
 
 
-def serve(explorer: Explorer, host: str = "127.0.0.1", port: int = 0, open_browser: bool = True,
-          say=print, warn=print) -> None:
-    """Serve the explorer until Ctrl-C: bind, print the address, open the browser, run uvicorn.
+def serve(explorer: Explorer, listening: Listening, open_browser: bool = True, say=print) -> None:
+    """Serve the explorer on a :func:`listen` socket until Ctrl-C: print the address, open the browser,
+    run uvicorn.
 
     Parameters
     ----------
     explorer : Explorer
-    host : str
-        Address to listen on; a warning goes to ``warn`` unless it is a loopback address.
-    port : int
-        0 for a free port.
+    listening : Listening
     open_browser : bool
-    say, warn : callable
-        Where the address and the warning are written.
+    say : callable
+        Where the address is written.
     """
     import uvicorn  # optional heavy dependencies (the [explore] extra)
     from threadpoolctl import threadpool_limits
@@ -186,24 +214,15 @@ def serve(explorer: Explorer, host: str = "127.0.0.1", port: int = 0, open_brows
     # and with other processes made a resolution-10 landscape take 15.2 s instead of 2.3 s (2 cores
     # under load, 2026-12-23)
     threadpool_limits(1, user_api="blas")
-
-    loopback = is_loopback(host)
-    if not loopback:
-        warn(f"warning: --host {host} is not a loopback address: anyone who can reach this machine can see the "
-             "folders named here and save designs into the designs folder")
-    sock = bind(host, port)
-    shown = f"[{host.strip('[]')}]" if ":" in host else host
-    url = f"http://{shown}:{sock.getsockname()[1]}/"
-    hosts = ("127.0.0.1", "localhost", "[::1]", "::1", host, shown) if loopback else ("*",)
-    server = uvicorn.Server(uvicorn.Config(create_app(explorer, hosts), log_level="warning", access_log=False,
-                                           lifespan="off"))
-    say(f"walkassist explore: {url} (Ctrl-C to stop)")
+    server = uvicorn.Server(uvicorn.Config(create_app(explorer, listening.allowed_hosts), log_level="warning",
+                                           access_log=False, lifespan="off"))
+    say(f"walkassist explore: {listening.url} (Ctrl-C to stop)")
     if open_browser:
-        threading.Thread(target=webbrowser.open, args=(url,), daemon=True).start()
+        threading.Thread(target=webbrowser.open, args=(listening.url,), daemon=True).start()
     try:
-        server.run(sockets=[sock])
+        server.run(sockets=[listening.sock])
     finally:
-        sock.close()
+        listening.sock.close()
 
 
-__all__ = ["MAX_BODY_BYTES", "bind", "create_app", "is_loopback", "plotly_js", "serve"]
+__all__ = ["Listening", "MAX_BODY_BYTES", "create_app", "is_loopback", "listen", "plotly_js", "serve"]
