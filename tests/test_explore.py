@@ -155,6 +155,15 @@ def test_cli_refuses_a_folder_that_is_no_run_in_one_line(tmp_path):
     assert_one_line_error(invoke("explore"), 2, "Missing argument 'RUN...'")
 
 
+def test_without_the_explore_extra_the_cli_says_how_to_install_it(study, monkeypatch):
+    monkeypatch.delitem(sys.modules, "walkassist.cli.explore.server", raising=False)
+    for name in [m for m in sys.modules if m.split(".")[0] in ("starlette", "uvicorn")] + ["starlette", "uvicorn"]:
+        monkeypatch.setitem(sys.modules, name, None)  # as if not installed
+    result = invoke("explore", str(study), "--no-browser")
+    assert_one_line_error(result, 1, "needs the [explore] extra", "missing starlette",
+                          "pip install 'walkassist[explore]'")
+
+
 # ------------------------------------------------------------------------------ the numbers
 def test_evaluate_is_evaluate_design_and_agrees_with_the_batched_objective(explorer, rng):
     for folder, normative_gait in (("gait_1.30", False), ("gait_1.10", True)):
