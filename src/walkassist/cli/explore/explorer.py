@@ -257,7 +257,7 @@ class Explorer:
                 "time_s": _jsonable(gait.time), "cycle_pct": _jsonable(100.0 * (gait.time - gait.time[0])
                                                                       / gait.stride_time),
                 "pelvis_x_m": _curve(gait.q[:, tx]), "segments": lines, "feet": feet,
-                "has_ground_forces": bool(gait.has_ground_forces), "body_weight_N": model.mass * 9.81,
+                "has_ground_forces": bool(gait.has_ground_forces), "body_weight_N": model.mass * model.gravity,
                 "joint_moments_Nm": own, "objective_baseline_W": gait.objective,
                 "per_joint_baseline_W": gait.objective_per_joint}
 
