@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from walkassist import HumanModel
-from walkassist.device.synthetic import synthetic_gait
+from walkassist.gait.data.synthetic import synthetic_gait
 
 
 def make_synthetic_study(root: Path) -> Path:

@@ -25,7 +25,7 @@ from walkassist import HumanModel
 from walkassist.cli.explore import Explorer, PageDesign, build_catalogue
 from walkassist.cli.explore.server import is_loopback
 from walkassist.device import Design, DesignSpace
-from walkassist.device.synthetic import synthetic_gait
+from walkassist.gait.data.synthetic import synthetic_gait
 from walkassist.errors import InputError
 from walkassist.gait import Gait, normative
 from walkassist.optimize import (BatchObjective, evaluate_design, load_placement, optimize_placement,
@@ -130,7 +130,7 @@ def test_catalogue_lists_the_study_gaits_designs_and_landscape(explorer, study):
     # the page starts on the study's step-1 design, on the gait it was optimized on
     placement = load_placement(study / "placement")
     start = view["start_design"]
-    assert (start["u1"], start["v2_m"], start["d_s"]) == (placement["u1"], placement["v2_m"], placement["d_s"])
+    assert (start["u1"], start["v2_m"], start["d_s"]) == (placement.u1, placement.v2, placement.d_s)
     assert explorer.catalogue.gait(view["start_gait"]).folder == study / "gait_1.30"
 
 
@@ -340,7 +340,7 @@ def test_saving_never_overwrites_unless_asked(explorer):
         explorer.save(gid, {**DESIGN, "u1": 0.45}, "once")
     assert load_placement(explorer.catalogue.designs_folder / "once") == before
     explorer.save(gid, {**DESIGN, "u1": 0.45}, "once", overwrite=True)
-    assert load_placement(explorer.catalogue.designs_folder / "once")["u1"] == 0.45
+    assert load_placement(explorer.catalogue.designs_folder / "once").u1 == 0.45
     # a folder that is not a saved design is never replaced, even when asked
     other = explorer.catalogue.designs_folder / "notes"
     other.mkdir()
@@ -460,6 +460,7 @@ def test_requests_for_another_host_name_are_refused(server):
     assert status == 400
 
 
+@pytest.mark.slow  # a real browser or server process (tens of seconds)
 def test_small_load_no_failure_and_flat_memory(server):
     """4 clients x 30 design updates (the full-size run and its latency figures: benchmarks/bench_explore.py)."""
     process, url, _ = server
@@ -513,6 +514,7 @@ def test_host_names_and_the_warning_for_a_non_loopback_address(study, tmp_path):
     assert lines[1].startswith("error: ") and "Traceback" not in result.stderr
 
 
+@pytest.mark.slow  # a real browser or server process (tens of seconds)
 def test_ctrl_c_stops_the_server_with_the_cli_s_interrupt_status(study, tmp_path):
     with explore_server(study / "gait_1.10", "--designs", tmp_path / "d", "--host", "localhost") as (process, url):
         assert url.startswith("http://localhost:")
@@ -591,6 +593,7 @@ def drag_handle(page, end: int, leg: str, dx: float, dy: float) -> None:
     settle(page)
 
 
+@pytest.mark.slow  # a real browser or server process (tens of seconds)
 def test_drag_switch_gait_save_and_evaluate_from_the_cli(served, browser_context, tmp_path):
     page = open_page(browser_context, served["url"])
     study = served["study"]
@@ -639,6 +642,7 @@ def test_drag_switch_gait_save_and_evaluate_from_the_cli(served, browser_context
     page.close()
 
 
+@pytest.mark.slow  # a real browser or server process (tens of seconds)
 def test_two_tabs_are_independent(served, browser_context):
     first, second = open_page(browser_context, served["url"]), open_page(browser_context, served["url"])
     reduction, design = second.inner_text("#reduction-a"), second.evaluate("window.explore.design")
@@ -656,6 +660,7 @@ def test_two_tabs_are_independent(served, browser_context):
     second.close()
 
 
+@pytest.mark.slow  # a real browser or server process (tens of seconds)
 def test_a_bad_value_shows_the_message_and_the_page_goes_on(served, browser_context):
     page = open_page(browser_context, served["url"])
     reduction = page.inner_text("#reduction-a")
@@ -673,6 +678,7 @@ def test_a_bad_value_shows_the_message_and_the_page_goes_on(served, browser_cont
     page.close()
 
 
+@pytest.mark.slow  # a real browser or server process (tens of seconds)
 def test_a_landscape_click_moves_the_design_to_the_cell(served, browser_context):
     page = open_page(browser_context, served["url"])
     page.select_option("#gait-select", gait_of(served, "predicted", 1.3))
@@ -694,6 +700,7 @@ def test_a_landscape_click_moves_the_design_to_the_cell(served, browser_context)
     page.close()
 
 
+@pytest.mark.slow  # a real browser or server process (tens of seconds)
 def test_compare_pins_a_design_and_figures_export_as_png_and_svg(served, browser_context):
     page = open_page(browser_context, served["url"])
     pinned = page.inner_text("#reduction-a")

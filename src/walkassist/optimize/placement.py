@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import math
 import time as _time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.optimize import differential_evolution, minimize
@@ -219,6 +219,9 @@ class PlacementResult:
         The gait optimized on (needed by :meth:`save`); None for a result read from a file.
     model : HumanModel or None
         The body the placement was made for (the gait's model, or the file's).
+    gait_fingerprint : dict or None
+        For a result read from a file: the fingerprint of the gait it was optimized on
+        (:func:`~.files.gait_fingerprint`).
     """
 
     speed: float
@@ -245,6 +248,7 @@ class PlacementResult:
     settings: dict = field(default_factory=dict)
     gait: object = field(default=None, repr=False, compare=False)
     model: HumanModel | None = field(default=None, repr=False, compare=False)
+    gait_fingerprint: dict | None = field(default=None, repr=False, compare=False)
 
     @property
     def reduction_pct(self) -> float:
@@ -524,7 +528,7 @@ def load_placement(path) -> PlacementResult:
         if stored.shape != (2,) or not np.all(np.abs(stored - point) <= POINT_TOLERANCE_M):
             raise InputError(f"{p}: point{end}_m", data[f"point{end}_m"],
                              f"the body-frame point of (u{end}, v{end}) on this model, {list(point)} m")
-    return PlacementResult.from_record(data, model)
+    return replace(PlacementResult.from_record(data, model), gait_fingerprint=data["gait"])
 
 
 #: Every unordered pair of distinct bands, (b1, b2) with b1 < b2: the spring is the same from

@@ -29,7 +29,7 @@ from pathlib import Path
 
 from ...errors import InputError
 from ...gait import Gait, normative
-from ...gait.reference import speed_range
+from ...gait.data.reference import speed_range
 from ...optimize import load_placement, load_stiffness
 
 #: Name of a saved design: one path component of letters, digits, ``.``, ``_``, ``-``, not starting with a dot.
@@ -228,9 +228,9 @@ def _add_study(catalogue: Catalogue, folder: Path, index: int) -> None:
             _add_gait(catalogue, gait_folder, label.format(name=name), stored)
     for sub, title in (("placement", "step 1"), ("normative_placement", "step 1 on the normative adult")):
         if (folder / sub / "placement.json").is_file():
-            record = load_placement(folder / sub)
+            placement = load_placement(folder / sub)
             if catalogue.step1_stiffness is None and sub == "placement":
-                catalogue.step1_stiffness = float(record["stiffness_N_per_m"])
+                catalogue.step1_stiffness = float(placement.stiffness)
             catalogue.designs.append(DesignEntry(f"s{index}:{sub}", f"{name}: {title} (d_s)", folder / sub,
                                                  "placement"))
     for sub, title in (("stiffness", "step 2"), ("normative_stiffness", "step 2 on the normative adult")):

@@ -29,17 +29,17 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ...device import Design
+from ...device import Attachment, Design
 from ...device.design_space import BAND_WIDTH, BANDS, SIDES, V_RANGE, DesignSpace, body_name, validate_scalar
-from ...device.spring import D_S_RANGE
+from ...device.design import D_S_RANGE
 from ...errors import InputError
-from ...gait.storage import foot_loads, resultant_loads
+from ...gait.data.storage import foot_loads, resultant_loads
 from ...model import JOINT_NAMES
 from ...optimize import (DEFAULT_STIFFNESS_N_PER_M, PlacementResult, evaluate_design, gait_fingerprint, load_placement,
                          load_stiffness, placement_landscape, save_placement, save_stiffness)
-from ...optimize.stiffness import STIFFNESS_BOUNDS_N_PER_M, SpeedDesign, StiffnessResult, design_springs
+from ...optimize.stiffness import STIFFNESS_BOUNDS_N_PER_M, SpeedDesign, StiffnessResult
 from ...report.figures import LEG_JOINTS, joint_moment, stick_segments
-from ..._atomic import replace_directory
+from ...core.atomic import replace_directory
 from .catalogue import FREE_LENGTH_MODES, Catalogue, check_design_name
 
 #: The design the page starts with when the folders hold none: thigh middle to pelvis middle
@@ -119,16 +119,16 @@ class PageDesign:
         return replace(self, u1=u, v1=v) if end == 1 else replace(self, u2=u, v2=v)
 
     @property
-    def placement(self) -> dict:
-        """``u1, v1_m, u2, v2_m`` as the design files name them."""
-        return {"u1": self.u1, "v1_m": self.v1, "u2": self.u2, "v2_m": self.v2}
+    def placement(self) -> Attachment:
+        """The two ends, ``u1, v1, u2, v2``."""
+        return Attachment(self.u1, self.v1, self.u2, self.v2)
 
     def worn_on(self, gait):
         """What :func:`evaluate_design` wears: a :class:`Design` (``d_s``), or the right and left springs
         with the free length in m."""
         if self.free_length_mode == "d_s":
             return Design(self.u1, self.v1, self.u2, self.v2, self.d_s, self.stiffness)
-        return design_springs(gait, self.placement, self.stiffness, self.free_length, self.free_length)
+        return self.placement.springs(DesignSpace(gait.model), self.stiffness, (self.free_length, self.free_length))
 
 
 def _stiffness(value) -> float:
@@ -214,7 +214,7 @@ class Explorer:
         first_gait = self.catalogue.gaits[0].id
         for entry in self.catalogue.designs:
             if entry.kind == "placement":
-                fingerprint = load_placement(entry.folder)["gait"]
+                fingerprint = load_placement(entry.folder).gait_fingerprint
                 gait_id = next((g.id for g in self.catalogue.gaits if gait_fingerprint(g.gait) == fingerprint),
                                first_gait)
                 return self.load_design(entry.id, gait_id), gait_id
@@ -416,21 +416,19 @@ class Explorer:
         gait = self.catalogue.gait(gait_id).gait
         in_metres = entry.kind == "general" or (entry.kind == "saved" and (entry.folder / "stiffness.json").is_file())
         if not in_metres and entry.kind != "speed_specific":
-            record = load_placement(entry.folder)
-            return PageDesign(record["u1"], record["v1_m"], record["u2"], record["v2_m"],
-                              record["stiffness_N_per_m"], "d_s", d_s=record["d_s"])
-        record = load_stiffness(entry.folder)
-        p = record["placement"]
+            placement = load_placement(entry.folder)
+            return PageDesign(placement.u1, placement.v1, placement.u2, placement.v2, placement.stiffness, "d_s",
+                              d_s=placement.d_s)
+        result = load_stiffness(entry.folder)
+        p = result.placement
         if entry.kind == "speed_specific":
-            specific = next((d for d in record["speed_specific"] if d["speed_m_s"] == gait.speed), None)
+            specific = next((d for d in result.speed_specific if d.speed == gait.speed), None)
             if specific is None:
                 raise InputError("gait speed", gait.speed, "a speed of the speed-specific designs, "
-                                 f"{[d['speed_m_s'] for d in record['speed_specific']]} m/s (or the general design)")
-            return PageDesign(p["u1"], p["v1_m"], p["u2"], p["v2_m"], specific["stiffness_N_per_m"], "d_s",
-                              d_s=specific["d_s"])
-        general = record["general"]
-        return PageDesign(p["u1"], p["v1_m"], p["u2"], p["v2_m"], general["stiffness_N_per_m"], "metres",
-                          free_length=general["free_length_m"])
+                                 f"{[d.speed for d in result.speed_specific]} m/s (or the general design)")
+            return PageDesign(p.u1, p.v1, p.u2, p.v2, specific.stiffness, "d_s", d_s=specific.d_s)
+        return PageDesign(p.u1, p.v1, p.u2, p.v2, result.general_stiffness, "metres",
+                          free_length=result.general_free_length)
 
     def save(self, gait_id, design, name, overwrite=False) -> dict:
         """Save a design worn on a gait as ``DESIGNS/name``, atomically; never over an existing
@@ -494,7 +492,7 @@ def _placement_result(gait, design: Design) -> PlacementResult:
         free_length_r=right.resting_length, free_length_l=left.resting_length,
         objective_baseline=evaluation.objective_baseline, objective_assisted=evaluation.objective_assisted,
         per_joint_baseline=gait.objective_per_joint, per_joint_assisted=evaluation.assisted.objective_per_joint,
-        evaluations=1, wall_time_s=0.0, settings={"method": _SAVED_METHOD}, gait=gait)
+        evaluations=1, wall_time_s=0.0, settings={"method": _SAVED_METHOD}, gait=gait, model=gait.model)
 
 
 def _stiffness_result(page: PageDesign, evaluation) -> StiffnessResult:
@@ -502,10 +500,9 @@ def _stiffness_result(page: PageDesign, evaluation) -> StiffnessResult:
     gait = evaluation.gait
     worn = SpeedDesign(float(gait.speed), page.stiffness, evaluation.d_s[0], page.free_length, page.free_length,
                        evaluation.objective_baseline, evaluation.objective_assisted, float(gait.model.mass))
-    return StiffnessResult({"u1": page.u1, "v1": page.v1, "u2": page.u2, "v2": page.v2}, [], page.stiffness,
-                           page.free_length, [worn], 1, 0.0,
+    return StiffnessResult(page.placement, [], page.stiffness, page.free_length, [worn], 1, 0.0,
                            {"method": _SAVED_METHOD,  # the default range, for stiffness.json's on_search_bound
-                            "stiffness_bounds_N_per_m": list(STIFFNESS_BOUNDS_N_PER_M)})
+                            "stiffness_bounds_N_per_m": list(STIFFNESS_BOUNDS_N_PER_M)}, model=gait.model)
 
 
 __all__ = ["Explorer", "LANDSCAPES_KEPT", "PAGE_LANDSCAPE_RESOLUTION", "PageDesign", "START_DESIGN"]
