@@ -11,10 +11,9 @@ from walkassist.optimize import BatchObjective, band_pair_table, load_placement,
 from walkassist.optimize.placement import BAND_PAIRS, band_bounds, placement_at_bounds
 
 STIFFNESS = 5000.0
-#: Both searches end with Nelder-Mead on the exact objective (fatol 1e-9 W) at the same optimum
-#: when they find it; 1e-6 W (4e-8 of Eq. 2 here) leaves room for where the simplex stops. On this
-#: gait step 1's optimum lies off the band edges between bodies; where it lies on one, a pair's
-#: search can end a little below step 1's (docs/device.md: 1e-3 W on the predicted 1.3 m/s gait).
+#: A pair's search is the one step 1 runs for that pair, so the best pair's optimum is step 1's
+#: bit for bit; 1e-6 W (4e-8 of Eq. 2 here) is the margin of the "no pair below step 1" check,
+#: which also holds for searches that end with Nelder-Mead (fatol 1e-9 W) at the same optimum.
 SAME_OPTIMUM_W = 1e-6
 
 
@@ -25,12 +24,12 @@ def gait():
 
 @pytest.fixture(scope="module")
 def unrestricted(gait):
-    return optimize_placement(gait, STIFFNESS, seed=0)
+    return optimize_placement(gait, STIFFNESS)
 
 
 @pytest.fixture(scope="module")
 def ranking(gait):
-    return rank_band_pairs(gait, stiffness=STIFFNESS, seed=0, restarts=1)
+    return rank_band_pairs(gait, stiffness=STIFFNESS)
 
 
 def test_band_bounds_stay_in_their_band():
@@ -53,8 +52,9 @@ def test_every_pair_is_ranked_once_and_its_optimum_lies_in_its_bands(gait, ranki
         b1, b2 = entry.bands
         assert (band_of(r.u1), band_of(r.u2)) == (b1, b2)
         assert r.body1.startswith(BANDS[b1][0]) and r.body2.startswith(BANDS[b2][0])
-        for run in r.restarts:
-            assert (band_of(run.x["u1"]), band_of(run.x["u2"])) == (b1, b2)
+        assert r.starts and all(start.bands == (b1, b2) for start in r.starts)
+        for start in r.starts:
+            assert (band_of(start.x["u1"]), band_of(start.x["u2"])) == (b1, b2)
         assert r.settings["bands"] == [b1, b2] and r.gait is gait
         assert entry.reduction_pct == pytest.approx(100 * (1 - entry.objective_W / gait.objective), rel=1e-12)
         assert entry.as_dict()["bodies"] == list(entry.stems)
@@ -67,6 +67,11 @@ def test_no_pair_beats_step_1_and_the_best_pair_is_step_1(unrestricted, ranking)
     pair is the bands of step 1's optimum, with the same Eq. 2 and design."""
     for entry in ranking:
         assert entry.objective_W >= unrestricted.objective_assisted - SAME_OPTIMUM_W
+    # by construction: step 1 is the best of the very pair searches the ranking runs
+    assert ranking[0].placement.design == unrestricted.design
+    assert ranking[0].objective_W == unrestricted.objective_assisted
+    assert [start.as_dict() for start in unrestricted.starts] == sorted(
+        (start.as_dict() for entry in ranking for start in entry.placement.starts), key=lambda s: s["bands"])
     best = ranking[0].placement
     ends = {int(band_of(unrestricted.u1)): (unrestricted.u1, unrestricted.v1),
             int(band_of(unrestricted.u2)): (unrestricted.u2, unrestricted.v2)}
@@ -86,7 +91,7 @@ def test_no_pair_beats_step_1_and_the_best_pair_is_step_1(unrestricted, ranking)
 def test_restricted_optimum_matches_a_grid_over_the_pair(gait, bands, fixed, edge):
     """With v1, v2, d_s fixed, a 201 x 201 grid of (u1, u2) over the two bands (top edges included up
     to the margin) agrees with the restricted optimizer: never below it, and at the same point."""
-    result = optimize_placement(gait, STIFFNESS, bands=bands, fixed=fixed, restarts=1, popsize=15, maxiter=60, seed=0)
+    result = optimize_placement(gait, STIFFNESS, bands=bands, fixed=fixed)
     u1, u2 = np.meshgrid(np.linspace(*band_bounds(bands[0]), 201), np.linspace(*band_bounds(bands[1]), 201),
                          indexing="ij")
     values = BatchObjective(gait).evaluate(u1.ravel(), fixed["v1"], u2.ravel(), fixed["v2"], fixed["d_s"], STIFFNESS)
@@ -107,8 +112,7 @@ def test_restricted_optimum_matches_a_grid_over_the_pair(gait, bands, fixed, edg
 
 
 def test_a_fixed_u_in_its_band_is_kept_and_the_record_round_trips(gait, tmp_path):
-    result = optimize_placement(gait, STIFFNESS, bands=(4, 2), fixed={"u1": 0.9}, restarts=1, popsize=6,
-                                maxiter=10, seed=0)
+    result = optimize_placement(gait, STIFFNESS, bands=(4, 2), fixed={"u1": 0.9}, resolution=5)
     assert result.u1 == 0.9 and band_of(result.u2) == 2
     flags = result.as_dict()["on_search_bound"]
     result.save(tmp_path / "p")
@@ -127,7 +131,7 @@ def test_placement_at_bounds_names_band_edges_as_bounds_of_a_restricted_search()
 
 
 def test_worker_processes_give_the_same_ranking(gait):
-    options = {"stiffness": STIFFNESS, "seed": 3, "restarts": 1, "popsize": 6, "maxiter": 10}
+    options = {"stiffness": STIFFNESS, "resolution": 5, "starts": 2}
     here = rank_band_pairs(gait, [(0, 2), (1, 3), (3, 4)], **options)
     forked = rank_band_pairs(gait, [(0, 2), (1, 3), (3, 4)], processes=2, **options)
     assert all(e.placement.gait is gait for e in forked)
@@ -138,8 +142,9 @@ def test_worker_processes_give_the_same_ranking(gait):
 
 @pytest.mark.parametrize("bands", [(1, 1), (0, 5), (-1, 2), (1,), (1, 2, 3), "12", (1.0, 2), (True, 2), 3])
 def test_bad_bands(gait, bands):
+    """Refused before any search."""
     with pytest.raises(InputError) as caught:
-        optimize_placement(gait, bands=bands, restarts=1, popsize=5, maxiter=1)
+        optimize_placement(gait, bands=bands)
     assert caught.value.field == "bands" and "\n" not in str(caught.value)
     assert "pair of distinct integer band indices 0-4" in str(caught.value)
 
@@ -148,7 +153,7 @@ def test_bad_bands(gait, bands):
 def test_a_fixed_u_outside_its_band_is_refused(gait, fixed):
     """bands=(1, 4): u1 on the shank [0.2, 0.4) (0.4 is the knee on the thigh), u2 on the trunk."""
     with pytest.raises(InputError, match="band") as caught:
-        optimize_placement(gait, bands=(1, 4), fixed=fixed, restarts=1, popsize=5, maxiter=1)
+        optimize_placement(gait, bands=(1, 4), fixed=fixed)
     assert caught.value.field == f"fixed[{next(iter(fixed))!r}]"
 
 

@@ -95,7 +95,8 @@ BAD_FILES = [
     ("wrong type", BASE.replace("nodes = 50", 'nodes = "fifty"').encode(), "gait.nodes", "'fifty'"),
     ("unknown key", BASE.replace("mass_kg = 70.0", "mass_kg = 70.0\nweight_kg = 70.0").encode(),
      "model.weight_kg", "not a known key"),
-    ("missing key", BASE.replace("seed = 2023\n", "").encode(), "placement.seed", "missing"),
+    ("missing key", BASE.replace("stiffness_N_per_m = 5000.0\n", "").encode(), "placement.stiffness_N_per_m",
+     "missing"),
     ("NaN", BASE.replace("height_m = 1.7", "height_m = nan").encode(), "model.height_m", "nan"),
     ("out of range", BASE.replace("0.9, 1.1", "0.5, 1.1").encode(), "gait.speeds_m_s[0]", "0.5"),
     ("empty", b"", "model", "missing"),
@@ -294,8 +295,10 @@ def test_optimize_placement_then_stiffness_on_a_saved_gait(tmp_path):
     synthetic = pytest.importorskip("walkassist.device.synthetic")
     for speed, seed in ((1.1, 1), (1.3, 0)):
         synthetic.synthetic_gait(HumanModel(), speed, seed=seed).save(tmp_path / f"gait{speed}")
-    result = invoke("optimize-placement", "--gait", str(tmp_path / "gait1.3"), "--out", str(tmp_path / "p"))
+    result = invoke("optimize-placement", "--gait", str(tmp_path / "gait1.3"), "--seed", "7", "--out",
+                    str(tmp_path / "p"))
     assert result.exit_code == 0, result.output
+    assert "note: --seed has no effect" in result.stderr  # step 1 is deterministic: a deprecated option
     # the synthetic gait is no walking gait (no GRF peaks, half the positive work): one warning line
     # naming what fails, the same lines validate gives
     failures = validate(Gait.load(tmp_path / "gait1.3")).failures
@@ -339,7 +342,7 @@ def test_optimize_placement_then_stiffness_on_a_saved_gait(tmp_path):
 
 
 #: The tutorial's step-by-step Python path (docs/tutorial.md, section 3), line for line.
-TUTORIAL_LINES = ("gait = predict(model, 1.3)", "optimize_placement(gait, stiffness=5000.0, seed=2023, restarts=4)")
+TUTORIAL_LINES = ("gait = predict(model, 1.3)", "optimize_placement(gait, stiffness=5000.0)")
 
 
 @pytest.mark.slow
@@ -355,7 +358,7 @@ def test_the_tutorials_python_path_and_the_cli_give_the_same_gait_and_step_1_des
     section = text[text.index("## 3. Step by step in Python"):text.index("## 4.")]
     assert all(line in section for line in TUTORIAL_LINES)
     step1 = default_config().placement
-    assert (step1.stiffness_N_per_m, step1.seed, step1.restarts, step1.speed_m_s) == (5000.0, 2023, 4, 1.3)
+    assert (step1.stiffness_N_per_m, step1.speed_m_s) == (5000.0, 1.3)
 
     result = invoke("gait", "--speed", "1.3", "--nodes", "30", "--out", str(tmp_path / "g"))
     assert result.exit_code == 0, result.output
@@ -366,7 +369,7 @@ def test_the_tutorials_python_path_and_the_cli_give_the_same_gait_and_step_1_des
 
     model = HumanModel(height=1.70, mass=70.0)
     gait = predict(model, 1.3, settings=PredictSettings(collocation=CollocationSettings(nodes=30)))
-    placement = optimize_placement(gait, stiffness=5000.0, seed=2023, restarts=4)
+    placement = optimize_placement(gait, stiffness=5000.0)
     assert gait.solver["starts"] == cli_gait.solver["starts"] and gait.solver["start"] == cli_gait.solver["start"]
     for name in ("q", "qd", "qdd", "moments"):
         assert np.array_equal(getattr(gait, name), getattr(cli_gait, name)), name

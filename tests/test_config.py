@@ -50,8 +50,6 @@ codesign.band_pairs = 1
 bounds_N_per_m = [0, 5e4]
 [placement]
 landscape_resolution = 40
-seed = 2023
-restarts = 4
 stiffness_N_per_m = 5e3
 speed_m_s = 1.30
 [gait]
@@ -93,8 +91,8 @@ BAD = [
     ("speed out of range", BASE.replace("1.3, 1.5]", "1.3, 2.5]"), "gait.speeds_m_s[3]", "2.5"),
     ("speed as string", BASE.replace("0.9, 1.1", '"fast", 1.1'), "gait.speeds_m_s[0]", "'fast'"),
     ("no speeds", BASE.replace("[0.9, 1.1, 1.3, 1.5]", "[]"), "gait.speeds_m_s", "[]"),
-    ("seed leaves no room for the restarts", BASE.replace("seed = 2023", "seed = 4294967295"), "placement.seed",
-     "4294967295"),
+    ("former step-1 seed", BASE.replace("landscape_resolution", "seed = 2023\nlandscape_resolution"), "placement.seed",
+     "2023"),
     ("continuation not a bool", BASE.replace("continuation = false", 'continuation = "yes"'), "gait.continuation",
      "'yes'"),
     ("duplicate speeds", BASE.replace("0.9, 1.1", "1.1, 1.1"), "gait.speeds_m_s", "1.1"),
@@ -114,7 +112,8 @@ BAD = [
      "placement.speed_m_s", "1.2"),
     ("zero stiffness", BASE.replace("stiffness_N_per_m = 5000.0", "stiffness_N_per_m = 0.0"),
      "placement.stiffness_N_per_m", "0.0"),
-    ("negative seed", BASE.replace("seed = 2023", "seed = -1"), "placement.seed", "-1"),
+    ("former step-1 restarts", BASE.replace("landscape_resolution", "restarts = 4\nlandscape_resolution"),
+     "placement.restarts", "restarts = 4 is invalid"),
     ("bounds reversed", BASE.replace("[0.0, 50000.0]", "[500.0, 100.0]"), "stiffness.bounds_N_per_m", "500.0"),
     ("bounds three values", BASE.replace("[0.0, 50000.0]", "[0.0, 1.0, 2.0]"), "stiffness.bounds_N_per_m", "2.0"),
     ("bad format", BASE.replace('"pdf"]', '"jpg"]'), "report.formats[1]", "'jpg'"),

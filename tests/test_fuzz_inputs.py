@@ -456,16 +456,6 @@ def test_non_numbers_for_numeric_options(tmp_path, inputs, command, text):
 
 
 @FUZZ
-@given(st.one_of(st.integers(max_value=-1), st.integers(min_value=2**32 - 3)))
-def test_seeds_that_scipy_cannot_use(tmp_path, inputs, seed):
-    out = tmp_path / "out"
-    line = assert_one_line(run_cli("optimize-placement", "--gait", inputs / "gait", f"--seed={seed}", "--out", out),
-                           str(seed))
-    assert ("x>=0" in line) if seed < 0 else ("--seed = " in line and "32-bit" in line)
-    assert not out.exists()
-
-
-@FUZZ
 @given(st.integers(max_value=0))
 def test_jobs_below_one(tmp_path, jobs):
     out = tmp_path / "out"

@@ -29,11 +29,13 @@ def landscape(gait):
 
 
 def test_best_design_is_the_step1_optimum(gait, landscape):
-    """On this gait step 1 finds the global optimum; the landscape's best lies in its cell (on
-    other synthetic gaits four restarts of step 1 stop at a lower optimum that the landscape beats)."""
-    result = optimize_placement(gait, STIFFNESS, seed=0)
+    """The landscape's cells at resolution 20 are the cells of step 1's coarse stage (the same
+    cell search), which step 1 then refines: its optimum is at least as good as the best cell and
+    lies in that cell or the next."""
+    result = optimize_placement(gait, STIFFNESS, resolution=RESOLUTION)
     (u1, _), (u2, _) = sorted([(result.u1, result.v1), (result.u2, result.v2)])
     best = landscape.best
+    assert result.objective_assisted <= best["objective_W"] * (1.0 + 1e-9)
     assert abs(best["u1"] - u1) <= 1.0 / RESOLUTION and abs(best["u2"] - u2) <= 1.0 / RESOLUTION
     assert best["reduction_pct"] == pytest.approx(result.reduction_pct, abs=0.5)
     design = Design(best["u1"], best["v1"], best["u2"], best["v2"], best["d_s"], STIFFNESS)

@@ -10,6 +10,7 @@ from walkassist.errors import InputError
 from walkassist.optimize import (BatchObjective, optimize_placement, optimize_stiffness, placement_table,
                                  stiffness_sensitivity)
 from walkassist.optimize.batch import positive_part_mean
+from walkassist.optimize.placement import BAND_PAIRS
 from walkassist.optimize.stiffness import _grid_then_simplex
 from walkassist.objective import positive_part_integral
 
@@ -110,7 +111,7 @@ def test_known_answer_linear_torsion_spring():
 
 def test_placement_slice_matches_brute_force(gait):
     fixed = {"u1": 0.5, "v1": 0.04, "v2": 0.04}
-    result = optimize_placement(gait, stiffness=6000.0, fixed=fixed, restarts=2, popsize=15, maxiter=60, seed=3)
+    result = optimize_placement(gait, stiffness=6000.0, fixed=fixed)
     objective = BatchObjective(gait)
     u2, d_s = np.meshgrid(np.linspace(0.0, 1.0, 401), np.linspace(-1.0, 1.0, 201), indexing="ij")
     values = objective.evaluate(0.5, 0.04, u2.ravel(), 0.04, d_s.ravel(), 6000.0)
@@ -123,15 +124,17 @@ def test_placement_slice_matches_brute_force(gait):
 
 
 def test_placement_result(gait):
-    result = optimize_placement(gait, restarts=2, popsize=15, maxiter=40, seed=0)
+    result = optimize_placement(gait, resolution=10, starts=2, refine=False)
     d = result.as_dict()
     for key in ("speed_m_s", "stiffness_N_per_m", "u1", "v1_m", "u2", "v2_m", "d_s", "body1", "body2",
                 "free_length_m", "objective_baseline_W", "objective_assisted_W", "reduction_pct", "evaluations",
                 "point1_m", "point2_m"):
         assert key in d
-    assert len(d["restarts"]) == 2
-    assert result.objective_assisted == pytest.approx(min(r.objective_W for r in result.restarts))
-    assert all(r.objective_W <= r.global_objective_W for r in result.restarts)
+    # two local starts in each of the 10 band pairs
+    assert len(d["starts"]) == 20 and [s["bands"] for s in d["starts"][::2]] == [list(p) for p in BAND_PAIRS]
+    assert d["settings"]["resolution"] == 10 and d["settings"]["starts"] == 2
+    assert result.objective_assisted == pytest.approx(min(r.objective_W for r in result.starts))
+    assert all(r.objective_W <= r.coarse_objective_W for r in result.starts)
     assert result.reduction_pct > 0.0
     right, left = result.springs()
     assert left.body1.endswith("_l") or left.body1 in ("pelvis", "trunk")
@@ -140,7 +143,7 @@ def test_placement_result(gait):
 
 
 def test_stiffness_sensitivity_runs_each_factor(gait):
-    results = stiffness_sensitivity(gait, 4000.0, factors=(0.5, 2.0), restarts=1, popsize=10, maxiter=15)
+    results = stiffness_sensitivity(gait, 4000.0, factors=(0.5, 2.0), resolution=5, refine=False)
     assert [r.stiffness for r in results.values()] == [2000.0, 8000.0]
     assert "8000" in placement_table(results)
 
@@ -183,6 +186,14 @@ def test_bad_optimizer_input(gait):
         optimize_placement(gait, stiffness=-10.0)
     with pytest.raises(InputError, match="fixed"):
         optimize_placement(gait, fixed={"w": 1.0})
+    with pytest.raises(InputError, match="different bodies") as caught:
+        optimize_placement(gait, fixed={"u1": 0.45, "u2": 0.55})  # both ends on the thigh
+    assert caught.value.field == "fixed"
+    for name, value in (("resolution", 12), ("resolution", 0), ("resolution", 10.0), ("starts", 0),
+                        ("starts", True)):
+        with pytest.raises(InputError) as caught:
+            optimize_placement(gait, **{name: value})
+        assert caught.value.field == name and "\n" not in str(caught.value)
     with pytest.raises(InputError, match="placement"):
         optimize_stiffness([gait], {"u1": 0.5})
     with pytest.raises(InputError, match="u2"):
@@ -209,7 +220,7 @@ def test_a_step_1_optimum_on_a_bound_is_flagged_in_placement_json(gait, tmp_path
     placement.json name both; load_placement reads the file back."""
     from walkassist.optimize import load_placement
 
-    result = optimize_placement(gait, fixed={"u1": 0.6, "v1": -0.05}, restarts=1, popsize=8, maxiter=10, seed=0)
+    result = optimize_placement(gait, fixed={"u1": 0.6, "v1": -0.05}, resolution=5)
     flags = result.as_dict()["on_search_bound"]
     assert flags[:2] == ["u1 = 0.600: band edge thigh/pelvis (hip)", "v1 = -5.0 cm: lower bound"]
     result.save(tmp_path / "p")

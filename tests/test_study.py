@@ -1,7 +1,7 @@
 """The whole study pipeline (`walkassist reproduce`): stages, continuation, summary, resume, --force.
 
 The end-to-end tests run the real pipeline once on a coarse configuration (25 nodes per half
-cycle, 1.3 and 1.5 m/s, one placement restart, PNG only); the other tests check the stage graph
+cycle, 1.3 and 1.5 m/s, PNG only); the other tests check the stage graph
 and fingerprints without solving anything.
 """
 
@@ -32,7 +32,6 @@ COARSE = {"speeds_m_s": [1.3, 1.5], "nodes": 25, "continuation": True}
 def coarse_config(**gait):
     data = default_config().model_dump(mode="json")
     data["gait"].update({**COARSE, **gait})
-    data["placement"]["restarts"] = 1
     data["report"]["formats"] = ["png"]
     return validate_config(data)
 
@@ -120,9 +119,9 @@ def test_fingerprints_follow_the_inputs_each_stage_reads():
     assert all(nodes[n] == base[n] for n in ("model", *normative))
 
     data = default_config().model_dump(mode="json")
-    data["placement"]["seed"] = 7
-    seed = fingerprints(validate_config(data))
-    assert [n for n in base if seed[n] != base[n]] == ["placement", "landscape", "stiffness", "normative_placement",
+    data["placement"]["stiffness_N_per_m"] = 6000.0
+    stiffness = fingerprints(validate_config(data))
+    assert [n for n in base if stiffness[n] != base[n]] == ["placement", "landscape", "stiffness", "normative_placement",
                                                        "normative_stiffness", "transfer", "normative_landscape",
                                                        "animation", "report"]
 
@@ -296,8 +295,8 @@ def test_force_recomputes_every_stage(study, monkeypatch):
 def test_same_config_gives_the_same_summary_in_a_fresh_process(study, tmp_path):
     """Determinism: the whole coarse study recomputed by the CLI in another process (where the
     BLAS thread count could differ), with one job instead of the fixture's one per CPU,
-    reproduces every number of the summary exactly; only the timing fields may differ. The
-    placement's global search is seeded by ``placement.seed``."""
+    reproduces every number of the summary exactly; only the timing fields may differ (the
+    placement search is deterministic)."""
     import subprocess
     import sys
 

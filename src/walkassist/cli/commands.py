@@ -471,8 +471,8 @@ def _gait_line(gait, out: Path) -> str:
               help="A gait folder (from `walkassist gait`).")
 @click.option("--stiffness", type=float, default=None,
               help="Fixed spring stiffness of step 1, N/m (default: placement.stiffness_N_per_m of the default config).")
-@click.option("--seed", type=click.IntRange(min=0), default=None,
-              help="Random seed of the global search, >= 0 (default: from the default config).")
+@click.option("--seed", type=int, default=None, hidden=True,
+              help="Deprecated, no effect: step 1 is a deterministic search (to be removed).")
 @_out("Directory for placement.json, the assisted moments.csv/powers.csv, device.csv and model_with_device.osim.")
 def optimize_placement_command(gait_dir: Path, stiffness: float | None, seed: int | None, out: Path) -> None:
     """Step 1 (paper Eq. 3-4): the spring placement minimizing total positive joint power."""
@@ -481,11 +481,12 @@ def optimize_placement_command(gait_dir: Path, stiffness: float | None, seed: in
     from ..study import default_config
 
     defaults = default_config().placement
-    _check_seed(seed, defaults.restarts)
+    if seed is not None:
+        click.echo("note: --seed has no effect and will be removed: step 1 is a deterministic exhaustive search "
+                   "(docs/device.md)", err=True)
     _check_out(out, "placement.json", "placement folder")
     gait = Gait.load(gait_dir)
-    result = optimize_placement(gait, stiffness=defaults.stiffness_N_per_m if stiffness is None else stiffness,
-                                seed=defaults.seed if seed is None else seed, restarts=defaults.restarts)
+    result = optimize_placement(gait, stiffness=defaults.stiffness_N_per_m if stiffness is None else stiffness)
     result.save(out)
     click.echo(f"placement: {result.body1} - {result.body2}, objective {result.objective_baseline:.2f} -> "
                f"{result.objective_assisted:.2f} W ({result.reduction_pct:.1f} % less) -> {out}")
@@ -498,15 +499,6 @@ def _echo_placement_bound_note(variables_on_bounds: list[str], label: str = "ste
     if variables_on_bounds:
         click.echo(f"note: {label} on its search bound or a band edge (the optimum may lie beyond it, or at the "
                    f"joint centre between two bodies): {'; '.join(variables_on_bounds)}", err=True)
-
-
-def _check_seed(seed: int | None, restarts: int) -> None:
-    """Restart ``r`` of the global search uses ``seed + r``, which SciPy needs below 2**32."""
-    from ..errors import InputError
-
-    highest = 2**32 - restarts
-    if seed is not None and seed > highest:
-        raise InputError("--seed", seed, f"an integer in 0-{highest} (restart r uses seed + r, a 32-bit seed)")
 
 
 @cli.command("optimize-stiffness", short_help="Step 2: speed-specific and general stiffness.")

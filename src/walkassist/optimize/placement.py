@@ -2,27 +2,50 @@
 
 Method
 ------
-Global: ``scipy.optimize.differential_evolution`` on the exact objective, vectorized (each
-generation is one call of :class:`~walkassist.optimize.batch.BatchObjective`), Latin-hypercube
-initial population, ``restarts`` independent runs seeded ``seed, seed + 1, ...``. Local: from
-each run's best point, L-BFGS-B on the smooth objective (softplus spring law, width
-``SMOOTH_WIDTH_M``) with its analytic gradient, a ``u`` on the foot kept on the foot (the map
-from ``u`` to the point jumps from heel to ankle at ``u = 0.2``; the other band boundaries are
-joint centres, where it is continuous for v = 0), then Nelder-Mead on the exact objective (at most 100
-evaluations per free variable). A refined point replaces the run's best only if the *exact*
-objective improves. Every run's
-optimum is reported, so a reader can see whether the runs agree (a sign of a global optimum).
+Deterministic and exhaustive over the design space, then local (no random numbers, so no seed):
+
+1. **Band pairs.** The design space is the union of the band pairs ``(b1, b2)``, ``b1 != b2``
+   (:data:`~walkassist.device.design_space.BANDS`: foot, shank, thigh, pelvis, trunk; both ends
+   on one body exert no force). Swapping the two ends gives the same spring (same length, force
+   pair and ``l_initial``), so ``f(u1, v1, u2, v2) = f(u2, v2, u1, v1)`` and, unless an end
+   variable is held (``fixed``), only the 10 pairs ``b1 < b2`` (:data:`BAND_PAIRS`) are searched;
+   with one held, the 20 ordered pairs that agree with it.
+2. **Exhaustive coarse stage**, per pair: ``resolution / 5`` cells per band in ``u`` (every
+   cell on one body), and in every cell of the pair a coarse grid over ``(v1, v2, d_s)`` at its
+   four corners and its centre followed by a batched compass search within the cell
+   (:func:`~walkassist.optimize.cells.minimize_in_cells`, the same code as the design landscape;
+   its notes say why the corners and the fine ``d_s`` grid matter), all on the exact law.
+3. **Local stage**, per pair: from its ``starts`` best cells, L-BFGS-B on the smooth objective
+   (softplus spring law, width ``SMOOTH_WIDTH_M``) with its analytic gradient, then Nelder-Mead
+   on the exact objective (at most 100 evaluations per free variable), both within the pair's
+   band bounds; a refined point replaces the cell's only if the *exact* objective improves.
+4. The pair optimum is the best of its starts; step 1's optimum is the best pair optimum (ties
+   by pair). :func:`rank_band_pairs` runs the same per-pair search, so its best pair's optimum
+   *is* step 1's, by construction.
+
+Resolution
+----------
+What the search guarantees by construction: every region of the design space is visited (every
+band pair, every cell of ``0.2 / (resolution / 5)`` in ``u1`` and ``u2``), and the result is
+never worse than any point of the coarse grid (``v`` every 2.5 cm, ``d_s`` every 1/12 at the
+corners and centre of every cell) nor than any cell's compass minimum. It finds the global
+optimum when that optimum's basin holds a point of the coarse grid, i.e. when the objective has
+no narrower well than the grid spacing; nothing in a sampled search can promise more. Checked
+against a finer brute force (``u`` every 0.025, ``v`` every 1.25 cm, ``d_s`` every 1/16, then
+Nelder-Mead from its best points) in ``tests/test_step1_global.py``, and measured in
+``docs/device.md`` (``benchmarks/bench_band_pairs.py``). The default ``resolution = 20`` (cells
+0.05 wide in ``u``) found the same optimum as ``resolution = 40`` on every gait measured, in a
+third of the time.
 
 Band pairs
 ----------
-``bands=(b1, b2)`` restricts each end to one u band (:data:`~walkassist.device.design_space.BANDS`):
-``u1`` to ``[0.2 b1, 0.2 b1 + 0.2)`` and ``u2`` likewise, in both stages. Bands are half-open
-(a band's top edge belongs to the next body), so the search keeps ``u`` below the top edge by
-``BAND_EDGE_MARGIN`` (a relative ``1e-9`` of the band width, 2e-10 in u, well above the
-``1e-12`` tolerance of :func:`~walkassist.device.design_space.band_of`): the result's
-``band_of(u1), band_of(u2)`` is always ``(b1, b2)``, and an end pressed against the top edge sits
-on the band's own body at its proximal landmark (knee, hip, lumbar; the heel for the foot) up to
-that margin. The trunk band ends at ``u = 1``, which is the trunk's. :func:`rank_band_pairs`
+``bands=(b1, b2)`` restricts each end to one u band: ``u1`` to ``[0.2 b1, 0.2 b1 + 0.2)`` and
+``u2`` likewise, in both stages. Bands are half-open (a band's top edge belongs to the next
+body), so the search keeps ``u`` below the top edge by ``BAND_EDGE_MARGIN`` (a relative ``1e-9``
+of the band width, 2e-10 in u, :func:`~walkassist.optimize.cells.band_bounds`): the result's
+``band_of(u1), band_of(u2)`` is always ``(b1, b2)``, and an end pressed against the top edge
+sits on the band's own body at its proximal landmark (knee, hip, lumbar; the heel for the foot)
+up to that margin. The trunk band ends at ``u = 1``, which is the trunk's. :func:`rank_band_pairs`
 runs the restricted search for each pair and sorts the pairs by Eq. 2.
 
 Default stiffness
@@ -40,28 +63,33 @@ of wearable elastic elements. :func:`stiffness_sensitivity` repeats the search a
 from __future__ import annotations
 
 import time as _time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import differential_evolution, minimize
+from scipy.optimize import minimize
 
 from ..device.design_space import BAND_WIDTH, BANDS, V_RANGE, band_of, validate_scalar
 from ..device.spring import D_S_RANGE, Design, Spring, assist_design
 from .._workers import fork_pool
 from ..errors import InputError
 from .batch import SMOOTH_WIDTH_M, BatchObjective
+from .cells import (BAND_EDGE_MARGIN, DEFAULT_D_S_POINTS, DEFAULT_TOLERANCE, DEFAULT_V_POINTS, VARIABLES,
+                    band_bounds, band_cells, minimize_in_cells)
 
 DEFAULT_STIFFNESS_N_PER_M = 5000.0
-VARIABLES = ("u1", "v1", "u2", "v2", "d_s")
+#: Default cells per u axis of the coarse stage (4 per band, 0.05 in u; module notes, Resolution).
+DEFAULT_RESOLUTION = 20
+#: Default local starts per band pair, from its two best cells (module notes, Resolution).
+DEFAULT_STARTS = 2
 #: Paper bounds (Eq. 3-4): 0 < u < 1, -5 < v < 5 cm, -1 < d_s < 1.
 BOUNDS = {"u1": (0.0, 1.0), "v1": V_RANGE, "u2": (0.0, 1.0), "v2": V_RANGE, "d_s": D_S_RANGE}
+#: Arguments of the former differential-evolution search, accepted with a DeprecationWarning and ignored.
+DEPRECATED_ARGUMENTS = ("seed", "restarts", "popsize", "maxiter")
 
 
 #: Distance to a search bound or band edge, as a fraction of the variable's range, that counts as on it.
 ON_BOUND_RELATIVE = 1e-3
-#: How far below a band's top edge a band-restricted search keeps ``u``, as a fraction of the
-#: band width (module notes: the top edge belongs to the next body).
-BAND_EDGE_MARGIN = 1e-9
 
 
 def check_bands(bands, field: str = "bands") -> tuple[int, int]:
@@ -87,16 +115,6 @@ def check_bands(bands, field: str = "bands") -> tuple[int, int]:
     if b1 == b2:
         raise InputError(field, bands, allowed + "; both ends on one body cannot stretch the spring")
     return b1, b2
-
-
-def band_bounds(band: int) -> tuple[float, float]:
-    """The u interval a band-restricted search uses for ``band`` (0-4): ``[0.2 b, 0.2 b + 0.2)`` with
-    the top edge kept ``BAND_EDGE_MARGIN`` band widths away; the trunk's is ``[0.8, 1]`` (``u = 1``
-    is the trunk's)."""
-    low = band * BAND_WIDTH
-    if band == len(BANDS) - 1:
-        return low, BOUNDS["u1"][1]
-    return low, low + BAND_WIDTH * (1.0 - BAND_EDGE_MARGIN)
 
 
 def placement_at_bounds(record: dict, relative: float = ON_BOUND_RELATIVE, bands=None) -> list[str]:
@@ -156,27 +174,39 @@ def placement_at_bounds(record: dict, relative: float = ON_BOUND_RELATIVE, bands
 
 
 @dataclass
-class RestartOptimum:
-    """The optimum of one global run.
+class StartOptimum:
+    """One local start of step 1: a cell of a band pair and where the local refinement took it.
 
     Attributes
     ----------
-    seed : int
+    bands : tuple of int
+        ``(b1, b2)``: the bands of ``u1`` and ``u2``.
+    cell_u1, cell_u2 : tuple of float
+        ``(low, high)`` of ``u1`` and ``u2`` in the start's cell.
     x : dict
-        ``u1, v1 (m), u2, v2 (m), d_s`` of the run's final point.
-    global_objective_W : float
-        Exact objective at the best point of the global stage, W.
+        ``u1, v1 (m), u2, v2 (m), d_s`` of the final point.
+    coarse_objective_W : float
+        Exact objective at the cell's minimum of the coarse stage (the start), W.
     objective_W : float
-        Exact objective after local refinement, W.
+        Exact objective after local refinement, W (never above ``coarse_objective_W``).
     evaluations : int
-        Designs evaluated by this run (global and local).
+        Designs evaluated by the local refinement.
     """
 
-    seed: int
+    bands: tuple
+    cell_u1: tuple
+    cell_u2: tuple
     x: dict
-    global_objective_W: float
+    coarse_objective_W: float
     objective_W: float
     evaluations: int
+
+    def as_dict(self) -> dict:
+        """JSON-ready record (SI units in the key names)."""
+        return {"bands": list(self.bands), "cell_u1": list(self.cell_u1), "cell_u2": list(self.cell_u2),
+                **{f"{k}{'_m' if k.startswith('v') else ''}": v for k, v in self.x.items()},
+                "coarse_objective_W": self.coarse_objective_W, "objective_W": self.objective_W,
+                "evaluations": self.evaluations}
 
 
 @dataclass
@@ -204,11 +234,12 @@ class PlacementResult:
     per_joint_baseline, per_joint_assisted : dict
         Per joint terms of Eq. 2, W.
     evaluations : int
-        Objective evaluations (designs), all runs.
+        Objective evaluations (designs), both stages, all pairs.
     wall_time_s : float
-    restarts : list of RestartOptimum
+    starts : list of StartOptimum
+        Every local start, pair by pair.
     settings : dict
-        Optimizer settings used.
+        Search settings used.
     gait : Gait or None
         The gait optimized on (needed by :meth:`save`).
     """
@@ -233,7 +264,7 @@ class PlacementResult:
     per_joint_assisted: dict
     evaluations: int
     wall_time_s: float
-    restarts: list = field(default_factory=list)
+    starts: list = field(default_factory=list)
     settings: dict = field(default_factory=dict)
     gait: object = field(default=None, repr=False, compare=False)
 
@@ -278,9 +309,7 @@ class PlacementResult:
             "per_joint_assisted_W": self.per_joint_assisted,
             "evaluations": self.evaluations,
             "wall_time_s": self.wall_time_s,
-            "restarts": [{"seed": r.seed, **{f"{k}{'_m' if k.startswith('v') else ''}": v for k, v in r.x.items()},
-                          "global_objective_W": r.global_objective_W, "objective_W": r.objective_W,
-                          "evaluations": r.evaluations} for r in self.restarts],
+            "starts": [start.as_dict() for start in self.starts],
             "settings": self.settings,
             "on_search_bound": placement_at_bounds({"u1": self.u1, "v1_m": self.v1, "u2": self.u2, "v2_m": self.v2,
                                                     "d_s": self.d_s}, bands=self.settings.get("bands")),
@@ -300,139 +329,179 @@ class PlacementResult:
         return save_placement(self, directory)
 
 
-def _local_bounds(x: np.ndarray, free: list[str], bounds: dict, restricted: bool) -> list[tuple[float, float]]:
-    """Variable bounds for local refinement.
-
-    In a band-restricted search (``restricted``) every variable keeps its search bounds
-    ``bounds``, so a ``u`` stays in its band. Otherwise a ``u`` on the foot stays on the foot; any
-    other ``u`` may move over shank, thigh, pelvis and trunk, whose band boundaries are joint
-    centres: there the attachment point is continuous for ``v = 0`` and jumps only by ``|v|``
-    times the relative body angle otherwise, whereas the foot-shank boundary jumps from heel to
-    ankle. The exact-objective acceptance test guards against any step over such a jump.
-    """
-    out = []
-    for name, value in zip(free, x):
-        if name.startswith("u") and not restricted:
-            out.append(band_bounds(0) if band_of(value) == 0 else (BAND_WIDTH, BOUNDS[name][1]))
-        else:
-            out.append(bounds[name])
-    return out
+#: Every unordered pair of distinct bands, (b1, b2) with b1 < b2: the spring is the same from
+#: either end, and both ends on one body cannot stretch it.
+BAND_PAIRS = tuple((b1, b2) for b1 in range(len(BANDS)) for b2 in range(b1 + 1, len(BANDS)))
 
 
-def optimize_placement(gait, stiffness: float = DEFAULT_STIFFNESS_N_PER_M, seed: int = 0, restarts: int = 4,
-                       popsize: int = 30, maxiter: int = 100, fixed: dict | None = None,
-                       refine: bool = True, width: float = SMOOTH_WIDTH_M, bands=None) -> PlacementResult:
-    """Minimize Eq. 2 over (u1, v1, u2, v2, d_s) at a fixed stiffness (paper Eq. 3-4).
+def _warn_deprecated(function: str, given: dict) -> None:
+    """A DeprecationWarning naming the former differential-evolution arguments given (not None)."""
+    names = [name for name, value in given.items() if value is not None]
+    if names:
+        warnings.warn(f"{function}: {', '.join(names)} {'has' if len(names) == 1 else 'have'} no effect and will be "
+                      "removed: step 1 is a deterministic exhaustive search (resolution=, starts=; docs/device.md)",
+                      DeprecationWarning, stacklevel=3)
+
+
+def _check_count(name: str, value, low: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+        raise InputError(name, value, f"an integer >= {low}")
+    return int(value)
+
+
+def _check_fixed(fixed, bands) -> dict:
+    """``fixed`` validated: names from ``VARIABLES``, values in bounds, a ``u`` in its band of ``bands``."""
+    fixed = dict(fixed or {})
+    for name, value in fixed.items():
+        if name not in VARIABLES:
+            raise InputError(f"fixed[{name!r}]", value, f"keys from {', '.join(VARIABLES)}")
+        fixed[name] = validate_scalar(name, value, *BOUNDS[name])
+        if bands is not None and name.startswith("u") and band_of(value) != bands[int(name[1]) - 1]:
+            band = bands[int(name[1]) - 1]
+            top = "]" if band == len(BANDS) - 1 else ")"
+            raise InputError(f"fixed[{name!r}]", value, f"a u in band {band} ({BANDS[band][0]}) of bands={bands}, "
+                             f"[{band * BAND_WIDTH:g}, {(band + 1) * BAND_WIDTH:g}{top}")
+    if len(fixed) == len(VARIABLES):
+        raise InputError("fixed", fixed, "at most four of the five variables")
+    return fixed
+
+
+def _pairs_to_search(fixed: dict) -> list[tuple[int, int]]:
+    """The band pairs of the unrestricted search (module notes): the 10 pairs ``b1 < b2`` when the
+    held variables keep the two ends interchangeable (none of ``u1, v1, u2, v2`` held, or ``v1`` and
+    ``v2`` held at one value), else the ordered pairs that agree with a held ``u``."""
+    if "u1" not in fixed and "u2" not in fixed and fixed.get("v1") == fixed.get("v2"):
+        return list(BAND_PAIRS)
+    pairs = [(b1, b2) for b1 in range(len(BANDS)) for b2 in range(len(BANDS)) if b1 != b2
+             and ("u1" not in fixed or band_of(fixed["u1"]) == b1) and ("u2" not in fixed or band_of(fixed["u2"]) == b2)]
+    if not pairs:
+        raise InputError("fixed", fixed, "u1 and u2 on different bodies (both ends on one body cannot stretch the "
+                         "spring)")
+    return pairs
+
+
+def _search_pair(objective: BatchObjective, stiffness: float, pair: tuple[int, int], fixed: dict, resolution: int,
+                 starts: int, refine: bool, width: float) -> list[StartOptimum]:
+    """Both stages of step 1 in one band pair (module notes, Method 2-3): its local starts."""
+    cells = [np.array([[fixed[end], fixed[end]]]) if end in fixed else band_cells(band, resolution // len(BANDS))
+             for end, band in zip(("u1", "u2"), pair)]
+    index1, index2 = (a.ravel() for a in np.meshgrid(np.arange(len(cells[0])), np.arange(len(cells[1])),
+                                                     indexing="ij"))
+    coarse = minimize_in_cells(objective, stiffness, cells[0][index1], cells[1][index2],
+                               fixed={name: value for name, value in fixed.items() if not name.startswith("u")})
+    free = [name for name in VARIABLES if name not in fixed]
+    columns = [VARIABLES.index(name) for name in free]
+    bounds = {"u1": band_bounds(pair[0]), "v1": V_RANGE, "u2": band_bounds(pair[1]), "v2": V_RANGE, "d_s": D_S_RANGE}
+    local_bounds = [bounds[name] for name in free]
+
+    def full(x_free) -> np.ndarray:
+        x = np.array([fixed.get(name, np.nan) for name in VARIABLES])
+        x[columns] = x_free
+        return x
+
+    def exact(x_free) -> float:
+        return float(objective.evaluate(*full(x_free), stiffness)[0])
+
+    def smooth(x_free) -> tuple[float, np.ndarray]:
+        f, g = objective.value_and_gradient(*full(x_free), stiffness, width=width)
+        return f, g[columns]
+
+    found = []
+    for cell in np.argsort(coarse.objective_W, kind="stable")[:starts]:
+        before = objective.evaluations
+        x_best, f_coarse = coarse.x[cell, columns], float(coarse.objective_W[cell])
+        f_best = f_coarse
+        if refine:
+            local = minimize(smooth, x_best, jac=True, method="L-BFGS-B", bounds=local_bounds)
+            f_local = exact(local.x)
+            if f_local < f_best:
+                x_best, f_best = local.x, f_local
+            # polish on the exact law, whose optimum the smooth one only approximates
+            polish = minimize(exact, x_best, method="Nelder-Mead", bounds=local_bounds,
+                              options={"xatol": 1e-7, "fatol": 1e-9, "maxfev": 100 * len(free)})
+            if polish.fun < f_best:
+                x_best, f_best = polish.x, float(polish.fun)
+        found.append(StartOptimum(pair, tuple(map(float, cells[0][index1[cell]])),
+                                  tuple(map(float, cells[1][index2[cell]])),
+                                  dict(zip(VARIABLES, map(float, full(x_best)))), f_coarse, f_best,
+                                  objective.evaluations - before))
+    return found
+
+
+def optimize_placement(gait, stiffness: float = DEFAULT_STIFFNESS_N_PER_M, *, resolution: int = DEFAULT_RESOLUTION,
+                       starts: int = DEFAULT_STARTS, fixed: dict | None = None, refine: bool = True,
+                       width: float = SMOOTH_WIDTH_M, bands=None, seed=None, restarts=None, popsize=None,
+                       maxiter=None) -> PlacementResult:
+    """Minimize Eq. 2 over (u1, v1, u2, v2, d_s) at a fixed stiffness (paper Eq. 3-4), globally.
 
     Parameters
     ----------
     gait : walkassist.gait.Gait
     stiffness : float
         N/m, > 0. Default: ``DEFAULT_STIFFNESS_N_PER_M`` (see module notes).
-    seed : int
-        Seed of the first run; run ``i`` uses ``seed + i``.
-    restarts : int
-        Independent global runs (>= 1).
-    popsize, maxiter : int
-        Differential evolution population factor (population = popsize x free variables) and
-        generations per run.
+    resolution : int
+        Cells per u axis of the coarse stage, a multiple of 5 (``resolution / 5`` cells per band),
+        >= 5 (module notes, Resolution).
+    starts : int
+        Local refinements per band pair, from its best cells (>= 1).
     fixed : dict, optional
         Variables held fixed (names from ``VARIABLES``), e.g. for a two-parameter slice.
     refine : bool
-        Run the local L-BFGS-B refinement.
+        Run the local stage (L-BFGS-B and Nelder-Mead); False keeps the coarse stage's best cells.
     width : float
         Softplus width of the smooth law used by the refinement, m.
     bands : pair of int, optional
         ``(b1, b2)``, distinct band indices 0-4 (foot, shank, thigh, pelvis, trunk): ``u1`` is
         searched in band ``b1`` only and ``u2`` in band ``b2`` (module notes, Band pairs). A fixed
-        ``u`` must then lie in its band. None: the whole ``0 <= u <= 1``.
+        ``u`` must then lie in its band. None: every band pair.
+    seed, restarts, popsize, maxiter
+        Deprecated, no effect (the arguments of the former differential evolution): giving any
+        of them issues a DeprecationWarning; they will be removed.
 
     Returns
     -------
     PlacementResult
-        With ``bands``: ``band_of(result.u1) == b1`` and ``band_of(result.u2) == b2``;
-        ``settings["bands"]`` records the pair, and ``as_dict()["on_search_bound"]`` names a ``u``
-        on its band's edge as a bound of the restricted search (:func:`placement_at_bounds`).
+        ``starts`` lists every local start of every pair searched; with ``bands``:
+        ``band_of(result.u1) == b1`` and ``band_of(result.u2) == b2``, ``settings["bands"]``
+        records the pair, and ``as_dict()["on_search_bound"]`` names a ``u`` on its band's edge as
+        a bound of the restricted search (:func:`placement_at_bounds`).
 
     Notes
     -----
     ``min f(u1, v1, u2, v2, d_s)`` s.t. ``0 <= u <= 1``, ``|v| <= 0.05 m``, ``|d_s| <= 1``, with
     ``l_s = l_initial (1 + 0.1 d_s)`` per leg and ``f`` the exact Eq. 2 (see
-    :mod:`walkassist.optimize.batch`). With ``bands``, ``0.2 b_i <= u_i < 0.2 b_i + 0.2``
-    (``u_i <= 0.2 b_i + 0.2 (1 - BAND_EDGE_MARGIN)``; ``u <= 1`` for the trunk).
+    :mod:`walkassist.optimize.batch`), as ``min`` over the band pairs ``(b1, b2)`` of the same
+    problem with ``0.2 b_i <= u_i < 0.2 b_i + 0.2`` (``u_i <= 0.2 b_i + 0.2 (1 - BAND_EDGE_MARGIN)``;
+    ``u <= 1`` for the trunk). Deterministic: the same gait and arguments give the same result.
     """
+    _warn_deprecated("optimize_placement", {"seed": seed, "restarts": restarts, "popsize": popsize,
+                                            "maxiter": maxiter})
     stiffness = validate_scalar("stiffness", stiffness, 0.0, np.inf, " N/m")
-    for name, value, low in (("restarts", restarts, 1), ("popsize", popsize, 5), ("maxiter", maxiter, 1)):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-            raise InputError(name, value, f"an integer >= {low}")
-    fixed = dict(fixed or {})
-    bounds = dict(BOUNDS)
+    resolution = _check_count("resolution", resolution, len(BANDS))
+    if resolution % len(BANDS):
+        raise InputError("resolution", resolution, "a multiple of 5 (every band a whole number of cells)")
+    starts = _check_count("starts", starts, 1)
+    width = validate_scalar("width", width, 1e-9, 1.0, " m")
     if bands is not None:
         bands = check_bands(bands)
-        bounds["u1"], bounds["u2"] = band_bounds(bands[0]), band_bounds(bands[1])
-    for name, value in fixed.items():
-        if name not in VARIABLES:
-            raise InputError(f"fixed[{name!r}]", value, f"keys from {', '.join(VARIABLES)}")
-        validate_scalar(name, value, *BOUNDS[name])
-        if bands is not None and name.startswith("u") and band_of(value) != bands[int(name[1]) - 1]:
-            band = bands[int(name[1]) - 1]
-            top = "]" if band == len(BANDS) - 1 else ")"
-            raise InputError(f"fixed[{name!r}]", value, f"a u in band {band} ({BANDS[band][0]}) of bands={bands}, "
-                             f"[{band * BAND_WIDTH:g}, {(band + 1) * BAND_WIDTH:g}{top}")
-    free = [v for v in VARIABLES if v not in fixed]
-    if not free:
-        raise InputError("fixed", fixed, "at most four of the five variables")
+    fixed = _check_fixed(fixed, bands)
+    pairs = [bands] if bands is not None else _pairs_to_search(fixed)
     objective = BatchObjective(gait)
     start = _time.perf_counter()
-
-    def full(x_free: np.ndarray) -> np.ndarray:
-        """(n_free, N) -> (5, N)."""
-        x_free = np.atleast_2d(x_free)
-        rows = {name: x_free[i] for i, name in enumerate(free)}
-        n = x_free.shape[1]
-        return np.array([rows[v] if v in rows else np.full(n, fixed[v]) for v in VARIABLES])
-
-    def batch(x_free):
-        x = full(x_free)
-        return objective.evaluate(*x, stiffness)
-
-    def smooth(x_free):
-        x = full(np.asarray(x_free)[:, None])[:, 0]
-        f, g = objective.value_and_gradient(*x, stiffness, width=width)
-        return f, g[[VARIABLES.index(v) for v in free]]
-
-    runs = []
-    for r in range(restarts):
-        before = objective.evaluations
-        de = differential_evolution(batch, [bounds[v] for v in free], seed=seed + r, popsize=popsize,
-                                    maxiter=maxiter, tol=1e-10, atol=0.0, init="latinhypercube", polish=False,
-                                    vectorized=True, updating="deferred")
-        x_best, f_global = de.x, float(batch(de.x[:, None])[0])
-        f_best = f_global
-        if refine:
-            local_bounds = _local_bounds(x_best, free, bounds, bands is not None)
-            local = minimize(smooth, x_best, jac=True, method="L-BFGS-B", bounds=local_bounds)
-            f_local = float(batch(local.x[:, None])[0])
-            if f_local < f_best:
-                x_best, f_best = local.x, f_local
-            # polish on the exact law, whose optimum the smooth one only approximates
-            polish = minimize(lambda z: float(batch(np.asarray(z)[:, None])[0]), x_best, method="Nelder-Mead",
-                              bounds=local_bounds, options={"xatol": 1e-7, "fatol": 1e-9, "maxfev": 100 * len(free)})
-            if polish.fun < f_best:
-                x_best, f_best = polish.x, float(polish.fun)
-        x = full(x_best[:, None])[:, 0]
-        runs.append(RestartOptimum(seed + r, dict(zip(VARIABLES, map(float, x))), f_global, f_best,
-                                   objective.evaluations - before))
-    best = min(runs, key=lambda run: run.objective_W)
+    found = [optimum for pair in pairs
+             for optimum in _search_pair(objective, stiffness, pair, fixed, resolution, starts, refine, width)]
+    best = min(found, key=lambda optimum: (optimum.objective_W, optimum.bands))
     wall = _time.perf_counter() - start
-    settings = {"method": "differential_evolution (vectorized, latinhypercube) + L-BFGS-B (smooth law) + Nelder-Mead (exact)",
-                "restarts": restarts, "popsize": popsize, "maxiter": maxiter, "seed": seed,
-                "smooth_width_m": width, "refine": refine, "fixed": fixed,
-                "bands": None if bands is None else list(bands)}
-    return _result(gait, objective, best.x, stiffness, runs, wall, settings)
+    settings = {"method": "per band pair: coarse grid and compass search in every cell (exact law), then L-BFGS-B "
+                          "(smooth law) + Nelder-Mead (exact law) from the best cells",
+                "resolution": resolution, "starts": starts, "v_points": DEFAULT_V_POINTS,
+                "d_s_points": DEFAULT_D_S_POINTS, "tolerance": DEFAULT_TOLERANCE, "smooth_width_m": width,
+                "refine": refine, "fixed": fixed, "bands": None if bands is None else list(bands),
+                "pairs": [list(pair) for pair in pairs]}
+    return _result(gait, objective, best.x, stiffness, found, wall, settings)
 
 
-def _result(gait, objective: BatchObjective, x: dict, stiffness: float, runs, wall, settings) -> PlacementResult:
+def _result(gait, objective: BatchObjective, x: dict, stiffness: float, starts, wall, settings) -> PlacementResult:
     design = Design(x["u1"], x["v1"], x["u2"], x["v2"], x["d_s"], stiffness)
     assisted = assist_design(gait, design)
     right, left = assisted.springs
@@ -443,12 +512,7 @@ def _result(gait, objective: BatchObjective, x: dict, stiffness: float, runs, wa
         free_length_r=right.resting_length, free_length_l=left.resting_length,
         objective_baseline=gait.objective, objective_assisted=assisted.objective,
         per_joint_baseline=gait.objective_per_joint, per_joint_assisted=assisted.objective_per_joint,
-        evaluations=objective.evaluations, wall_time_s=wall, restarts=list(runs), settings=settings, gait=gait)
-
-
-#: Every unordered pair of distinct bands, (b1, b2) with b1 < b2: the spring is the same from
-#: either end, and both ends on one body cannot stretch it.
-BAND_PAIRS = tuple((b1, b2) for b1 in range(len(BANDS)) for b2 in range(b1 + 1, len(BANDS)))
+        evaluations=objective.evaluations, wall_time_s=wall, starts=list(starts), settings=settings, gait=gait)
 
 
 @dataclass
@@ -511,10 +575,10 @@ def rank_band_pairs(gait, pairs=None, *, processes: int = 1, **placement_options
         :data:`BAND_PAIRS`, all 10 pairs of distinct bands.
     processes : int
         Worker processes (fork) over the pairs; 1 runs them in this process. The results do not
-        depend on it (every pair's search is seeded by ``seed`` alone).
+        depend on it (the search is deterministic).
     **placement_options
-        Passed to :func:`optimize_placement` for every pair (``stiffness``, ``seed``, ``restarts``,
-        ``popsize``, ``maxiter``, ``fixed``, ``refine``, ``width``), not ``bands``.
+        Passed to :func:`optimize_placement` for every pair (``stiffness``, ``resolution``,
+        ``starts``, ``fixed``, ``refine``, ``width``), not ``bands``.
 
     Returns
     -------
@@ -523,9 +587,11 @@ def rank_band_pairs(gait, pairs=None, *, processes: int = 1, **placement_options
 
     Notes
     -----
-    Each pair's search space is a subset of step 1's, so its optimum is never below the global
-    one; the best pair's optimum is step 1's, found by searching one band pair at a time (a check
-    of the unrestricted search, and the ranking shows how much each pair of bodies can give).
+    Each pair's search is the one :func:`optimize_placement` runs for that pair when it searches
+    every pair (module notes, Method), so with the default pairs and the same options the best
+    pair's optimum *is* step 1's optimum: same design, same Eq. 2. Each pair's search space is a
+    subset of step 1's, so no pair's optimum is below step 1's; the ranking shows how much each
+    pair of bodies can give.
     """
     pairs = BAND_PAIRS if pairs is None else pairs
     if isinstance(pairs, (str, bytes)) or not hasattr(pairs, "__iter__"):
@@ -599,6 +665,7 @@ def placement_table(results: dict[float, PlacementResult]) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["BAND_EDGE_MARGIN", "BAND_PAIRS", "BOUNDS", "BandPairOptimum", "DEFAULT_STIFFNESS_N_PER_M",
-           "PlacementResult", "RestartOptimum", "VARIABLES", "band_bounds", "band_pair_table", "check_bands",
-           "optimize_placement", "placement_at_bounds", "placement_table", "rank_band_pairs", "stiffness_sensitivity"]
+__all__ = ["BAND_EDGE_MARGIN", "BAND_PAIRS", "BOUNDS", "BandPairOptimum", "DEFAULT_RESOLUTION", "DEFAULT_STARTS",
+           "DEFAULT_STIFFNESS_N_PER_M", "DEPRECATED_ARGUMENTS", "PlacementResult", "StartOptimum", "VARIABLES",
+           "band_bounds", "band_pair_table", "check_bands", "optimize_placement", "placement_at_bounds",
+           "placement_table", "rank_band_pairs", "stiffness_sensitivity"]

@@ -176,23 +176,23 @@ class GaitConfig(_Section):
 
 
 class PlacementConfig(_Section):
-    """Step 1 (paper Eq. 3-4): spring placement at one speed and a fixed stiffness."""
+    """Step 1 (paper Eq. 3-4): spring placement at one speed and a fixed stiffness (a deterministic
+    search, :func:`walkassist.optimize.optimize_placement`, at its default settings)."""
 
     speed_m_s: float = Field(ge=0.7, le=1.8, description="one of gait.speeds_m_s, m/s")
     stiffness_N_per_m: float = Field(gt=0.0, le=1e5, description="a number in (0, 1e5] N/m")
-    restarts: int = Field(ge=1, le=1000, description="an integer in 1-1000 (global-search restarts)")
-    seed: int = Field(ge=0, le=2**32 - 1, description="an integer in 0-4294967295 (random seed)")
     landscape_resolution: int = Field(ge=0, le=200, multiple_of=5,
                                       description="0 (no landscape) or a multiple of 5 up to 200 (cells per u axis)")
 
-    @model_validator(mode="after")
-    def _seeds_of_every_restart_exist(self) -> "PlacementConfig":
-        # restart r draws from seed + r (walkassist.optimize.optimize_placement)
-        if self.seed + self.restarts > 2**32:
-            raise InputError("seed", self.seed,
-                             f"an integer in 0-{2**32 - self.restarts} (restart r uses seed + r, "
-                             f"restarts = {self.restarts})")
-        return self
+    @model_validator(mode="before")
+    @classmethod
+    def _no_random_search_keys(cls, data: Any) -> Any:
+        # the keys of the former random search (differential evolution): say why they are gone
+        for key in ("restarts", "seed"):
+            if isinstance(data, dict) and key in data:
+                raise InputError(key, data[key], "not a key any more: step 1 is a deterministic exhaustive search "
+                                 "(docs/device.md); remove it")
+        return data
 
 
 class StiffnessConfig(_Section):

@@ -241,9 +241,8 @@ def _placement_stage(context: StageContext) -> None:
 
     cfg = context.config.placement
     gait = Gait.load(gait_folder(context, cfg.speed_m_s))
-    options = {"seed": cfg.seed, "restarts": cfg.restarts}
-    result = optimize_placement(gait, stiffness=cfg.stiffness_N_per_m, **options)
-    sensitivity = stiffness_sensitivity(gait, cfg.stiffness_N_per_m, factors=SENSITIVITY_FACTORS, **options)
+    result = optimize_placement(gait, stiffness=cfg.stiffness_N_per_m)
+    sensitivity = stiffness_sensitivity(gait, cfg.stiffness_N_per_m, factors=SENSITIVITY_FACTORS)
     result.save(context.out)
     _write_json(context.out / "sensitivity.json",
                 {"stiffness_factors": list(SENSITIVITY_FACTORS),
