@@ -29,7 +29,7 @@ def gait():
 
 @pytest.fixture(scope="module")
 def result(gait):
-    return optimize_placement(gait, restarts=1, popsize=6, maxiter=20, fixed=HIP_SPRING)
+    return optimize_placement(gait, resolution=5, fixed=HIP_SPRING)
 
 
 @pytest.fixture(scope="module")

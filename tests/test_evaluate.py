@@ -35,7 +35,7 @@ def small_gait():
 
 @pytest.fixture(scope="module")
 def placement(gait):
-    return optimize_placement(gait, restarts=1, popsize=10, maxiter=30, seed=0)
+    return optimize_placement(gait, resolution=10)
 
 
 @pytest.fixture(scope="module")

@@ -25,7 +25,7 @@ VERDICTS = {"agree", "partly", "differ", "n/a"}
 def results():
     model = HumanModel(1.70, 70.0)
     gaits = [synthetic_gait(model, speed=v, seed=i) for i, v in enumerate(SPEEDS)]
-    placement = optimize_placement(gaits[1], stiffness=5000.0, seed=3, restarts=1, popsize=8, maxiter=10)
+    placement = optimize_placement(gaits[1], stiffness=5000.0, resolution=5, refine=False)
     stiffness = optimize_stiffness(gaits, placement, grid=9, maxfev=40)
     return StudyResults.from_results(gaits, placement, stiffness, timing_s={"gait_1.30": 1.5})
 

@@ -19,7 +19,7 @@ def source(tmp_path_factory):
     model = HumanModel()
     gaits = {v: synthetic_gait(model, v, seed=3) for v in SPEEDS}
     folder = tmp_path_factory.mktemp("designs")
-    placement = optimize_placement(gaits[1.3], stiffness=5000.0, seed=0, restarts=1)
+    placement = optimize_placement(gaits[1.3], stiffness=5000.0)
     placement.save(folder / "placement")
     stiffness = optimize_stiffness([gaits[v] for v in SPEEDS], placement, grid=21)
     stiffness.save(folder / "stiffness")
