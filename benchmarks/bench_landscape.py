@@ -94,7 +94,7 @@ def main():
               f"mean {np.mean(misses):.4f} pp")
     if args.compare:
         t0 = time.perf_counter()
-        result = optimize_placement(gait, args.stiffness, seed=0)
+        result = optimize_placement(gait, args.stiffness)
         (u1, v1), (u2, v2) = sorted([(result.u1, result.v1), (result.u2, result.v2)])
         step = 1.0 / args.resolution
         print(f"optimize_placement ({time.perf_counter() - t0:.1f} s): u1 {u1:.3f}, v1 {100 * v1:+.2f} cm, "

@@ -25,12 +25,10 @@ resolution 50, which is why ``u`` is optimized within the cell.
 
 Measured 2026-12-17 (resolution 40, 5 kN/m, one thread, ``benchmarks/bench_landscape.py``;
 details in ``docs/device.md``): about 1.1 million evaluations, 4-7 CPU s on the 2-core
-development machine while other jobs ran. The best design equals step 1's optimum within
-0.01 percentage points on the predicted 0.9 and 1.3 m/s gaits and on two synthetic ones, and
-beats four restarts of step 1 by 2.3 and 0.7 pp on two others. Against a brute force of 21
-cells per gait the mean miss of a cell's maximum is 0.003-0.06 pp; the six misses above 0.1 pp
-looked at (up to 0.7 pp) are all long springs (foot to thigh, pelvis or trunk; shank to pelvis)
-whose best reduction is below 2 %.
+development machine while other jobs ran. Against a brute force of 21 cells per gait the mean
+miss of a cell's maximum is 0.003-0.06 pp; the six misses above 0.1 pp looked at (up to 0.7 pp)
+are all long springs (foot to thigh, pelvis or trunk; shank to pelvis) whose best reduction is
+below 2 %.
 """
 
 from __future__ import annotations

@@ -7,9 +7,10 @@ Deterministic and exhaustive over the design space, then local (no random number
 1. **Band pairs.** The design space is the union of the band pairs ``(b1, b2)``, ``b1 != b2``
    (:data:`~walkassist.device.design_space.BANDS`: foot, shank, thigh, pelvis, trunk; both ends
    on one body exert no force). Swapping the two ends gives the same spring (same length, force
-   pair and ``l_initial``), so ``f(u1, v1, u2, v2) = f(u2, v2, u1, v1)`` and, unless an end
-   variable is held (``fixed``), only the 10 pairs ``b1 < b2`` (:data:`BAND_PAIRS`) are searched;
-   with one held, the 20 ordered pairs that agree with it.
+   pair and ``l_initial``), so ``f(u1, v1, u2, v2) = f(u2, v2, u1, v1)`` and only the 10 pairs
+   ``b1 < b2`` (:data:`BAND_PAIRS`) are searched, unless ``fixed`` tells the ends apart (a held
+   ``u``, or ``v1`` and ``v2`` held at different values): then the 20 ordered pairs that agree
+   with the held values.
 2. **Exhaustive coarse stage**, per pair: ``resolution / 5`` cells per band in ``u`` (every
    cell on one body), and in every cell of the pair a coarse grid over ``(v1, v2, d_s)`` at its
    four corners and its centre followed by a batched compass search within the cell
@@ -31,11 +32,13 @@ never worse than any point of the coarse grid (``v`` every 2.5 cm, ``d_s`` every
 corners and centre of every cell) nor than any cell's compass minimum. It finds the global
 optimum when that optimum's basin holds a point of the coarse grid, i.e. when the objective has
 no narrower well than the grid spacing; nothing in a sampled search can promise more. Checked
-against a finer brute force (``u`` every 0.025, ``v`` every 1.25 cm, ``d_s`` every 1/16, then
-Nelder-Mead from its best points) in ``tests/test_step1_global.py``, and measured in
-``docs/device.md`` (``benchmarks/bench_band_pairs.py``). The default ``resolution = 20`` (cells
-0.05 wide in ``u``) found the same optimum as ``resolution = 40`` on every gait measured, in a
-third of the time.
+against brute force in ``tests/test_step1_global.py`` (the whole space on a grid finer than the
+coarse one in ``v`` and ``d_s``, and a slice on a finer grid, each followed by Nelder-Mead from
+its best points) and by ``benchmarks/bench_band_pairs.py --brute`` (per band pair ``u`` every
+0.025, ``v`` every 1.25 cm, ``d_s`` every 1/16, then Nelder-Mead); figures in ``docs/device.md``.
+The defaults ``resolution = 20`` (cells 0.05 wide in ``u``) and ``starts = 2`` found the same
+global optimum as ``resolution = 40`` with three starts on the seven gaits measured (2026-12-23),
+in about half the time; per pair they came within 0.074 percentage points of it (one start: 0.25).
 
 Band pairs
 ----------
@@ -372,8 +375,9 @@ def _pairs_to_search(fixed: dict) -> list[tuple[int, int]]:
     ``v2`` held at one value), else the ordered pairs that agree with a held ``u``."""
     if "u1" not in fixed and "u2" not in fixed and fixed.get("v1") == fixed.get("v2"):
         return list(BAND_PAIRS)
-    pairs = [(b1, b2) for b1 in range(len(BANDS)) for b2 in range(len(BANDS)) if b1 != b2
-             and ("u1" not in fixed or band_of(fixed["u1"]) == b1) and ("u2" not in fixed or band_of(fixed["u2"]) == b2)]
+    held = [None if name not in fixed else int(band_of(fixed[name])) for name in ("u1", "u2")]
+    pairs = [(b1, b2) for b1 in range(len(BANDS)) for b2 in range(len(BANDS))
+             if b1 != b2 and held[0] in (None, b1) and held[1] in (None, b2)]
     if not pairs:
         raise InputError("fixed", fixed, "u1 and u2 on different bodies (both ends on one body cannot stretch the "
                          "spring)")
