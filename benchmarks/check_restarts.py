@@ -14,7 +14,7 @@ instead, velocities and accelerations with them (:func:`walkassist.gait.predict.
 Printed per restart: IPOPT's status and iterations, the
 change of paper Eq. 2 (the objective the issue asks to be reproduced within 1 %) and of ``J``;
 with ``--second-order`` also whether the kept gait and every restart's optimum satisfy the
-second-order sufficient conditions of a strict local minimum (:mod:`walkassist.gait.optimality`),
+second-order sufficient conditions of a strict local minimum (:mod:`walkassist.gait.nlp.optimality`),
 with the smallest eigenvalue of the reduced Hessian.
 The test suite runs the same check on a 30-interval mesh (``tests/test_gait.py``); this script is
 the full-resolution figure. The restarts of a speed run in ``--processes`` workers forked after

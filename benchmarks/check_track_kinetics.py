@@ -2,7 +2,7 @@
 
 Run: ``python benchmarks/check_track_kinetics.py [GAIT_DIR] [--nodes 50] [--speed 1.3]``.
 
-Tracking (:func:`walkassist.gait.track`) finds the dynamically consistent gait of the model
+Tracking (:func:`walkassist.gait.problems.track`) finds the dynamically consistent gait of the model
 closest to given joint angles; the moments, contact forces and powers are then whatever the
 model needs to move that way. This script tracks the angles (``kinematics.mot``) of a predicted
 gait, whose kinetics are known, and prints, per joint, the RMS angle difference (deg) and the

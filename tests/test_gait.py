@@ -140,7 +140,7 @@ RESTART_BAND = 0.02
 
 
 def test_the_optimum_is_a_strict_local_minimum(gait):
-    """Second-order sufficient conditions (walkassist.gait.optimality): the Hessian of the
+    """Second-order sufficient conditions (walkassist.gait.nlp.optimality): the Hessian of the
     Lagrangian is positive definite on the directions tangent to the active constraints, so the
     KKT point IPOPT reports is a strict local minimum, not a saddle."""
     check = gait.solver["second_order"]

@@ -1,4 +1,4 @@
-"""The Lagrangian Hessian assembled from per-evaluation derivatives (walkassist.gait.lifted).
+"""The Lagrangian Hessian assembled from per-evaluation derivatives (walkassist.gait.nlp.lifted).
 
 Checked against CasADi's symbolic Hessian of the same Lagrangian with the small function
 substituted (an independent differentiation of the whole graph), on an analytic case, on a

@@ -1,4 +1,4 @@
-"""Second-order sufficient conditions (walkassist.gait.optimality) on problems solved by hand.
+"""Second-order sufficient conditions (walkassist.gait.nlp.optimality) on problems solved by hand.
 
 Each case is a small NLP whose minimizer, active set and reduced Hessian are known analytically;
 the ones with a real IPOPT solve go through the same code path as a gait prediction

@@ -16,7 +16,7 @@ __all__ = ["ContactParameters", "HumanModel", "PointForce", "__version__", "code
 
 
 def __getattr__(name: str):
-    """``walkassist.codesign`` (:func:`walkassist.optimize.codesign`), imported on first use so that
+    """``walkassist.codesign`` (:func:`walkassist.study.codesign`), imported on first use so that
     ``import walkassist`` stays light."""
     if name == "codesign":
         from .study.codesign import codesign

@@ -7,7 +7,7 @@ from .batch import SMOOTH_WIDTH_M, BatchObjective
 from .evaluate import DesignEvaluation, evaluate_design
 from .files import gait_fingerprint, save_placement, save_stiffness
 from .landscape import PlacementLandscape, placement_landscape
-from .placement import (DEFAULT_STIFFNESS_N_PER_M, BandPairOptimum, PlacementResult, RestartOptimum, band_pair_table,
+from .placement import (DEFAULT_STIFFNESS_N_PER_M, BandPairOptimum, PlacementResult, StartOptimum, band_pair_table,
                         load_placement, optimize_placement, placement_at_bounds, placement_table, rank_band_pairs,
                         stiffness_sensitivity)
 from .population import PopulationDesign, SizeDesign, optimize_population_design, polish_design
@@ -16,7 +16,7 @@ from .stiffness import (SpeedDesign, StiffnessResult, designs_at_bounds, load_st
 from .transfer import transfer_table
 
 __all__ = ["BandPairOptimum", "BatchObjective", "DEFAULT_STIFFNESS_N_PER_M", "DesignEvaluation", "PlacementLandscape",
-           "PlacementResult", "PopulationDesign", "RestartOptimum", "SMOOTH_WIDTH_M", "SizeDesign", "SpeedDesign",
+           "PlacementResult", "PopulationDesign", "StartOptimum", "SMOOTH_WIDTH_M", "SizeDesign", "SpeedDesign",
            "StiffnessResult", "band_pair_table", "designs_at_bounds", "evaluate_design", "gait_fingerprint",
            "load_placement", "load_stiffness", "optimize_placement", "optimize_population_design", "optimize_stiffness",
            "placement_at_bounds", "placement_landscape", "placement_table", "polish_design", "rank_band_pairs",

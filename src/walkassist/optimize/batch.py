@@ -27,7 +27,7 @@ only for joints between the two bodies (all others are unchanged), and
 
     f = sum_j (1/T) integral max(0, P_j) dt
 
-with the exact piecewise-linear integral of :func:`walkassist.objective.positive_part_integral`
+with the exact piecewise-linear integral of :func:`walkassist.model.power.positive_part_integral`
 (a trapezoid on the positive part plus a correction on the few intervals where ``P_j`` changes
 sign). The lumbar joint is spanned by both legs' springs and gets both terms.
 """
@@ -71,7 +71,7 @@ def positive_part_mean(time: np.ndarray, weights: np.ndarray, values: np.ndarray
     -----
     Trapezoid of ``max(0, v)``, then on every interval where ``v`` changes sign the exact
     triangle ``dt m^2 / (2 |b - a|)`` (``m = max(a, b)``) replaces the trapezoid's ``dt m / 2``.
-    Equals :func:`walkassist.objective.positive_part_integral` divided by T.
+    Equals :func:`walkassist.model.power.positive_part_integral` divided by T.
     """
     pos = np.maximum(values, 0.0)
     total = pos @ weights

@@ -79,7 +79,7 @@ def gait_fingerprint(gait) -> dict:
     Notes
     -----
     The hash covers the little-endian float64 bytes of ``time, q, qd, qdd``; a gait saved and
-    loaded by :mod:`walkassist.gait.storage` is bit-identical, so it keeps its fingerprint.
+    loaded by :mod:`walkassist.gait.data.storage` is bit-identical, so it keeps its fingerprint.
     """
     digest = hashlib.sha256()
     for array in (gait.time, gait.q, gait.qd, gait.qdd):

@@ -5,7 +5,7 @@ Notes
 The paper designs in two steps: step 1 places the spring at a fixed stiffness, step 2 then keeps
 the placement and sets the stiffness and free length. This module solves the problem those steps
 approximate, on the same fixed (unassisted) motion and over the co-design's variables ``d``
-(:class:`walkassist.gait.collocation.SpringDesignVariables`: the springs' numbers
+(:class:`walkassist.gait.nlp.collocation.SpringDesignVariables`: the springs' numbers
 ``theta = M d + c``, with bounds):
 
     min_d  f(d) = Eq. 2 of the human's net joint moments with the springs theta(d),
@@ -99,7 +99,7 @@ def joint_design(gaits, names, spring_bodies, design: SpringDesignVariables, sta
     if not gaits or not all(isinstance(g, Gait) for g in gaits):
         raise InputError("gaits", gaits, "a walkassist.gait.Gait or a non-empty sequence of them")
     if not isinstance(design, SpringDesignVariables):
-        raise InputError("design", design, "a walkassist.gait.collocation.SpringDesignVariables")
+        raise InputError("design", design, "a walkassist.gait.nlp.collocation.SpringDesignVariables")
     if not (isinstance(width, (int, float)) and np.isfinite(width) and width > 0):
         raise InputError("width", width, "a softplus width > 0, m")
     lower, upper = np.array(design.lower), np.array(design.upper)

@@ -128,7 +128,7 @@ def _percent(value) -> str:
 
 
 def _normative_lines(worn: dict | None) -> list[str]:
-    """The devices worn by the normative adult (:func:`~walkassist.optimize.codesign.on_normative`)."""
+    """The devices worn by the normative adult (:func:`~walkassist.study.codesign.on_normative`)."""
     if not worn:
         return []
     joint = (f"the joint design {worn['joint_reduction_pct']:.2f} % (transfer {_percent(worn['joint_transfer_pct'])}), "

@@ -9,7 +9,7 @@ Per speed, three designs are compared against the same unassisted predicted gait
    and free length (:func:`~.stiffness.optimize_stiffness`), worn on the unassisted motion.
 2. **Re-predicted**: the same springs worn during a new prediction
    (:func:`walkassist.gait.predict` with ``device=``), started from the unassisted gait.
-3. **Co-designed**: the gait and the design in one NLP (:func:`walkassist.gait.codesign.predict_codesign`),
+3. **Co-designed**: the gait and the design in one NLP (:func:`walkassist.gait.problems.codesign.predict_codesign`),
    started from the re-predicted gait and the two-step design, so the search contains that point.
 
 And, to tell the co-design's two sources of gain apart, the **joint design on the fixed motion**:
@@ -22,7 +22,7 @@ exact spring law.
 
 With ``shared``, one device for all speeds: the paper's general design (Eq. 5) on the fixed and on
 re-predicted motions, and one design co-designed with the gaits of all speeds in one NLP
-(:func:`walkassist.gait.codesign.predict_codesign_shared`, the mean of the speeds' objectives).
+(:func:`walkassist.gait.problems.codesign.predict_codesign_shared`, the mean of the speeds' objectives).
 With ``band_pairs = N``, the per-speed co-design is repeated in the ``N - 1`` best other band pairs
 of :func:`~.placement.rank_band_pairs`.
 
@@ -540,7 +540,7 @@ def codesign(model: HumanModel, speeds, *, settings: PredictSettings | None = No
     shared : bool
         Also design one device for all speeds (:attr:`CodesignResult.shared`): the paper's general
         design (Eq. 5) on the fixed motions and with the gaits re-predicted, and one design
-        co-designed with the gaits of all speeds in one NLP (:func:`~walkassist.gait.codesign.predict_codesign_shared`;
+        co-designed with the gaits of all speeds in one NLP (:func:`~walkassist.gait.problems.codesign.predict_codesign_shared`;
         the free length within step 2's general range), started from the general design and the
         re-predicted gaits.
     band_pairs : int

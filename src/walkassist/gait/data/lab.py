@@ -479,7 +479,7 @@ def from_data(model: HumanModel, kinematics, *, moments=None, grf=None, external
     if moments is None and external_loads is None:
         raise InputError("moments / external_loads", None,
                          "an InverseDynamicsTool .sto of moments, or ground reactions with their ExternalLoads .xml "
-                         "(angles alone leave the kinetics open: use walkassist.gait.track for those)")
+                         "(angles alone leave the kinetics open: use walkassist.gait.problems.track for those)")
     if cutoff_hz is not None and (isinstance(cutoff_hz, bool) or not isinstance(cutoff_hz, (int, float))
                                   or not math.isfinite(cutoff_hz) or cutoff_hz <= 0):
         raise InputError("cutoff_hz", cutoff_hz, "a positive cut-off frequency in Hz, or None for no filter")
@@ -653,7 +653,7 @@ def normative(model: HumanModel, speed: float) -> Gait:
     ----------
     model : HumanModel
     speed : float
-        m/s, within :func:`walkassist.gait.reference.speed_range` of the model's height.
+        m/s, within :func:`walkassist.gait.data.reference.speed_range` of the model's height.
 
     Returns
     -------
@@ -669,7 +669,7 @@ def normative(model: HumanModel, speed: float) -> Gait:
     produce: the moments are the data's, not our inverse dynamics, so the pelvis residuals are
     not computed (zeros, :attr:`Gait.has_pelvis_residuals` false), lumbar and neck moments are 0
     (the data have none; Eq. 2 then counts hip, knee and ankle), and the ground reactions have no
-    point of application. Angles: :func:`walkassist.gait.reference.bovi_coordinates` (knee
+    point of application. Angles: :func:`walkassist.gait.data.reference.bovi_coordinates` (knee
     negated, ankle re-zeroed at initial contact, the data's pelvis tilt), trunk upright
     (``lumbar_extension = -pelvis_tilt``) and head level (``neck_flexion = 0``), each the
     periodic cubic spline through the 101 samples (:class:`PeriodicFit`, no filter) with exact

@@ -184,10 +184,10 @@ class Gait:
         }
 
     def save(self, directory) -> None:
-        """Write this gait to ``directory`` (layout: :mod:`walkassist.gait.storage`)."""
+        """Write this gait to ``directory`` (layout: :mod:`walkassist.gait.data.storage`)."""
         save_gait(self, directory)
 
     @classmethod
     def load(cls, directory) -> "Gait":
-        """Read a gait written by :meth:`save` (see :func:`walkassist.gait.storage.read_gait_fields`)."""
+        """Read a gait written by :meth:`save` (see :func:`walkassist.gait.data.storage.read_gait_fields`)."""
         return cls(**read_gait_fields(directory))

@@ -13,7 +13,7 @@ height)`` of the gait and scores (targets: :class:`ValidationTargets`):
   ankle ``>= 0.8``), and, for information, the RMS difference after removing each curve's mean
   (deg), ``sqrt(mean(((x - mean x) - (y - mean y))^2))``, which ignores Bovi's ankle offset;
 - summed positive power of hip, knee and ankle of both legs,
-  ``P+ = sum_j (1/T) integral_0^T max(0, P_j) dt / m`` (W/kg, :func:`walkassist.objective.positive_power`),
+  ``P+ = sum_j (1/T) integral_0^T max(0, P_j) dt / m`` (W/kg, :func:`walkassist.model.power.positive_power`),
   against the reference's per-subject work rate, ``|e| <= 25`` %; and, for information, against
   the whole-cycle positive power of the mean power curves;
 - vertical ground reaction force of the right foot in body weights ``F_y / (m g)``: first peak
@@ -287,7 +287,7 @@ def validate(gait: Gait, targets: ValidationTargets | None = None) -> GaitValida
     ------
     InputError
         If ``gait`` is not a Gait, or its speed/height are outside the reference's range
-        (:func:`walkassist.gait.reference.speed_range`). A gait without ground forces (moments-only
+        (:func:`walkassist.gait.data.reference.speed_range`). A gait without ground forces (moments-only
         data) has its GRF metrics reported as not available, not gated.
 
     Notes
@@ -299,7 +299,7 @@ def validate(gait: Gait, targets: ValidationTargets | None = None) -> GaitValida
     if targets is None:
         targets = ValidationTargets()
     elif not isinstance(targets, ValidationTargets):
-        raise InputError("targets", targets, "a walkassist.gait.validation.ValidationTargets")
+        raise InputError("targets", targets, "a walkassist.gait.data.validation.ValidationTargets")
     model = gait.model
     ref = reference_at(gait.speed, model.height)
     time = gait.time - gait.time[0]

@@ -84,7 +84,7 @@ def _with_mu_init(settings: PredictSettings) -> PredictSettings:
 def _checked_design(model, start_springs, design, start_design):
     """The springs' bodies and the start's design variables, checked against ``design``."""
     if not isinstance(design, SpringDesignVariables):
-        raise InputError("design", design, "a walkassist.gait.collocation.SpringDesignVariables")
+        raise InputError("design", design, "a walkassist.gait.nlp.collocation.SpringDesignVariables")
     bodies, numbers = spring_layout(model, start_springs)
     start_design = np.asarray(start_design, dtype=float)
     if start_design.shape != (len(design.names),) or np.any(start_design < np.array(design.lower)) \

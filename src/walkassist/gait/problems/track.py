@@ -170,7 +170,7 @@ def reference_angles(model: HumanModel, speed: float, *, pelvis_tilt: bool = Tru
 
     Notes
     -----
-    The conversion of :func:`walkassist.gait.reference.bovi_coordinates` (knee negated, ankle
+    The conversion of :func:`walkassist.gait.data.reference.bovi_coordinates` (knee negated, ankle
     re-zeroed at initial contact, the data's pelvis tilt). Without the tilt the pelvis may tilt
     forward freely (the lumbar joint keeps the trunk upright), which rotates the legs backwards
     and lands the foot flat instead of on the heel.
