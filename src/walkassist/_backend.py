@@ -38,6 +38,10 @@ def exp(x):
     return ca.exp(x) if is_symbolic(x) else np.exp(x)
 
 
+def log(x):
+    return ca.log(x) if is_symbolic(x) else np.log(x)
+
+
 def power(x, e):
     return x**e if is_symbolic(x) else np.power(x, e)
 

@@ -13,6 +13,7 @@ from ..errors import InputError
 from . import multibody as mb
 from .anthropometry import Anthropometry, de_leva_1996
 from .contact import ContactParameters, contact_force
+from .muscles import MuscleActuation
 
 COORDINATE_NAMES = (
     "pelvis_tx", "pelvis_ty", "pelvis_tilt", "lumbar_extension", "neck_flexion",
@@ -51,7 +52,10 @@ AXIS_SIGN = {
 #: Model options and the value a ``to_dict`` record without them (written before they existed)
 #: means: the pelvis and trunk geometry (0 = de Leva's segment axes, deg) and the toe segment.
 MODEL_OPTIONS = {"lumbar_angle_deg": 0.0, "trunk_com_angle_deg": 0.0, "toes": False,
-                 "mtp_stiffness": MTP_STIFFNESS, "mtp_damping": MTP_DAMPING}
+                 "mtp_stiffness": MTP_STIFFNESS, "mtp_damping": MTP_DAMPING, "actuation": "torques"}
+#: How the joints are driven: ideal joint torques, or muscles at hip, knee and ankle
+#: (:mod:`walkassist.model.muscles`) with lumbar and neck torques.
+ACTUATIONS = ("torques", "muscles")
 #: Supported body sizes (adults; the anthropometric table is for adults).
 HEIGHT_RANGE_M = (1.40, 2.10)
 MASS_RANGE_KG = (35.0, 150.0)
@@ -116,6 +120,10 @@ class HumanModel:
     mtp_stiffness, mtp_damping : float
         Passive metatarsophalangeal moment ``tau = -k q - d qd``: ``k`` N m/rad (0-200) and ``d``
         N m s/rad (0-20); used only with ``toes``.
+    actuation : str
+        ``"torques"`` (ideal joint torques) or ``"muscles"``: nine muscle-tendon units per leg
+        drive hip, knee and ankle, lumbar and neck keep torques; :attr:`muscles` then holds the
+        :class:`~walkassist.model.muscles.MuscleActuation` (None with torques).
 
     Why these defaults: with both at 0 the upper body's centre of mass sat 1.9 cm in front of the
     hips in the prior's posture, the stance hip held a late-stance extensor moment people do not
@@ -140,7 +148,7 @@ class HumanModel:
     def __init__(self, height: float = 1.70, mass: float = 70.0,
                  contact: ContactParameters | None = None, gravity: float = 9.81, lumbar_angle_deg: float = 11.5,
                  trunk_com_angle_deg: float = 5.4, toes: bool = False, mtp_stiffness: float = MTP_STIFFNESS,
-                 mtp_damping: float = MTP_DAMPING):
+                 mtp_damping: float = MTP_DAMPING, actuation: str = "torques"):
         _check_scalar("height", height, *HEIGHT_RANGE_M, "m")
         _check_scalar("mass", mass, *MASS_RANGE_KG, "kg")
         _check_scalar("gravity", gravity, 0.0, 20.0, "m/s^2")
@@ -155,6 +163,9 @@ class HumanModel:
         _check_scalar("mtp_damping", mtp_damping, 0.0, 20.0, "N m s/rad")
         self.mtp_stiffness = float(mtp_stiffness)
         self.mtp_damping = float(mtp_damping)
+        if not isinstance(actuation, str) or actuation not in ACTUATIONS:
+            raise InputError("actuation", actuation, f"one of {', '.join(ACTUATIONS)}")
+        self.actuation = actuation
         self.coordinate_names = COORDINATE_NAMES + (TOE_COORDINATE_NAMES if self.toes else ())
         self.body_names = BODY_NAMES + (TOE_BODY_NAMES if self.toes else ())
         #: Coordinates without an actuator, besides the pelvis's: their generalized force is the
@@ -180,6 +191,8 @@ class HumanModel:
         self.contact_points = tuple(
             (side, name, self.landmarks[self._contact_bodies[side, name]][f"contact_{name}"])
             for side in ("r", "l") for name, _ in self.contact.points)
+        #: The muscles of a muscle-driven body (None when torque-driven).
+        self.muscles: MuscleActuation | None = MuscleActuation(self) if actuation == "muscles" else None
 
     def _on_toes(self, fraction: float) -> bool:
         return self.toes and fraction > MTP_FRACTION
@@ -350,7 +363,8 @@ class HumanModel:
         return "\n".join(lines)
 
     def __repr__(self) -> str:
-        shown = [n for n in MODEL_OPTIONS if self.toes or n not in ("toes", "mtp_stiffness", "mtp_damping")]
+        shown = [n for n in MODEL_OPTIONS if (self.toes or n not in ("toes", "mtp_stiffness", "mtp_damping"))
+                 and (n != "actuation" or self.actuation != "torques")]
         extra = "".join(f", {name}={getattr(self, name)!r}" for name in shown)
         return f"HumanModel(height={self.height!r}, mass={self.mass!r}{extra})"
 
@@ -589,10 +603,11 @@ class HumanModel:
     def to_opensim(self, path, springs: Sequence = ()) -> None:
         """Write the model as an OpenSim 4.x ``.osim`` file (see :mod:`walkassist.model.opensim`).
 
-        ``springs`` (e.g. ``walkassist.device.Spring``) become ``PathSpring`` forces.
+        ``springs`` (e.g. ``walkassist.device.Spring``) become ``PathSpring`` forces; a muscle-driven
+        model's muscles become ``DeGrooteFregly2016Muscle`` forces.
         """
         from .opensim import write_osim
-        write_osim(self, path, springs=springs)
+        write_osim(self, path, springs=springs, muscles=self.muscles)
 
     def to_dict(self) -> dict:
         """All parameters, with units in the keys (for ``model.json``)."""

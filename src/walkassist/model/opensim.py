@@ -24,6 +24,9 @@ dynamics on it gives our generalized forces:
   an ``ExternalLoads`` file (:mod:`walkassist.formats.loads`).
 * Optional springs become ``PathSpring`` forces: tension ``K max(0, l - l0)`` (dissipation 0)
   along a two-point ``GeometryPath``.
+* Optional muscles (a :class:`walkassist.model.muscles.MuscleActuation`) become
+  ``DeGrooteFregly2016Muscle`` forces with our parameters and gait10dof18musc's paths mapped onto
+  our bodies (fixed, conditional and moving path points; see :mod:`walkassist.model.muscles.paths`).
 
 Floats are written with ``repr`` (the shortest string that reads back to the same double).
 """
@@ -61,7 +64,7 @@ def vec(*values: float) -> str:
     return " ".join(fmt(v) for v in values)
 
 
-def write_osim(model, path, springs: Sequence = ()) -> None:
+def write_osim(model, path, springs: Sequence = (), muscles=None) -> None:
     """Write ``model`` (and optional springs) as an OpenSim 4.x ``.osim`` model.
 
     Parameters
@@ -73,19 +76,21 @@ def write_osim(model, path, springs: Sequence = ()) -> None:
         Objects with attributes ``name`` (str), ``body1``, ``body2`` (body names), ``point1``,
         ``point2`` (body-frame attachment points, m), ``stiffness`` (N/m) and ``resting_length``
         (m); each becomes a ``PathSpring``.
+    muscles : walkassist.model.muscles.MuscleActuation, optional
+        Muscle-tendon units, each written as a ``DeGrooteFregly2016Muscle``.
 
     Notes
     -----
     See the module docstring for frames, joints and the inertia choice.
     """
-    root = osim_tree(model, springs)
+    root = osim_tree(model, springs, muscles)
     ET.indent(root, space="\t")
     tmp = f"{os.fspath(path)}.tmp"
     ET.ElementTree(root).write(tmp, encoding="UTF-8", xml_declaration=True)
     os.replace(tmp, path)
 
 
-def osim_tree(model, springs: Sequence = ()) -> ET.Element:
+def osim_tree(model, springs: Sequence = (), muscles=None) -> ET.Element:
     """The ``OpenSimDocument`` element of :func:`write_osim`."""
     springs = list(springs)
     doc = ET.Element("OpenSimDocument", Version=OSIM_DOCUMENT_VERSION)
@@ -125,6 +130,13 @@ def osim_tree(model, springs: Sequence = ()) -> ET.Element:
         _path_spring(objects, spring, i, model, seen)
     for coordinate in model.passive_coordinate_names:
         _passive_joint_spring(objects, coordinate, model.mtp_stiffness, model.mtp_damping)
+    if muscles is not None:
+        for attr in ("parameters", "paths", "settings"):
+            if not hasattr(muscles, attr):
+                raise InputError("muscles", muscles, "a walkassist.model.muscles.MuscleActuation")
+        joints = {names[b.coordinate]: JOINT_NAME[b.name] for b in model.tree.bodies if b.parent >= 0}
+        for p in muscles.parameters:
+            _muscle(objects, p, muscles.paths[p.name], muscles.settings, joints)
     ET.SubElement(forceset, "groups")
     return doc
 
@@ -237,3 +249,45 @@ def _path_spring(objects: ET.Element, spring, index: int, model, seen: set) -> N
     ET.SubElement(s, "resting_length").text = fmt(rest)
     ET.SubElement(s, "stiffness").text = fmt(stiffness)
     ET.SubElement(s, "dissipation").text = "0"
+
+
+def _muscle(objects: ET.Element, p, path_points, settings, joints: dict) -> None:
+    """A ``DeGrooteFregly2016Muscle`` with the parameters ``p`` along ``path_points``.
+
+    The tendon law's ``kT`` is written as OpenSim's ``tendon_strain_at_one_norm_force``,
+    ``ln((1 + c3) / c1) / kT = ln(6) / kT`` (the same curve).
+    """
+    muscle = ET.SubElement(objects, "DeGrooteFregly2016Muscle", name=p.name)
+    path = ET.SubElement(muscle, "GeometryPath", name="path")
+    pps = ET.SubElement(path, "PathPointSet")
+    pobjects = ET.SubElement(pps, "objects")
+    for point in path_points:
+        tag = {"fixed": "PathPoint", "conditional": "ConditionalPathPoint", "moving": "MovingPathPoint"}[point.kind]
+        pp = ET.SubElement(pobjects, tag, name=point.name)
+        ET.SubElement(pp, "socket_parent_frame").text = f"/bodyset/{point.body}"
+        coordinate = None if point.coordinate is None else f"/jointset/{joints[point.coordinate]}/{point.coordinate}"
+        if point.kind == "moving":
+            for axis in "xyz":
+                ET.SubElement(pp, f"socket_{axis}_coordinate").text = coordinate
+            for axis, (knots, values) in zip("xyz", point.splines):
+                spline = ET.SubElement(ET.SubElement(pp, f"{axis}_location"), "SimmSpline", name="function")
+                ET.SubElement(spline, "x").text = vec(*knots)
+                ET.SubElement(spline, "y").text = vec(*values)
+        else:
+            ET.SubElement(pp, "location").text = vec(*point.location)
+            if point.kind == "conditional":
+                ET.SubElement(pp, "socket_coordinate").text = coordinate
+                ET.SubElement(pp, "range").text = vec(*point.range)
+    ET.SubElement(pps, "groups")
+    values = {
+        "max_isometric_force": p.max_isometric_force, "optimal_fiber_length": p.optimal_fiber_length,
+        "tendon_slack_length": p.tendon_slack_length, "pennation_angle_at_optimal": p.pennation_angle,
+        "max_contraction_velocity": p.max_contraction_velocity / p.optimal_fiber_length,
+        "activation_time_constant": settings.activation_time_constant,
+        "deactivation_time_constant": settings.deactivation_time_constant,
+        "activation_dynamics_smoothing": settings.activation_smoothing,
+        "fiber_damping": settings.fiber_damping,
+        "tendon_strain_at_one_norm_force": math.log(6.0) / p.tendon_stiffness,
+    }
+    for name, value in values.items():
+        ET.SubElement(muscle, name).text = fmt(value)

@@ -1,0 +1,376 @@
+"""The muscle-driven body's interface for the gait problem: :class:`MuscleActuation`.
+
+See the package docstring (:mod:`walkassist.model.muscles`) for the variables, their bounds and
+scales, and the outputs.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import TYPE_CHECKING
+
+import casadi as ca
+import numpy as np
+
+from ... import _backend as bk
+from ...errors import InputError
+from . import dynamics as dyn
+from .geometry import MuscleGeometry, muscle_geometry
+from .metabolics import METABOLIC_FUNCTIONS, basal_power
+from .parameters import SIDES, MuscleParameters, MuscleSettings, muscle_parameters
+from .passive import passive_moment
+from .paths import PathPoint, muscle_paths
+
+if TYPE_CHECKING:  # typing only: the muscle package sits below the human model's module
+    from ..human import HumanModel
+
+#: Coordinate kinds the muscles drive (each leg's hip, knee and ankle).
+MUSCLE_DRIVEN_KINDS = ("hip_flexion", "knee_angle", "ankle_angle")
+#: Joints that stay torque-driven in the muscle-driven body.
+TORQUE_DRIVEN_COORDINATES = ("lumbar_extension", "neck_flexion")
+#: Bounds of activations and excitations (the model file's minimum activation, 0.01).
+ACTIVATION_BOUNDS = (0.01, 1.0)
+#: Bounds of the tendon force rate, 1/s, and its scale (PredSim: the control ``dF~_T/dt / 100``
+#: in [-1, 1]).
+TENDON_FORCE_RATE_SCALE = 100.0
+
+
+@dataclass(frozen=True)
+class VariableBounds:
+    """Bounds and scale of one kind of variable, one entry per muscle (or coordinate).
+
+    The NLP's scaled variable is ``x / scale``.
+    """
+
+    lower: np.ndarray
+    upper: np.ndarray
+    scale: np.ndarray
+
+
+@dataclass(frozen=True)
+class MuscleBounds:
+    """Bounds and scales of the muscle variables (entries in the order of ``muscle_names``).
+
+    Attributes
+    ----------
+    activation, excitation : VariableBounds
+        [0.01, 1], scale 1.
+    tendon_force : VariableBounds
+        Normalized tendon force, [0, 5] (OpenSim's DeGrooteFregly2016Muscle), scale 1.
+    tendon_force_rate : VariableBounds
+        Its time derivative, [-100, 100] 1/s, scale 100.
+    coordinates : dict of str to tuple of float
+        For each muscle-driven coordinate, the range of the geometry fit, rad: keep ``q`` inside
+        (the polynomials are checked against OpenSim there and extrapolate outside).
+    """
+
+    activation: VariableBounds
+    excitation: VariableBounds
+    tendon_force: VariableBounds
+    tendon_force_rate: VariableBounds
+    coordinates: dict
+
+
+@dataclass(frozen=True)
+class MuscleOutputs:
+    """What :meth:`MuscleActuation.evaluate` returns: rows as listed, one column per frame or node.
+
+    Attributes
+    ----------
+    joint_moments : rows = ``coordinate_names``
+        Generalized forces of muscles and passive joint moments, N m (zero rows for the pelvis,
+        the torque-driven and the toe coordinates).
+    muscle_moments, passive_moments : rows = ``coordinate_names``
+        Their two parts, N m.
+    tendon_forces : rows = ``muscle_names``
+        N.
+    equilibrium_residuals : rows = ``muscle_names``
+        Hill equilibrium, in maximal isometric forces; zero on a solution.
+    activation_residuals : rows = ``muscle_names``, or None
+        ``tau_a (da/dt - f(e, a))``, dimensionless (``tau_a`` the activation time constant);
+        None without ``excitation`` and ``activation_rate``.
+    normalized_fiber_lengths, normalized_fiber_velocities : rows = ``muscle_names``
+        In optimal fibre lengths and maximal contraction velocities (lengthening positive); the
+        curves are meant for [0.2, 1.8] and [-1, 1].
+    metabolic_power : rows = ``muscle_names``
+        W.
+    metabolic_power_total : one row
+        W: the basal rate plus every muscle's.
+    """
+
+    joint_moments: object
+    muscle_moments: object
+    passive_moments: object
+    tendon_forces: object
+    equilibrium_residuals: object
+    activation_residuals: object
+    normalized_fiber_lengths: object
+    normalized_fiber_velocities: object
+    metabolic_power: object
+    metabolic_power_total: object
+
+
+class MuscleActuation:
+    """The 18 muscle-tendon units (nine per leg) and passive joint moments of a body.
+
+    Parameters
+    ----------
+    model : HumanModel
+        The skeleton (with or without toes); its height and mass scale the muscles.
+    settings : MuscleSettings, optional
+        Modelling choices (tendon stiffness, time constants, metabolic model ...).
+
+    Attributes
+    ----------
+    muscle_names : tuple of str
+        ``hamstrings_r, ..., tib_ant_r, hamstrings_l, ..., tib_ant_l``.
+    coordinate_names : tuple of str
+        The model's coordinates (the rows of the joint moments).
+    muscle_coordinates : tuple of str
+        The coordinates the muscles drive (hip, knee, ankle of both legs).
+    torque_coordinates : tuple of str
+        ``lumbar_extension``, ``neck_flexion``: they keep ideal joint torques.
+    parameters : tuple of MuscleParameters
+    geometry : MuscleGeometry
+    settings : MuscleSettings
+    bounds : MuscleBounds
+    paths : dict of str to tuple of PathPoint
+        The OpenSim paths on the model's bodies (for the ``.osim`` export).
+    body_mass : float
+        kg (for the basal metabolic rate).
+    """
+
+    def __init__(self, model: "HumanModel", settings: MuscleSettings | None = None):
+        if settings is None:
+            settings = MuscleSettings()
+        if not isinstance(settings, MuscleSettings):
+            raise InputError("muscle settings", settings, "a walkassist.model.muscles.MuscleSettings")
+        self.settings = settings
+        self.coordinate_names = tuple(model.coordinate_names)
+        self.body_mass = float(model.mass)
+        self.geometry: MuscleGeometry = muscle_geometry(model.height)
+        self.parameters: tuple[MuscleParameters, ...] = muscle_parameters(
+            model.height, model.mass, self.geometry.default_pose_lengths, self.geometry.reference_height, settings)
+        self.muscle_names = tuple(p.name for p in self.parameters)
+        self.muscle_coordinates = tuple(f"{k}_{s}" for s in SIDES for k in MUSCLE_DRIVEN_KINDS)
+        self.torque_coordinates = TORQUE_DRIVEN_COORDINATES
+        self.paths: dict[str, tuple[PathPoint, ...]] = muscle_paths(model)
+        n = len(self.parameters)
+        fit_range = self.geometry.fit["range_deg"]
+        self.bounds = MuscleBounds(
+            activation=VariableBounds(np.full(n, ACTIVATION_BOUNDS[0]), np.full(n, ACTIVATION_BOUNDS[1]), np.ones(n)),
+            excitation=VariableBounds(np.full(n, ACTIVATION_BOUNDS[0]), np.full(n, ACTIVATION_BOUNDS[1]), np.ones(n)),
+            tendon_force=VariableBounds(np.full(n, dyn.MIN_NORMALIZED_TENDON_FORCE),
+                                        np.full(n, dyn.MAX_NORMALIZED_TENDON_FORCE), np.ones(n)),
+            tendon_force_rate=VariableBounds(np.full(n, -TENDON_FORCE_RATE_SCALE), np.full(n, TENDON_FORCE_RATE_SCALE),
+                                             np.full(n, TENDON_FORCE_RATE_SCALE)),
+            coordinates={c: tuple(math.radians(v) for v in fit_range[c[:-2]]) for c in self.muscle_coordinates},
+        )
+        self._metabolic = METABOLIC_FUNCTIONS[settings.metabolic_model]
+
+    def __repr__(self) -> str:
+        return f"MuscleActuation({len(self.muscle_names)} muscles, {self.settings.metabolic_model})"
+
+    # ------------------------------------------------------------------ geometry
+    def _angles(self, q_rows, p: MuscleParameters):
+        unit = self.geometry.units[p.kind]
+        return unit, [q_rows[self.coordinate_names.index(f"{c}_{p.side}")] for c in unit.coordinates]
+
+    def muscle_tendon_lengths(self, q):
+        """Muscle-tendon lengths, m: rows = ``muscle_names``, columns as ``q``'s."""
+        q_rows = self._rows("q", q, len(self.coordinate_names))
+        out = []
+        for p in self.parameters:
+            unit, angles = self._angles(q_rows, p)
+            out.append(unit.length(angles))
+        return _stack(out)
+
+    def moment_arms(self, q) -> dict[tuple[str, str], object]:
+        """``{(muscle, coordinate): moment arm}``, m, for every coordinate each muscle crosses
+        (``-dl/dq``; positive when the muscle's tension makes the coordinate's generalized force
+        positive)."""
+        q_rows = self._rows("q", q, len(self.coordinate_names))
+        out = {}
+        for p in self.parameters:
+            unit, angles = self._angles(q_rows, p)
+            for c, arm in zip(unit.coordinates, unit.moment_arms):
+                out[p.name, f"{c}_{p.side}"] = arm(angles)
+        return out
+
+    def lengthening_velocities(self, q, qd):
+        """Muscle-tendon lengthening velocities ``-sum_j r_j qd_j``, m/s (rows = ``muscle_names``)."""
+        n = len(self.coordinate_names)
+        q_rows, qd_rows = self._rows("q", q, n), self._rows("qd", qd, n)
+        return _stack(self._velocities(q_rows, qd_rows))
+
+    def _velocities(self, q_rows, qd_rows):
+        out = []
+        for p in self.parameters:
+            unit, angles = self._angles(q_rows, p)
+            v = 0.0
+            for c, arm in zip(unit.coordinates, unit.moment_arms):
+                v = v - arm(angles) * qd_rows[self.coordinate_names.index(f"{c}_{p.side}")]
+            out.append(v)
+        return out
+
+    # ------------------------------------------------------------------ dynamics
+    def activation_derivative(self, excitation, activation):
+        """``da/dt = f(e, a)`` of De Groote et al. (2016), 1/s (rows = ``muscle_names``)."""
+        n = len(self.parameters)
+        e_rows, a_rows = self._rows("excitation", excitation, n), self._rows("activation", activation, n)
+        s = self.settings
+        return _stack([dyn.activation_rate(e, a, s.activation_time_constant, s.deactivation_time_constant,
+                                           s.activation_smoothing) for e, a in zip(e_rows, a_rows)])
+
+    def evaluate(self, q, qd, activation, tendon_force, tendon_force_rate, excitation=None,
+                 activation_rate=None) -> MuscleOutputs:
+        """Joint moments, residuals and metabolic power for columns of the variables.
+
+        Parameters
+        ----------
+        q, qd : rows = ``coordinate_names``
+            rad (m for the pelvis translations) and their rates.
+        activation, tendon_force, tendon_force_rate : rows = ``muscle_names``
+            Activations, normalized tendon forces and their time derivatives (1/s).
+        excitation, activation_rate : rows = ``muscle_names``, optional
+            Excitations and ``da/dt`` (1/s), for the activation residuals; the metabolic models
+            use the excitation, or the activation when it is not given (PredSim's choice).
+
+        Each argument is a NumPy array shaped (rows,) or (rows, frames), or a CasADi ``SX``/``MX``
+        with that many rows; every output has the same columns (see :class:`MuscleOutputs`).
+        """
+        n_coord, n = len(self.coordinate_names), len(self.parameters)
+        q_rows, qd_rows = self._rows("q", q, n_coord), self._rows("qd", qd, n_coord)
+        a_rows = self._rows("activation", activation, n)
+        f_rows = self._rows("tendon_force", tendon_force, n)
+        df_rows = self._rows("tendon_force_rate", tendon_force_rate, n)
+        e_rows = None if excitation is None else self._rows("excitation", excitation, n)
+        ad_rows = None if activation_rate is None else self._rows("activation_rate", activation_rate, n)
+        s = self.settings
+        lengths = [unit.length(angles) for unit, angles in (self._angles(q_rows, p) for p in self.parameters)]
+        velocities = self._velocities(q_rows, qd_rows)
+        moments = {c: 0.0 for c in self.coordinate_names}
+        tendon, equilibrium, activation_res, fiber_l, fiber_v, metabolic = [], [], [], [], [], []
+        for i, p in enumerate(self.parameters):
+            fiber = dyn.fiber_state(p, lengths[i], velocities[i], f_rows[i], df_rows[i])
+            forces = dyn.fiber_forces(p, a_rows[i], fiber, s.fiber_damping)
+            force = p.max_isometric_force * f_rows[i]
+            tendon.append(force)
+            equilibrium.append(dyn.equilibrium_residual(p, fiber, forces, f_rows[i]))
+            fiber_l.append(fiber.normalized_fiber_length)
+            fiber_v.append(fiber.normalized_fiber_velocity)
+            drive = a_rows[i] if e_rows is None else e_rows[i]
+            metabolic.append(self._metabolic(p, drive, a_rows[i], fiber, forces, s.metabolic_smoothing).total)
+            if e_rows is not None and ad_rows is not None:
+                rate = dyn.activation_rate(e_rows[i], a_rows[i], s.activation_time_constant,
+                                           s.deactivation_time_constant, s.activation_smoothing)
+                activation_res.append(s.activation_time_constant * (ad_rows[i] - rate))
+            unit, angles = self._angles(q_rows, p)
+            for c, arm in zip(unit.coordinates, unit.moment_arms):
+                name = f"{c}_{p.side}"
+                moments[name] = moments[name] + arm(angles) * force
+        passive = {c: 0.0 for c in self.coordinate_names}
+        for c in self.muscle_coordinates:
+            j = self.coordinate_names.index(c)
+            passive[c] = passive_moment(c[:-2], q_rows[j], qd_rows[j], s.joint_damping)
+        like = q_rows[0]
+        muscle_rows = [_broadcast(moments[c], like) for c in self.coordinate_names]
+        passive_rows = [_broadcast(passive[c], like) for c in self.coordinate_names]
+        total = basal_power(self.body_mass, s.basal_coefficient)
+        for m in metabolic:
+            total = total + m
+        return MuscleOutputs(
+            joint_moments=_stack([m + p for m, p in zip(muscle_rows, passive_rows)]),
+            muscle_moments=_stack(muscle_rows), passive_moments=_stack(passive_rows),
+            tendon_forces=_stack(tendon), equilibrium_residuals=_stack(equilibrium),
+            activation_residuals=_stack(activation_res) if activation_res else None,
+            normalized_fiber_lengths=_stack(fiber_l), normalized_fiber_velocities=_stack(fiber_v),
+            metabolic_power=_stack(metabolic), metabolic_power_total=_broadcast(total, like))
+
+    def casadi_function(self) -> ca.Function:
+        """:meth:`evaluate` as a CasADi ``Function`` of one node (``SX`` inside).
+
+        Inputs ``q, qd`` (coordinates), ``activation, tendon_force, tendon_force_rate, excitation,
+        activation_rate`` (muscles); outputs named as the fields of :class:`MuscleOutputs`.
+        ``Function.map`` evaluates it at many nodes.
+        """
+        n_coord, n = len(self.coordinate_names), len(self.parameters)
+        names = ("q", "qd", "activation", "tendon_force", "tendon_force_rate", "excitation", "activation_rate")
+        symbols = [ca.SX.sym(name, n_coord if name in ("q", "qd") else n) for name in names]
+        out = self.evaluate(*symbols)
+        labels = [f.name for f in fields(MuscleOutputs)]
+        return ca.Function("muscles", symbols, [getattr(out, k) for k in labels], list(names), labels)
+
+    def equilibrium_tendon_force(self, q, activation, qd=None) -> np.ndarray:
+        """Normalized tendon forces that satisfy the Hill equilibrium with ``df_T/dt = 0`` (NumPy).
+
+        For initial guesses: with ``qd`` the whole muscle-tendon velocity goes to the fibre, without
+        it the fibre is isometric. Rows = ``muscle_names``, columns as ``q``'s.
+
+        Notes
+        -----
+        Bisection on [0, 5] (60 halvings) of the residual, which is increasing in ``f_T`` where the
+        fibre is on the ascending limb or short of it; where it has no sign change the end with the
+        smaller residual is returned.
+        """
+        q = np.asarray(q, dtype=float)
+        activation = np.asarray(activation, dtype=float)
+        qd = np.zeros_like(q) if qd is None else np.asarray(qd, dtype=float)
+        lengths = self.muscle_tendon_lengths(q)
+        velocities = self.lengthening_velocities(q, qd)
+        shape = np.broadcast_shapes(lengths.shape, activation.shape)
+        lo = np.zeros(shape)
+        hi = np.full(shape, dyn.MAX_NORMALIZED_TENDON_FORCE)
+
+        def residual(force):
+            out = np.empty(shape)
+            for i, p in enumerate(self.parameters):
+                fiber = dyn.fiber_state(p, lengths[i], velocities[i], force[i], 0.0)
+                forces = dyn.fiber_forces(p, activation[i], fiber, self.settings.fiber_damping)
+                out[i] = dyn.equilibrium_residual(p, fiber, forces, force[i])
+            return out
+
+        r_lo, r_hi = residual(lo), residual(hi)
+        bracket = (r_lo <= 0.0) & (r_hi >= 0.0)
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            r_mid = residual(mid)
+            up = r_mid < 0.0
+            lo = np.where(bracket & up, mid, lo)
+            hi = np.where(bracket & ~up, mid, hi)
+        return np.where(bracket, 0.5 * (lo + hi), np.where(np.abs(r_lo) <= np.abs(r_hi), 0.0,
+                                                            dyn.MAX_NORMALIZED_TENDON_FORCE))
+
+    # ------------------------------------------------------------------ input handling
+    @staticmethod
+    def _rows(name: str, value, rows: int) -> list:
+        if bk.is_symbolic(value):
+            if value.shape[0] != rows:
+                raise InputError(name, f"a CasADi expression of shape {value.shape}", f"{rows} rows")
+            return [value[i, :] for i in range(rows)]
+        try:
+            array = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(name, value, f"numbers shaped ({rows},) or ({rows}, frames)") from None
+        if array.ndim not in (1, 2) or array.shape[0] != rows:
+            raise InputError(name, f"array of shape {array.shape}", f"shape ({rows},) or ({rows}, frames)")
+        if not np.all(np.isfinite(array)):
+            raise InputError(name, "non-finite values", "finite numbers")
+        return list(array)
+
+
+def _broadcast(value, like):
+    """``value`` (a number, or an expression shaped like ``like``) as a row shaped like ``like``."""
+    if bk.is_symbolic(value):
+        return value
+    if bk.is_symbolic(like):
+        return ca.DM.zeros(like.shape) + value
+    return np.broadcast_to(np.asarray(value, dtype=float), np.shape(like)).copy()
+
+
+def _stack(rows: list):
+    """Rows into one array (NumPy) or one expression (CasADi)."""
+    if any(bk.is_symbolic(r) for r in rows):
+        return ca.vertcat(*rows)
+    return np.stack([np.asarray(r, dtype=float) for r in rows])
