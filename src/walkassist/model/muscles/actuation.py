@@ -303,44 +303,17 @@ class MuscleActuation:
         return ca.Function("muscles", symbols, [getattr(out, k) for k in labels], list(names), labels)
 
     def equilibrium_tendon_force(self, q, activation, qd=None) -> np.ndarray:
-        """Normalized tendon forces that satisfy the Hill equilibrium with ``df_T/dt = 0`` (NumPy).
-
-        For initial guesses: with ``qd`` the whole muscle-tendon velocity goes to the fibre, without
-        it the fibre is isometric. Rows = ``muscle_names``, columns as ``q``'s.
-
-        Notes
-        -----
-        Bisection on [0, 5] (60 halvings) of the residual, which is increasing in ``f_T`` where the
-        fibre is on the ascending limb or short of it; where it has no sign change the end with the
-        smaller residual is returned.
-        """
+        """Normalized tendon forces in Hill equilibrium with ``df_T/dt = 0`` (NumPy), for initial
+        guesses: with ``qd`` the whole muscle-tendon velocity goes to the fibres, without it they
+        are isometric. Rows = ``muscle_names``, columns as ``q``'s (see
+        :func:`walkassist.model.muscles.dynamics.equilibrium_tendon_force`)."""
         q = np.asarray(q, dtype=float)
-        activation = np.asarray(activation, dtype=float)
-        qd = np.zeros_like(q) if qd is None else np.asarray(qd, dtype=float)
         lengths = self.muscle_tendon_lengths(q)
-        velocities = self.lengthening_velocities(q, qd)
-        shape = np.broadcast_shapes(lengths.shape, activation.shape)
-        lo = np.zeros(shape)
-        hi = np.full(shape, dyn.MAX_NORMALIZED_TENDON_FORCE)
-
-        def residual(force):
-            out = np.empty(shape)
-            for i, p in enumerate(self.parameters):
-                fiber = dyn.fiber_state(p, lengths[i], velocities[i], force[i], 0.0)
-                forces = dyn.fiber_forces(p, activation[i], fiber, self.settings.fiber_damping)
-                out[i] = dyn.equilibrium_residual(p, fiber, forces, force[i])
-            return out
-
-        r_lo, r_hi = residual(lo), residual(hi)
-        bracket = (r_lo <= 0.0) & (r_hi >= 0.0)
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            r_mid = residual(mid)
-            up = r_mid < 0.0
-            lo = np.where(bracket & up, mid, lo)
-            hi = np.where(bracket & ~up, mid, hi)
-        return np.where(bracket, 0.5 * (lo + hi), np.where(np.abs(r_lo) <= np.abs(r_hi), 0.0,
-                                                            dyn.MAX_NORMALIZED_TENDON_FORCE))
+        velocities = np.zeros_like(lengths) if qd is None else self.lengthening_velocities(q, qd)
+        activation = np.broadcast_to(np.asarray(activation, dtype=float), lengths.shape)
+        return np.stack([dyn.equilibrium_tendon_force(p, lengths[i], velocities[i], activation[i],
+                                                      self.settings.fiber_damping)
+                         for i, p in enumerate(self.parameters)])
 
     # ------------------------------------------------------------------ input handling
     @staticmethod

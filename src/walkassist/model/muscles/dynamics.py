@@ -27,6 +27,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from ... import _backend as bk
 from .parameters import MuscleParameters
 
@@ -208,3 +210,34 @@ def activation_rate(excitation, activation, activation_time_constant: float, dea
     z = 0.5 + 1.5 * activation
     s = 0.5 + 0.5 * bk.tanh(smoothing * (excitation - activation))
     return (s / (activation_time_constant * z) + (1.0 - s) * z / deactivation_time_constant) * (excitation - activation)
+
+
+def equilibrium_tendon_force(p: MuscleParameters, length, velocity, activation, damping: float) -> np.ndarray:
+    """Normalized tendon force satisfying the Hill equilibrium with ``df_T/dt = 0`` (NumPy).
+
+    The whole muscle-tendon velocity goes to the fibre (the initial state OpenSim's
+    ``computeInitialFiberEquilibrium`` also finds). Arrays broadcast together.
+
+    Notes
+    -----
+    Bisection on [0, 5] (60 halvings) of :func:`equilibrium_residual`, which increases with the
+    tendon force on and short of the ascending limb of the force-length curve; where it has no
+    sign change on [0, 5], the end with the smaller residual is returned.
+    """
+    length, velocity, activation = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in
+                                                         (length, velocity, activation)))
+
+    def residual(force):
+        fiber = fiber_state(p, length, velocity, force, 0.0)
+        return equilibrium_residual(p, fiber, fiber_forces(p, activation, fiber, damping), force)
+
+    lo = np.full(length.shape, MIN_NORMALIZED_TENDON_FORCE)
+    hi = np.full(length.shape, MAX_NORMALIZED_TENDON_FORCE)
+    r_lo, r_hi = residual(lo), residual(hi)
+    bracket = (r_lo <= 0.0) & (r_hi >= 0.0)
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        up = residual(mid) < 0.0
+        lo = np.where(bracket & up, mid, lo)
+        hi = np.where(bracket & ~up, mid, hi)
+    return np.where(bracket, 0.5 * (lo + hi), np.where(np.abs(r_lo) <= np.abs(r_hi), lo, hi))
