@@ -60,7 +60,8 @@ def test_heat_is_never_below_the_floor(muscles, name, rng):
         velocities = rng.uniform(-1.0, 1.0, 300) * p.max_contraction_velocity
         a, e = rng.uniform(0.01, 1.0, 300), rng.uniform(0.01, 1.0, 300)
         for lf, v, ai, ei in zip(lengths, velocities, a, e):
-            fiber, forces = state(p, lf, v, ai)
+            # undamped, so that the contractile force is not negative (damping opposes shortening)
+            fiber, forces = state(p, lf, v, ai, damping=0.0)
             power = MODELS[name](p, ei, ai, fiber, forces, 10.0)
             assert float(power.heat) >= (1.0 - 1e-6) * p.mass
             # the smooth switch leaks a little negative work when lengthening slowly:
