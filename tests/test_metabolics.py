@@ -63,7 +63,8 @@ def test_heat_is_never_below_the_floor(muscles, name, rng):
             # undamped, so that the contractile force is not negative (damping opposes shortening)
             fiber, forces = state(p, lf, v, ai, damping=0.0)
             power = MODELS[name](p, ei, ai, fiber, forces, 10.0)
-            assert float(power.heat) >= (1.0 - 1e-6) * p.mass
+            # the smooth floor x + (1 - x) step(1 - x) dips below 1 W/kg by at most LEAK / b
+            assert float(power.heat) >= (1.0 - LEAK / 10.0) * p.mass - 1e-9
             # the smooth switch leaks a little negative work when lengthening slowly:
             # -F v (0.5 - 0.5 tanh(b v)) >= -F max_x x (0.5 - 0.5 tanh x) / b
             force = forces.contractile if name == "bhargava2004" else forces.active
