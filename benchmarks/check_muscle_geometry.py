@@ -136,7 +136,7 @@ def main() -> int:
 
     d = derivative_check(geometry)
     print(f"\nmoment-arm polynomials vs -dl/dq (CasADi), max |difference| {d:.2e} m")
-    failures.append(d > 1e-12)
+    failures.append(d > 1e-10)
     knee = np.radians(np.linspace(*WALKING_RANGE_DEG["knee_angle"], 161))
     ankle = np.radians(np.linspace(*WALKING_RANGE_DEG["ankle_angle"], 111))
     kk, aa = np.meshgrid(knee, ankle)

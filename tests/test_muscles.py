@@ -377,3 +377,31 @@ def test_human_model_actuation_option():
     assert HumanModel().muscles is None
     assert repr(HumanModel()).count("actuation") == 0 and "actuation='muscles'" in repr(model)
     assert model.to_dict()["actuation"] == "muscles"
+
+
+def test_opensim_export_writes_the_muscles(tmp_path):
+    """The .osim of a muscle-driven model: 18 DeGrooteFregly2016Muscle with our parameters and the
+    mapped paths, every path point on an exported body and every coordinate socket on a joint."""
+    import xml.etree.ElementTree as ET
+
+    model = HumanModel(actuation="muscles")
+    model.to_opensim(tmp_path / "model.osim")
+    root = ET.parse(tmp_path / "model.osim").getroot().find("Model")
+    bodies = {b.get("name") for b in root.find("BodySet/objects")}
+    joints = {j.get("name"): j.find("coordinates/Coordinate").get("name")
+              for j in root.find("JointSet/objects") if j.find("coordinates/Coordinate") is not None}
+    muscles = root.find("ForceSet/objects").findall("DeGrooteFregly2016Muscle")
+    assert [m.get("name") for m in muscles] == list(model.muscles.muscle_names)
+    kinds = set()
+    for element, p in zip(muscles, model.muscles.parameters):
+        assert float(element.find("max_isometric_force").text) == p.max_isometric_force
+        assert float(element.find("tendon_strain_at_one_norm_force").text) == pytest.approx(math.log(6.0) / p.tendon_stiffness)
+        assert float(element.find("max_contraction_velocity").text) == pytest.approx(10.0)
+        for point in element.find("GeometryPath/PathPointSet/objects"):
+            kinds.add(point.tag)
+            assert point.find("socket_parent_frame").text.split("/")[-1] in bodies
+            for socket in point.iter():
+                if socket.tag.startswith("socket_") and "coordinate" in socket.tag:
+                    _, _, joint, coordinate = socket.text.split("/")
+                    assert joints[joint] == coordinate
+    assert kinds == {"PathPoint", "ConditionalPathPoint", "MovingPathPoint"}

@@ -13,11 +13,14 @@ Steps:
 2. OpenSim computes, at seeded uniformly random joint angles in :data:`FIT_RANGE_DEG` (right leg,
    ``FIT_SAMPLES`` of them) and at the default pose, every unit's muscle-tendon length and its
    moment arms about the coordinates it crosses (the quantities of OpenSim's MuscleAnalysis).
-3. For each unit, a polynomial ``l(q)`` of total degree ``n`` in the crossed angles is fitted by
-   linear least squares to the lengths and, through ``-dl/dq``, to the moment arms at once, each
-   residual weighted by its tolerance (1 mm for lengths, 2 mm for moment arms). The degree is the
-   lowest of 3..:data:`MAX_DEGREE` whose largest errors on the fit samples are within
-   :data:`FIT_TARGET_M`, else the one with the smallest largest error relative to the targets.
+3. For each unit, a polynomial ``l(q)`` in the crossed angles is fitted by linear least squares to
+   the lengths and, through ``-dl/dq``, to the moment arms at once, each residual weighted by its
+   tolerance (1 mm for lengths, 2 mm for moment arms). Candidates: total degree ``D`` from 3 to
+   :data:`MAX_DEGREE`, for two-joint units also with one angle's degree capped at
+   :data:`SECONDARY_DEGREE` (the patella's moving path point makes the knee dependence of rectus
+   femoris and vasti wavy, their hip dependence is smooth). Of the candidates whose largest errors
+   on the fit samples are within :data:`FIT_TARGET_M` the one with the fewest terms is taken, else
+   the one with the smallest largest error relative to the targets.
 4. The coefficients, the default-pose lengths, the ranges and the fit errors go to ``--out``.
 
 ``benchmarks/check_muscle_geometry.py`` checks the result on fresh angles and on walking motions.
@@ -28,6 +31,7 @@ from __future__ import annotations
 import argparse
 import csv
 import datetime
+import itertools
 import json
 import os
 import platform
@@ -39,7 +43,6 @@ from types import SimpleNamespace
 import numpy as np
 
 from walkassist import HumanModel
-from walkassist.model.muscles.geometry import monomial_exponents
 from walkassist.model.muscles.parameters import (CROSSED_COORDINATES, MUSCLE_NAMES, SIDES, MuscleParameters,
                                                  MuscleSettings, read_data)
 from walkassist.model.muscles.paths import muscle_paths
@@ -52,7 +55,8 @@ from walkassist.model.opensim import write_osim
 FIT_RANGE_DEG = {"hip_flexion": (-40.0, 44.0), "knee_angle": (-80.0, 8.0), "ankle_angle": (-40.0, 35.0)}
 FIT_SAMPLES = 4000
 FIT_SEED = 20261223
-MAX_DEGREE = 9
+MAX_DEGREE = 12
+SECONDARY_DEGREE = 4
 #: Tolerances that weight the residuals (length, moment arm), m.
 TOLERANCE_M = (1e-3, 2e-3)
 #: Largest fit errors at which a degree is taken (length, moment arm), m.
@@ -108,25 +112,40 @@ def design(exponents, q: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
     return values, derivatives
 
 
-def fit_unit(q: np.ndarray, length: np.ndarray, arms: list[np.ndarray]) -> dict:
-    """The lowest-degree polynomial meeting :data:`FIT_TARGET_M` (see the module docstring)."""
-    best = None
+def exponents(degree: int, caps: tuple[int, ...]) -> list[tuple[int, ...]]:
+    """Monomials of total degree <= ``degree`` and degree <= ``caps[j]`` in variable ``j``, by degree."""
+    out = [e for e in itertools.product(*(range(c + 1) for c in caps)) if sum(e) <= degree]
+    return sorted(out, key=lambda e: (sum(e), tuple(-k for k in e)))
+
+
+def candidates(variables: int):
     for degree in range(3, MAX_DEGREE + 1):
-        exponents = monomial_exponents(q.shape[1], degree)
-        phi, dphi = design(exponents, q)
+        yield degree, (degree,) * variables
+        if variables == 2 and degree > SECONDARY_DEGREE:
+            yield degree, (SECONDARY_DEGREE, degree)
+            yield degree, (degree, SECONDARY_DEGREE)
+
+
+def fit_unit(q: np.ndarray, length: np.ndarray, arms: list[np.ndarray]) -> dict:
+    """The smallest polynomial meeting :data:`FIT_TARGET_M` (see the module docstring)."""
+    best, chosen = None, None
+    for degree, caps in candidates(q.shape[1]):
+        terms = exponents(degree, caps)
+        phi, dphi = design(terms, q)
         a = np.vstack([phi / TOLERANCE_M[0]] + [-d / TOLERANCE_M[1] for d in dphi])
         b = np.concatenate([length / TOLERANCE_M[0]] + [r / TOLERANCE_M[1] for r in arms])
         coefficients = np.linalg.lstsq(a, b, rcond=None)[0]
         length_error = float(np.max(np.abs(phi @ coefficients - length)))
         arm_error = float(max(np.max(np.abs(-d @ coefficients - r)) for d, r in zip(dphi, arms)))
         score = max(length_error / FIT_TARGET_M[0], arm_error / FIT_TARGET_M[1])
-        entry = {"degree": degree, "exponents": [list(x) for x in exponents], "coefficients_m": coefficients.tolist(),
-                 "fit_max_length_error_m": length_error, "fit_max_moment_arm_error_m": arm_error}
-        if score <= 1.0:
-            return entry
+        entry = {"degree": degree, "degree_caps": list(caps), "exponents": [list(x) for x in terms],
+                 "coefficients_m": coefficients.tolist(), "fit_max_length_error_m": length_error,
+                 "fit_max_moment_arm_error_m": arm_error}
+        if score <= 1.0 and (chosen is None or len(terms) < len(chosen["exponents"])):
+            chosen = entry
         if best is None or score < best[0]:
             best = (score, entry)
-    return best[1]
+    return chosen if chosen is not None else best[1]
 
 
 def main() -> None:
@@ -154,7 +173,7 @@ def main() -> None:
         entry = fit_unit(q, samples[f"{kind}_r:length"], [samples[f"{kind}_r:{c}_r"] for c in crossed])
         units[kind] = {"coordinates": list(crossed), "length_at_default_pose_m": float(default[f"{kind}_r:length"][0]),
                        **entry}
-        print(f"{kind:11s} degree {entry['degree']}  fit max error: length {entry['fit_max_length_error_m'] * 1e3:.3f} mm,"
+        print(f"{kind:11s} degree {entry['degree']} (caps {entry['degree_caps']}, {len(entry['exponents'])} terms)  fit max error: length {entry['fit_max_length_error_m'] * 1e3:.3f} mm,"
               f" moment arm {entry['fit_max_moment_arm_error_m'] * 1e3:.3f} mm")
     data = {
         "reference_height_m": REFERENCE_HEIGHT_M,
@@ -168,7 +187,8 @@ def main() -> None:
             "weights_m": {"length": TOLERANCE_M[0], "moment_arm": TOLERANCE_M[1]},
             "targets_m": {"length": FIT_TARGET_M[0], "moment_arm": FIT_TARGET_M[1]},
             "variables": "joint angles in rad (OpenSim signs: hip flexion, knee extension, ankle dorsiflexion "
-                         "positive); polynomial of total degree 'degree', terms 'exponents'",
+                         "positive); polynomial of total degree 'degree', per-angle degrees at most 'degree_caps', "
+                         "terms 'exponents'",
         },
         "muscles": units,
     }

@@ -14,20 +14,12 @@ Our segment lengths are proportional to height, so is every path point (:mod:`.p
 
 from __future__ import annotations
 
-import itertools
 from dataclasses import dataclass
 from typing import Sequence
 
 from .parameters import CROSSED_COORDINATES, MUSCLE_NAMES, read_data
 
 GEOMETRY_FILE = "geometry_polynomials.json"
-
-
-def monomial_exponents(variables: int, degree: int) -> tuple[tuple[int, ...], ...]:
-    """Exponents of every monomial in ``variables`` unknowns of total degree at most ``degree``,
-    by increasing degree."""
-    out = [e for d in range(degree + 1) for e in itertools.product(range(d + 1), repeat=variables) if sum(e) == d]
-    return tuple(out)
 
 
 @dataclass(frozen=True)
