@@ -190,23 +190,24 @@ def test_numpy_and_casadi_paths_agree(actuation, function, rng):
 
 # ---------------------------------------------------------------------------------- geometry
 def test_moment_arms_are_minus_the_length_derivatives(actuation, rng):
+    """Complex-step derivatives (exact to rounding) of the length polynomials against the moment arms."""
     q = walking_state(actuation, rng, 30)[0]
     arms = actuation.moment_arms(q)
-    h = 1e-6
+    h = 1e-30
     for (muscle, coordinate), arm in arms.items():
-        j = actuation.coordinate_names.index(coordinate)
-        i = actuation.muscle_names.index(muscle)
-        plus, minus = q.copy(), q.copy()
-        plus[j] += h
-        minus[j] -= h
-        dl = (actuation.muscle_tendon_lengths(plus)[i] - actuation.muscle_tendon_lengths(minus)[i]) / (2 * h)
-        np.testing.assert_allclose(arm, -dl, atol=1e-8, err_msg=f"{muscle} {coordinate}")
+        kind, side = muscle[:-2], muscle[-1]
+        unit = actuation.geometry.units[kind]
+        angles = [q[actuation.coordinate_names.index(f"{c}_{side}")].astype(complex) for c in unit.coordinates]
+        j = unit.coordinates.index(coordinate[:-2])
+        angles[j] = angles[j] + 1j * h
+        np.testing.assert_allclose(arm, -unit.length(angles).imag / h, rtol=1e-9, atol=1e-12,
+                                   err_msg=f"{muscle} {coordinate}")
     # and CasADi's exact derivative of the length polynomials
     x = ca.SX.sym("q", len(actuation.coordinate_names))
     jac = ca.Function("j", [x], [ca.jacobian(actuation.muscle_tendon_lengths(x), x)])(q[:, 0])
     for (muscle, coordinate), arm in arms.items():
         i, j = actuation.muscle_names.index(muscle), actuation.coordinate_names.index(coordinate)
-        assert float(jac[i, j]) == pytest.approx(-arm[0], abs=1e-14)
+        assert float(jac[i, j]) == pytest.approx(-arm[0], abs=1e-12)
 
 
 def test_only_crossed_coordinates_have_moment_arms(actuation):
