@@ -47,8 +47,7 @@ SEED = 11
 PULSE = ([0.0, 0.02, 0.10, 0.12, 0.30], [0.01, 1.0, 1.0, 0.01, 0.01])
 #: Largest allowed differences: curves and residuals (relative to the maximal isometric force),
 #: activation rate (1/s), equilibrium tendon force and simulated tendon force and activation
-#: (normalized). The simulations differ by integration error (both adaptive, tolerances 1e-10
-#: and 1e-9).
+#: (normalized). The simulations differ by integration error (both adaptive, tolerances 1e-10).
 LIMITS = {"curves": 1e-12, "residual": 1e-10, "activation_rate": 1e-9, "equilibrium": 1e-9, "simulation": 1e-7}
 
 

@@ -112,11 +112,6 @@ def muscle_paths(model: "HumanModel") -> dict[str, tuple[PathPoint, ...]]:
                 body = BODY_MAP[p["body"]]
                 body = body if body == "pelvis" else f"{body}_{side}"
                 name = p["name"].replace("_r-", f"_{side}-")
-
-                def place(xyz):
-                    x, y, z = ((v - o) * scale for v, o in zip(xyz, origin))
-                    return (x, y, mirror * z)
-
                 if p["kind"] == "moving":
                     splines = []
                     for axis, o, sign in zip("xyz", origin, (1.0, 1.0, mirror)):
@@ -125,9 +120,15 @@ def muscle_paths(model: "HumanModel") -> dict[str, tuple[PathPoint, ...]]:
                     points.append(PathPoint(name, body, "moving", coordinate=f"{p['coordinate']}_{side}",
                                             splines=tuple(splines)))
                 elif p["kind"] == "conditional":
-                    points.append(PathPoint(name, body, "conditional", place(p["location_m"]),
+                    points.append(PathPoint(name, body, "conditional", _place(p["location_m"], scale, origin, mirror),
                                             f"{p['coordinate']}_{side}", tuple(p["range_rad"])))
                 else:
-                    points.append(PathPoint(name, body, "fixed", place(p["location_m"])))
+                    points.append(PathPoint(name, body, "fixed", _place(p["location_m"], scale, origin, mirror)))
             out[f"{kind}_{side}"] = tuple(points)
     return out
+
+
+def _place(xyz, scale: float, origin, mirror: float) -> tuple[float, float, float]:
+    """``scale (p - origin)`` with z times ``mirror``."""
+    x, y, z = ((v - o) * scale for v, o in zip(xyz, origin))
+    return (x, y, mirror * z)
