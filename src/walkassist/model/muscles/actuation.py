@@ -202,17 +202,22 @@ class MuscleActuation:
         """Muscle-tendon lengthening velocities ``-sum_j r_j qd_j``, m/s (rows = ``muscle_names``)."""
         n = len(self.coordinate_names)
         q_rows, qd_rows = self._rows("q", q, n), self._rows("qd", qd, n)
-        return _stack(self._velocities(q_rows, qd_rows))
+        return _stack([self._velocity(arms, qd_rows) for _, arms in self._geometry_rows(q_rows)])
 
-    def _velocities(self, q_rows, qd_rows):
+    def _geometry_rows(self, q_rows) -> list[tuple[object, dict[str, object]]]:
+        """Per muscle: its length and ``{coordinate: moment arm}``, each evaluated once."""
         out = []
         for p in self.parameters:
             unit, angles = self._angles(q_rows, p)
-            v = 0.0
-            for c, arm in zip(unit.coordinates, unit.moment_arms):
-                v = v - arm(angles) * qd_rows[self.coordinate_names.index(f"{c}_{p.side}")]
-            out.append(v)
+            out.append((unit.length(angles), {f"{c}_{p.side}": arm(angles)
+                                              for c, arm in zip(unit.coordinates, unit.moment_arms)}))
         return out
+
+    def _velocity(self, arms: dict, qd_rows):
+        v = 0.0
+        for c, arm in arms.items():
+            v = v - arm * qd_rows[self.coordinate_names.index(c)]
+        return v
 
     # ------------------------------------------------------------------ dynamics
     def activation_derivative(self, excitation, activation):
@@ -248,12 +253,12 @@ class MuscleActuation:
         e_rows = None if excitation is None else self._rows("excitation", excitation, n)
         ad_rows = None if activation_rate is None else self._rows("activation_rate", activation_rate, n)
         s = self.settings
-        lengths = [unit.length(angles) for unit, angles in (self._angles(q_rows, p) for p in self.parameters)]
-        velocities = self._velocities(q_rows, qd_rows)
+        geometry = self._geometry_rows(q_rows)
         moments = {c: 0.0 for c in self.coordinate_names}
         tendon, equilibrium, activation_res, fiber_l, fiber_v, metabolic = [], [], [], [], [], []
         for i, p in enumerate(self.parameters):
-            fiber = dyn.fiber_state(p, lengths[i], velocities[i], f_rows[i], df_rows[i])
+            length, arms = geometry[i]
+            fiber = dyn.fiber_state(p, length, self._velocity(arms, qd_rows), f_rows[i], df_rows[i])
             forces = dyn.fiber_forces(p, a_rows[i], fiber, s.fiber_damping)
             force = p.max_isometric_force * f_rows[i]
             tendon.append(force)
@@ -266,10 +271,8 @@ class MuscleActuation:
                 rate = dyn.activation_rate(e_rows[i], a_rows[i], s.activation_time_constant,
                                            s.deactivation_time_constant, s.activation_smoothing)
                 activation_res.append(s.activation_time_constant * (ad_rows[i] - rate))
-            unit, angles = self._angles(q_rows, p)
-            for c, arm in zip(unit.coordinates, unit.moment_arms):
-                name = f"{c}_{p.side}"
-                moments[name] = moments[name] + arm(angles) * force
+            for name, arm in arms.items():
+                moments[name] = moments[name] + arm * force
         passive = {c: 0.0 for c in self.coordinate_names}
         for c in self.muscle_coordinates:
             j = self.coordinate_names.index(c)
