@@ -25,6 +25,9 @@ import sys
 import numpy as np
 import opensim as osim
 
+# OpenSim would otherwise append to opensim.log in the working directory.
+osim.Logger.removeFileSink()
+
 
 def build(p: dict, settings: dict, prescribed=None, excitation=None):
     """One-muscle model; ``prescribed`` = (length at t=0, velocity) for an isokinetic slide,

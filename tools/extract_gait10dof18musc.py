@@ -36,6 +36,9 @@ import xml.etree.ElementTree as ET
 
 import opensim as osim
 
+# OpenSim would otherwise append to opensim.log in the working directory.
+osim.Logger.removeFileSink()
+
 #: The nine muscle-tendon units of a leg, in walkassist's order.
 MUSCLES = ("hamstrings", "bifemsh", "glut_max", "iliopsoas", "rect_fem", "vasti", "gastroc", "soleus", "tib_ant")
 BODIES = {"pelvis": "pelvis", "femur_r": "femur", "tibia_r": "tibia", "calcn_r": "calcn"}

@@ -24,6 +24,9 @@ import sys
 
 import opensim as osim
 
+# OpenSim would otherwise append to opensim.log in the working directory.
+osim.Logger.removeFileSink()
+
 
 def samples(model_file: str, angles_file: str, out_file: str, muscles: list[str], coordinates: list[str]) -> None:
     model = osim.Model(model_file)
