@@ -11,6 +11,7 @@ whose message names the file, the key path (``gait.speeds_m_s[2]``), the value a
 
 from __future__ import annotations
 
+import difflib
 import hashlib
 import json
 import math
@@ -68,7 +69,7 @@ class _Missing:
 MISSING = _Missing()
 
 
-class _Section(BaseModel):
+class ConfigSection(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False, frozen=True)
 
 
@@ -78,7 +79,7 @@ def _pair_increasing(allowed: str, value: list[float]) -> list[float]:
     return value
 
 
-class ContactConfig(_Section):
+class ContactConfig(ConfigSection):
     """Optional overrides of :class:`walkassist.model.ContactParameters` (absent = model default)."""
 
     stiffness_N_per_m_pow_e: float | None = Field(None, gt=0, le=1e9, description="a number in (0, 1e9] N/m^e")
@@ -109,7 +110,7 @@ TrunkComAngle = Annotated[float, Field(ge=-30.0, le=30.0,
                                        description="a number in -30-30 deg (trunk centre of mass behind its axis)")]
 
 
-class BodyOptions(_Section):
+class BodyOptions(ConfigSection):
     """The model's options other than the body size: pelvis and trunk geometry, the toe segment, and
     contact-law overrides (shared by a study's ``[model]`` and a population's)."""
 
@@ -152,7 +153,7 @@ class ModelConfig(BodyOptions):
 Speed = Annotated[float, Field(ge=0.7, le=1.8)]
 
 
-class GaitConfig(_Section):
+class GaitConfig(ConfigSection):
     """The gaits: their source, speeds and the collocation/IPOPT settings of :func:`walkassist.gait.predict`."""
 
     source: Literal["predicted", "normative"] = Field(
@@ -182,7 +183,7 @@ class GaitConfig(_Section):
         return value
 
 
-class PlacementConfig(_Section):
+class PlacementConfig(ConfigSection):
     """Step 1 (paper Eq. 3-4): spring placement at one speed and a fixed stiffness (a deterministic
     search, :func:`walkassist.optimize.optimize_placement`, at its default settings)."""
 
@@ -202,7 +203,7 @@ class PlacementConfig(_Section):
         return data
 
 
-class StiffnessConfig(_Section):
+class StiffnessConfig(ConfigSection):
     """Step 2: search range of the stiffness optimization (paper Eq. 5; free length within Eq. 4's d_s range)."""
 
     bounds_N_per_m: list[Annotated[float, Field(ge=0.0, le=1e6)]] = Field(
@@ -214,14 +215,14 @@ class StiffnessConfig(_Section):
         return _pair_increasing("[lower, upper] with 0 <= lower < upper <= 1e6 N/m", value)
 
 
-class TransferConfig(_Section):
+class TransferConfig(ConfigSection):
     """The designs on human kinetics: steps 1 and 2 also on the normative adult's gaits, and each
     source's designs worn on the other's gaits (used with ``gait.source = "predicted"``)."""
 
     enabled: bool = Field(description="true or false (also design on the normative gaits and compare)")
 
 
-class CodesignConfig(_Section):
+class CodesignConfig(ConfigSection):
     """The device in the loop: per speed the step-1/2 design with the gait re-predicted, and spring
     and gait co-designed in one NLP (:func:`walkassist.codesign`); off by default (it costs about a
     minute of two cores at 50 nodes beyond the study, measured 2026-12-17)."""
@@ -241,7 +242,7 @@ class CodesignConfig(_Section):
         return value
 
 
-class ReportConfig(_Section):
+class ReportConfig(ConfigSection):
     """Figures of the report."""
 
     formats: list[Literal["png", "pdf", "svg"]] = Field(
@@ -255,7 +256,7 @@ class ReportConfig(_Section):
         return value
 
 
-class StudyConfig(_Section):
+class StudyConfig(ConfigSection):
     """A whole study: body, gaits, placement (step 1), stiffness (step 2), report.
 
     Notes
@@ -306,11 +307,15 @@ def parse_config(text: str, source: str = "<string>") -> StudyConfig:
     ConfigError
         On a TOML syntax error (the message names line and column) or an invalid value.
     """
+    return validate_config(parse_toml(text, source), source)
+
+
+def parse_toml(text: str, source: str = "<string>") -> dict:
+    """The data of a TOML document; a syntax error is a :class:`ConfigError` naming line and column."""
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(source, "TOML syntax", text, "valid TOML", message=f"invalid TOML: {exc}") from None
-    return validate_config(data, source)
 
 
 def load_config(path: str | Path) -> StudyConfig:
@@ -320,6 +325,23 @@ def load_config(path: str | Path) -> StudyConfig:
     ------
     ConfigError
         If the file cannot be read, is not UTF-8 text, is not TOML or holds an invalid value.
+    """
+    return parse_config(read_config_text(path, "a TOML study configuration"), str(path))
+
+
+def read_config_text(path: str | Path, kind: str) -> str:
+    """The text of a configuration file, checked to be readable UTF-8 text without NUL bytes.
+
+    Parameters
+    ----------
+    path : path
+    kind : str
+        What the file should be, for the messages (``"a TOML study configuration"``).
+
+    Raises
+    ------
+    ConfigError
+        Naming the file: unreadable, not UTF-8, or binary.
     """
     source = str(path)
     try:
@@ -332,11 +354,10 @@ def load_config(path: str | Path) -> StudyConfig:
     except UnicodeDecodeError as exc:
         raise ConfigError(source, "file", raw[exc.start:exc.start + 8], "UTF-8 text",
                           message=f"not a UTF-8 text file (byte {exc.start}: {raw[exc.start:exc.start + 1]!r}); "
-                                  "expected a TOML study configuration") from None
+                                  f"expected {kind}") from None
     if "\x00" in text:
-        raise ConfigError(source, "file", "NUL bytes", "TOML text",
-                          message="binary data (NUL bytes); expected a TOML study configuration")
-    return parse_config(text, source)
+        raise ConfigError(source, "file", "NUL bytes", "TOML text", message=f"binary data (NUL bytes); expected {kind}")
+    return text
 
 
 def validate_config(data: Any, source: str = "<dict>") -> StudyConfig:
@@ -344,7 +365,7 @@ def validate_config(data: Any, source: str = "<dict>") -> StudyConfig:
     try:
         return StudyConfig.model_validate(data)
     except ValidationError as exc:
-        raise _convert(exc, data, source) from None
+        raise config_error(exc, data, source) from None
 
 
 def default_config_text() -> str:
@@ -448,40 +469,49 @@ def _field_description(loc: tuple, root: type[BaseModel]) -> str | None:
     return info.description if info is not None else None
 
 
-def _convert(exc: ValidationError, data: Any, source: str, root: type[BaseModel] | None = None) -> ConfigError:
-    """Turn the first error of a pydantic ValidationError of ``root`` (default :class:`StudyConfig`)
-    into a one-line ConfigError; a wrong value is named before a missing key, and that before an
-    unknown one."""
+def config_error(exc: ValidationError, data: Any, source: str, root: type[BaseModel] | None = None) -> ConfigError:
+    """Turn a pydantic ValidationError of ``root`` (default :class:`StudyConfig`) into one one-line
+    ConfigError that lists every problem: unknown keys first (each with the nearest allowed key
+    when one is close), then wrong values, then missing keys; the first is the error's field,
+    value and allowed text, the others follow in parentheses."""
     root = StudyConfig if root is None else root
-    rank = {"missing": 1, "extra_forbidden": 2}
-    errors = sorted(exc.errors(), key=lambda error: rank.get(error["type"], 0))
-    first = errors[0]
-    more = f" (and {len(errors) - 1} more problem{'s' if len(errors) > 2 else ''})" if len(errors) > 1 else ""
-    loc = tuple(first["loc"])
-    kind = first["type"]
-    cause = first.get("ctx", {}).get("error")
+    rank = {"extra_forbidden": 0, "missing": 2}
+    problems = [_problem(error, root) for error in sorted(exc.errors(), key=lambda e: rank.get(e["type"], 1))]
+    field, value, allowed, text = problems[0]
+    if len(problems) == 1:
+        return ConfigError(source, field, value, allowed, message=text)
+    others = problems[1:]
+    return ConfigError(source, field, value, allowed,
+                       message=f"{text} (and {len(others)} more problem{'s' if len(others) > 1 else ''}: "
+                               + "; ".join(p[3] for p in others) + ")")
+
+
+def _problem(error: dict, root: type[BaseModel]) -> tuple[str, Any, str, str]:
+    """``(field, value, allowed, one-line text)`` of one pydantic error."""
+    loc, kind = tuple(error["loc"]), error["type"]
+    cause = error.get("ctx", {}).get("error")
     if isinstance(cause, InputError):
         field = _key_path(loc + tuple(cause.field.split(".")))
-        return ConfigError(source, field, cause.value, cause.allowed + more)
+        return field, cause.value, cause.allowed, f"{field} = {cause.value!r} is invalid: {cause.allowed}"
     field = _key_path(loc) or "(top level)"
     if kind == "extra_forbidden":
         parent = loc[:-1]
         allowed_keys = _allowed_keys(parent, root)
         where = f"[{_key_path(parent)}]" if parent else "the top level"
-        return ConfigError(source, field, first["input"],
-                           f"unknown key; keys allowed in {where}: {', '.join(allowed_keys)}{more}",
-                           message=f"{field} is not a known key; keys allowed in {where}: "
-                                   f"{', '.join(allowed_keys)}{more}")
-    allowed = _field_description(loc, root) or first["msg"]
+        nearest = difflib.get_close_matches(str(loc[-1]), allowed_keys, n=1, cutoff=0.6)
+        hint = f" (did you mean {nearest[0]}?)" if nearest else ""
+        allowed = f"unknown key{hint}; keys allowed in {where}: {', '.join(allowed_keys)}"
+        return field, error["input"], allowed, f"{field} is not a known key{hint}; keys allowed in {where}: " \
+                                               f"{', '.join(allowed_keys)}"
+    allowed = _field_description(loc, root) or error["msg"]
     if kind == "missing":
-        return ConfigError(source, field, MISSING, allowed + more,
-                           message=f"{field} is missing; required: {allowed}{more}")
+        return field, MISSING, allowed, f"{field} is missing; required: {allowed}"
     if kind == "value_error" and cause is not None:
         allowed = str(cause)
-    value = first["input"]
+    value = error["input"]
     if isinstance(value, float) and not math.isfinite(value):
         allowed = f"a finite number: {allowed}"
-    return ConfigError(source, field, value, allowed + more)
+    return field, value, allowed, f"{field} = {value!r} is invalid: {allowed}"
 
 
 def _allowed_keys(loc: tuple, root: type[BaseModel]) -> list[str]:

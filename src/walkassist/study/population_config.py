@@ -38,7 +38,6 @@ population the device is meant for.
 from __future__ import annotations
 
 import math
-import tomllib
 from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -47,22 +46,12 @@ import numpy as np
 from pydantic import Field, ValidationError, field_validator, model_validator
 
 from ..errors import InputError
-from .config import (
-    MISSING,
-    BodyOptions,
-    ConfigError,
-    GaitConfig,
-    ReportConfig,
-    StiffnessConfig,
-    _convert,
-    _Section,
-)
+from ..model.human import HEIGHT_RANGE_M, MASS_RANGE_KG
+from .config import (MISSING, BodyOptions, ConfigSection, GaitConfig, ReportConfig, StiffnessConfig, config_error,
+                     parse_toml, read_config_text)
 
 #: Name of the shipped default population configuration inside this package.
 DEFAULT_POPULATION_CONFIG_NAME = "population.toml"
-#: The model's ranges of standing height (m) and mass (kg) (:class:`walkassist.HumanModel`).
-HEIGHT_RANGE_M = (1.40, 2.10)
-MASS_RANGE_KG = (35.0, 150.0)
 
 Height = Annotated[float, Field(ge=HEIGHT_RANGE_M[0], le=HEIGHT_RANGE_M[1])]
 Mass = Annotated[float, Field(ge=MASS_RANGE_KG[0], le=MASS_RANGE_KG[1])]
@@ -78,7 +67,7 @@ def _distinct_increasing(value: list[float], allowed: str) -> list[float]:
 PERCENTILE_RANKS = (5, 10, 15, 25, 50, 75, 85, 90, 95)
 
 
-class MarginalConfig(_Section):
+class MarginalConfig(ConfigSection):
     """One measure (standing height, m, or body mass, kg) of one group: ``mean`` and ``sd``, or two
     or more percentiles ``p5`` ... ``p95`` (module Notes: how either becomes a normal distribution)."""
 
@@ -145,7 +134,7 @@ class MarginalConfig(_Section):
         return float(intercept), float(slope)
 
 
-class GroupConfig(_Section):
+class GroupConfig(ConfigSection):
     """One group of the sampled population (e.g. men or women): its share, height, mass and their correlation."""
 
     name: str = Field(min_length=1, max_length=20, pattern=r"^[A-Za-z0-9_.-]+$",
@@ -171,7 +160,7 @@ class GroupConfig(_Section):
         return self
 
 
-class SampleConfig(_Section):
+class SampleConfig(ConfigSection):
     """A seeded sample of bodies from a mixture of height-mass distributions, one per group (module Notes)."""
 
     distribution: Literal["normal", "lognormal"] = Field(
@@ -198,7 +187,7 @@ class SampleConfig(_Section):
         return value
 
 
-class BodiesConfig(_Section):
+class BodiesConfig(ConfigSection):
     """Which bodies: a grid of heights x masses, or a seeded sample (``[population.sample]``)."""
 
     bodies: Literal["grid", "sample"] = Field(
@@ -217,7 +206,7 @@ class BodiesConfig(_Section):
                                            "(1.40-2.10 m, 35-150 kg)")
 
 
-class DesignConfig(_Section):
+class DesignConfig(ConfigSection):
     """Steps 1 and 2 for every body and speed (its own optimum), and the population search."""
 
     stiffness_N_per_m: float = Field(gt=0.0, le=1e5, description="a number in (0, 1e5] N/m (step-1 stiffness)")
@@ -228,7 +217,7 @@ class DesignConfig(_Section):
     population_restarts: int = Field(ge=1, le=20, description="an integer in 1-20 (population-search restarts)")
 
 
-class SizesConfig(_Section):
+class SizesConfig(ConfigSection):
     """K sizes by standing height: names and the K - 1 height boundaries between them."""
 
     names: list[Annotated[str, Field(min_length=1, max_length=20, pattern=r"^[A-Za-z0-9_.-]+$")]] = Field(
@@ -269,7 +258,7 @@ class PopulationModelConfig(BodyOptions):
         return self.model_of(height_m, mass_kg)
 
 
-class PopulationStudyConfig(_Section):
+class PopulationStudyConfig(ConfigSection):
     """A whole population study: bodies, their shared model geometry, gaits, designs, sizes, report."""
 
     population: BodiesConfig = Field(description="a [population] table")
@@ -295,11 +284,7 @@ def parse_population_config(text: str, source: str = "<string>") -> PopulationSt
     ConfigError
         On a TOML syntax error or an invalid value (one line: file, key path, value, what is allowed).
     """
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(source, "TOML syntax", text, "valid TOML", message=f"invalid TOML: {exc}") from None
-    return validate_population_config(data, source)
+    return validate_population_config(parse_toml(text, source), source)
 
 
 def validate_population_config(data: Any, source: str = "<dict>") -> PopulationStudyConfig:
@@ -307,7 +292,7 @@ def validate_population_config(data: Any, source: str = "<dict>") -> PopulationS
     try:
         return PopulationStudyConfig.model_validate(data)
     except ValidationError as exc:
-        raise _convert(exc, data, source, PopulationStudyConfig) from None
+        raise config_error(exc, data, source, PopulationStudyConfig) from None
 
 
 def load_population_config(path: str | Path) -> PopulationStudyConfig:
@@ -316,18 +301,9 @@ def load_population_config(path: str | Path) -> PopulationStudyConfig:
     Raises
     ------
     ConfigError
-        If the file cannot be read or decoded, or holds an invalid value.
+        If the file cannot be read or decoded, is binary, or holds an invalid value.
     """
-    source = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(source, "file", source, "a readable TOML file",
-                          message=f"cannot read the configuration file: {exc.strerror}") from None
-    except UnicodeDecodeError:
-        raise ConfigError(source, "file", source, "UTF-8 text",
-                          message="not a UTF-8 text file; expected a TOML population configuration") from None
-    return parse_population_config(text, source)
+    return parse_population_config(read_config_text(path, "a TOML population configuration"), str(path))
 
 
 def default_population_config_text() -> str:
