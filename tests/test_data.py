@@ -256,8 +256,10 @@ def test_cli_normative_writes_a_validated_gait_folder(tmp_path, capsys):
 @pytest.mark.parametrize("route", ["grf", "moments", "states"])
 def test_cli_from_data_prints_residuals_and_assumptions(tmp_path, capsys, lab, route):
     """The data route: gait line, cycle and filter, pelvis residuals, what was assumed, the
-    validation table; gait.json says measured; a left leg and a trunk missing from the file, and
-    a cycle start not given by the GRF, are reported as assumed."""
+    validation table; gait.json says measured; a left leg and a trunk missing from the file are
+    reported as assumed; the cycle starts at the GRF's right heel strike, and only without GRF is
+    a start assumed, with a warning (the normative recording's constructed centre of pressure
+    leaves large residuals: warned about too, on stderr)."""
     model = HumanModel()
     if route == "states":
         from_data(model, lab["kinematics.mot"], moments=lab["id.sto"]).save(tmp_path / "g")
@@ -272,9 +274,12 @@ def test_cli_from_data_prints_residuals_and_assumptions(tmp_path, capsys, lab, r
         args = ["--from-data", tmp_path / "right.mot", *extra, "--height", "1.70"]
     out = tmp_path / "out"
     code, stdout, stderr = run(capsys, "gait", *args, "--out", out)
-    assert code == 0 and stderr == "", stderr
+    assert code == 0 and all(line.startswith("warning: ") for line in stderr.splitlines()), stderr
+    assert ("assumed a right-foot initial contact at 0.0000 s" in stderr) == (route == "moments")
     lines = stdout.splitlines()
     assert lines[0].startswith("gait 1.30 m/s") and lines[1].startswith("cycle ")
+    if route == "grf":
+        assert "found from ground reaction forces (right-foot heel strike)" in lines[1]
     assert lines[2].startswith("pelvis residuals: max ") and lines[3].startswith("assumed: ")
     if route == "states":
         assert "filter: none (exact states)" in lines[1]
@@ -282,8 +287,6 @@ def test_cli_from_data_prints_residuals_and_assumptions(tmp_path, capsys, lab, r
     else:
         assert "fc = 6 Hz" in lines[1]
         assert "held at 0: lumbar_extension, neck_flexion" in lines[3]
-        # one cycle holds one right initial contact, so the cycle comes from the kinematics
-        assert "a right-foot initial contact at 0.0000 s (the cycle's t = 0" in lines[3]
         assert "from the right leg half a cycle later: hip_flexion_l, knee_angle_l, ankle_angle_l" in lines[3]
         assert "periodicity mismatch largest: " in lines[3]
     assert lines[4].startswith("Gait at 1.300 m/s") and lines[-1].startswith("overall:")
@@ -442,9 +445,10 @@ MALFORMED = [
     ("time not increasing", lambda f: set_cell(f["kinematics.mot"], 20, "time", "0.1"), GRF,
      ["kinematics.mot line 28, column 'time'", "0.1", "times strictly increasing"]),
     ("shorter than a cycle", lambda f: rewrite(f, cycles=0.7), GRF,
-     ["kinematics.mot: end of the gait cycle", "deg RMS from t = 0 s at best", "a return within 10 deg 0.5-2.5 s later"]),
+     ["kinematics.mot: end of the gait cycle", "deg RMS from t = 0.000749519 s",
+      "a return within 10 deg 0.5-2.5 s later"]),
     ("GRF not covering the cycle", lambda f: rewrite(f, grf_until=0.6), GRF,
-     ["grf.mot: time span", "0-0.59", "ground reactions covering the gait cycle 0-1.05"]),
+     ["grf.mot: time span", "0-0.59", "ground reactions covering the gait cycle 0.000749519-1.05"]),
     ("NaN in the GRF", lambda f: set_cell(f["grf.mot"], 10, "ground_force_r_vy", "nan"), GRF,
      ["grf.mot line", "column 'ground_force_r_vy'", "a finite number"]),
     ("NaN in the moments", lambda f: set_cell(f["id.sto"], 3, "knee_angle_r_moment", "NaN"), ID,
@@ -527,7 +531,7 @@ def test_long_recording_without_grf_is_cut_from_the_kinematics(long_lab):
     model = HumanModel()
     gait = from_data(model, long_lab["kinematics.mot"], moments=long_lab["id.sto"])
     cycle = gait.solver["cycle"]
-    assert cycle["found_from"].startswith("kinematics") and cycle["start_s"] == 0.0
+    assert cycle["found_from"].endswith("(kinematics)") and cycle["start_s"] == 0.0
     assert gait.stride_time == pytest.approx(period, abs=1.5 / RATE)
     start = 0.2 * period
     started = from_data(model, long_lab["kinematics.mot"], moments=long_lab["id.sto"], start=start)

@@ -215,6 +215,10 @@ def config_command(show: bool, check: str | None, population: bool) -> None:
               metavar="SUBJECT.osim", help="With --from-data: the OpenSim model the kinematics were computed on; "
                                            "its hip_r location in the pelvis frame moves pelvis_tx/ty to the hip "
                                            "centres, our pelvis origin (needed with GRF for OpenSim's gait models).")
+@click.option("--only-leg", type=click.Choice(["r", "l"]), default=None,
+              help="With --from-data and GRF: analyse only this leg, whose stances the plates hold (its moments "
+                   "from its own loads); the other leg is it half a cycle later. Default: both legs, a stance off "
+                   "the plates completed from the same foot's stance a stride away.")
 @click.option("--cutoff-hz", type=click.FloatRange(min=0.0), default=6.0, show_default=True, metavar="HZ",
               help="With --from-data: low-pass cut-off of kinematics and GRF (periodic zero-phase Butterworth); "
                    "0: no filter (periodic cubic spline through the samples).")
@@ -237,7 +241,7 @@ def config_command(show: bool, check: str | None, population: bool) -> None:
 @click.pass_context
 def gait_command(ctx, speed: float | None, height: float, mass: float, source: str, kinematics: Path | None,
                  moments: Path | None, grf: Path | None, external_loads: Path | None, start: float | None,
-                 osim: Path | None, cutoff_hz: float, restarts: int, nodes: int | None, second_order: bool,
+                 osim: Path | None, only_leg: str | None, cutoff_hz: float, restarts: int, nodes: int | None, second_order: bool,
                  device_file: Path | None,
                  out: Path) -> None:
     """Make a gait (predicted, normative or from a lab's files), save it and validate it.
@@ -270,7 +274,7 @@ def gait_command(ctx, speed: float | None, height: float, mass: float, source: s
         from ..gait.data import from_data, hip_in_pelvis_of_osim
 
         gait = from_data(body, kinematics, moments=moments, grf=grf, external_loads=external_loads, speed=speed,
-                         start=start, cutoff_hz=cutoff_hz or None,
+                         start=start, cutoff_hz=cutoff_hz or None, only_leg=only_leg,
                          hip_in_pelvis=None if osim is None else hip_in_pelvis_of_osim(osim))
     elif source == "normative":
         from ..gait import normative
@@ -296,10 +300,19 @@ def gait_command(ctx, speed: float | None, height: float, mass: float, source: s
     if kinematics is not None:
         click.echo("\n".join(_data_lines(gait)))
     click.echo(validation.table())
+    if kinematics is not None:
+        for line in gait.solver.get("read", []):
+            click.echo(f"note: {line}", err=True)
+        for line in gait.solver.get("warnings", []):
+            click.echo(f"warning: {line}", err=True)
+        if validation.failures:
+            click.echo(f"warning: the cycle fails validation against Bovi et al. (2011): {'; '.join(validation.failures)}"
+                       " -- check the cycle (its start and end above), --speed and --height, and that both feet's "
+                       "loads are complete", err=True)
 
 
 #: Options of ``walkassist gait`` that only data gaits take, and those only predicted gaits take.
-_DATA_ONLY = ("moments", "grf", "external_loads", "start", "osim", "cutoff_hz")
+_DATA_ONLY = ("moments", "grf", "external_loads", "start", "osim", "only_leg", "cutoff_hz")
 _PREDICTED_ONLY = ("restarts", "nodes", "second_order", "device_file")
 
 
@@ -384,13 +397,15 @@ def _data_lines(gait) -> list[str]:
         lines.append("pelvis residuals: not known (the moments file has no pelvis_tx_force, pelvis_ty_force, "
                      "pelvis_tilt_moment)")
     assumed = []
-    if cycle["found_from"].startswith("kinematics"):
-        assumed.append(f"a right-foot initial contact at {cycle['start_s']:.4f} s (the cycle's t = 0; "
-                       "give --start or GRF otherwise)")
     if solver.get("held_at_zero"):
         assumed.append("held at 0: " + ", ".join(solver["held_at_zero"]))
-    if solver.get("from_the_right_leg_half_a_cycle_later"):
-        assumed.append("from the right leg half a cycle later: " + ", ".join(solver["from_the_right_leg_half_a_cycle_later"]))
+    for side in ("right", "left"):
+        if solver.get(f"from_the_{side}_leg_half_a_cycle_later"):
+            assumed.append(f"from the {side} leg half a cycle later: "
+                           + ", ".join(solver[f"from_the_{side}_leg_half_a_cycle_later"]))
+    if solver.get("only_leg"):
+        assumed.append(solver["only_leg"])
+
     if solver.get("hip_in_pelvis_m"):
         x, y = solver["hip_in_pelvis_m"]
         assumed.append(f"pelvis_tx/ty moved to the hip centres ({x:+.4f}, {y:+.4f}) m in the pelvis frame")

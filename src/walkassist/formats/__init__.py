@@ -5,7 +5,8 @@ the file, the line and column, the value and what is allowed."""
 import os
 
 from ..errors import InputError
-from .loads import ExternalForceSpec, grf_labels, read_external_loads, read_xml_root, write_external_loads
+from .loads import (ExternalForceSpec, grf_labels, read_external_loads, read_xml_root, resolve_datafile,
+                    write_external_loads)
 from .mot import check_declared_degrees, read_mot, write_mot
 from .tables import DEGREE_UNITS, Table, read_table, write_table
 
@@ -36,4 +37,4 @@ def read_motion(path, required=(), min_frames: int = 2, angle_columns=None) -> T
 
 
 __all__ = ["ExternalForceSpec", "Table", "grf_labels", "read_external_loads", "read_mot", "read_motion",
-           "read_table", "read_xml_root", "write_external_loads", "write_mot", "write_table"]
+           "read_table", "read_xml_root", "resolve_datafile", "write_external_loads", "write_mot", "write_table"]

@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
-from pathlib import Path
+from pathlib import Path, PureWindowsPath
 
 from ..errors import InputError
 
@@ -127,3 +127,47 @@ def read_external_loads(path) -> tuple[str, list[ExternalForceSpec]]:
     if not datafile:
         raise InputError(name, "no <datafile>", "the name of the ground-reaction data file")
     return datafile, forces
+
+
+def resolve_datafile(path, datafile: str) -> tuple[Path, str | None]:
+    """Where the ground-reaction file an ExternalLoads file names is on this machine.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The ExternalLoads XML.
+    datafile : str
+        Its ``<datafile>`` text, as written (relative to the XML's folder, or absolute, possibly a
+        Windows path of the machine that wrote it).
+
+    Returns
+    -------
+    Path
+        The file: as written if it exists, else the file of the same name next to the XML.
+    note : str or None
+        One line saying that the name was used in place of a missing path; None when the path
+        as written exists.
+
+    Raises
+    ------
+    InputError
+        Neither exists: names both places and that ``--grf`` (``grf=``) gives the file instead.
+
+    Notes
+    -----
+    OpenSim's ExternalLoads often carry the absolute path of the machine they were written on
+    (``C:\\Users\\...\\GRF_gait_15.mot``) while the file travels with the XML. The name is the last
+    component of the path under both Windows (``\\``) and POSIX (``/``) separators.
+    """
+    xml = Path(os.fspath(path))
+    written = Path(datafile) if Path(datafile).is_absolute() else xml.parent / datafile
+    if written.is_file():
+        return written, None
+    name = PureWindowsPath(datafile).name
+    beside = xml.parent / name
+    if name and beside.is_file():
+        return beside, (f"{xml.name}: datafile {datafile!r} does not exist here; using {name} next to the "
+                        "ExternalLoads file")
+    raise InputError(f"{xml}: <datafile>", datafile,
+                     f"an existing ground-reaction file (looked for it as written and as {name or datafile!r} next to "
+                     "the ExternalLoads file); give the file with --grf (grf= in Python)")

@@ -13,11 +13,15 @@ Format
     time<TAB>pelvis_tx<TAB>...
     0.0<TAB>0.0<TAB>...
 
-A header of ``key=value`` lines (the first line may be a bare name) closed by ``endheader``;
+A header of ``key=value`` lines (the first line may be a bare name; the older header style's
+``datarows N`` and ``datacolumns N`` lines stand for ``nRows`` and ``nColumns``, its ``range``
+line is ignored) closed by ``endheader``;
 then a tab-separated row of column labels, ``time`` first, and one row per frame. ``nRows`` counts
 the data rows and ``nColumns`` the columns including time. ``inDegrees=yes`` means rotational
 coordinates are in degrees (translations are always m). OpenSim 4 storage files may add lines
-such as ``DataType=double`` or ``OpenSimVersion=4.6``; they are accepted and ignored.
+such as ``DataType=double`` or ``OpenSimVersion=4.6``; they are accepted and ignored. Lines may end
+in CRLF and carry whitespace after their last field (a trailing tab, as several writers leave
+it); neither is a field.
 """
 
 from __future__ import annotations
@@ -29,8 +33,11 @@ import numpy as np
 
 from ..errors import InputError
 from .tables import (MIN_FRAMES, TRANSLATIONS, Table, check_labels, format_rows, parse_rows,
-                     read_file_text, table_columns)
+                     read_file_text, split_fields, table_columns)
 
+#: The older (SIMM and OpenSim 3 motion file) header lines ``datarows N`` and ``datacolumns N``,
+#: read as ``nRows`` and ``nColumns``.
+OLD_HEADER_KEYS = {"datarows": "nrows", "datacolumns": "ncolumns"}
 #: With ``inDegrees=yes``, a file whose every angle column moves less than this (and stays
 #: within +-2 pi) is taken for radians: no human motion moves all joints by under 3.2 degrees.
 RADIAN_LOOKING_RANGE = np.pi
@@ -108,6 +115,10 @@ def read_mot(path, required: Sequence[str] = (), min_frames: int = MIN_FRAMES,
         if "=" in line:
             key, _, value = line.partition("=")
             header[key.strip().lower()] = (value.strip(), k + 1)
+        else:
+            words = line.split()
+            if len(words) == 2 and words[0].lower() in OLD_HEADER_KEYS:
+                header[OLD_HEADER_KEYS[words[0].lower()]] = (words[1], k + 1)
     in_degrees = None
     if "indegrees" in header:
         value, n = header["indegrees"]
@@ -127,8 +138,8 @@ def read_mot(path, required: Sequence[str] = (), min_frames: int = MIN_FRAMES,
         k += 1
     if k == len(lines):
         raise InputError(name, "no column labels after 'endheader'", "a row of labels starting with 'time'")
-    sep = "\t" if "\t" in lines[k] else None
-    labels = tuple(f.strip() for f in (lines[k].split(sep) if sep else lines[k].split()))
+    sep = "\t" if "\t" in lines[k].strip() else None
+    labels = tuple(split_fields(lines[k], sep))
     check_labels(name, k + 1, labels, required)
     data = parse_rows(name, lines[k + 1:], k + 2, labels, sep, min_frames)
     for key, actual in (("nrows", len(data)), ("ncolumns", len(labels))):

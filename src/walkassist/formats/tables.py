@@ -156,7 +156,9 @@ def parse_rows(name: str, lines: Sequence[str], first_line: int, labels: Sequenc
     Notes
     -----
     Every value must be a finite number and time must increase strictly from row to row; each
-    failure raises :class:`InputError` naming the file, the line and the column.
+    failure raises :class:`InputError` naming the file, the line and the column. Empty fields
+    after the last column (a trailing tab after the last value, as several writers leave it) are
+    not fields, as in OpenSim's own reader; an empty cell within the columns is an error.
     """
     rows, numbers = [], []
     for offset, line in enumerate(lines):
@@ -164,6 +166,8 @@ def parse_rows(name: str, lines: Sequence[str], first_line: int, labels: Sequenc
             continue
         n = first_line + offset
         fields = [f.strip() for f in (line.split(sep) if sep else line.split())]
+        while len(fields) > len(labels) and not fields[-1]:
+            fields.pop()
         if len(fields) != len(labels):
             raise InputError(f"{name} line {n}", f"{len(fields)} fields",
                              f"{len(labels)} fields, one per column ({', '.join(labels)})")
@@ -185,6 +189,15 @@ def parse_rows(name: str, lines: Sequence[str], first_line: int, labels: Sequenc
     if len(numbers) < min_frames:
         raise InputError(name, f"{len(numbers)} data rows", f"at least {min_frames} rows (frames)")
     return np.array(numbers, dtype=float)
+
+
+def split_fields(line: str, sep: str | None) -> list[str]:
+    """The labels of a header line: split at ``sep`` (None: any whitespace), each stripped, without
+    the empty fields after the last one (a trailing separator)."""
+    fields = [f.strip() for f in (line.split(sep) if sep else line.split())]
+    while fields and not fields[-1]:
+        fields.pop()
+    return fields
 
 
 def check_labels(name: str, line_number: int, labels: Sequence[str], required: Sequence[str]) -> None:
@@ -288,7 +301,7 @@ def read_table(path, required: Sequence[str] = (), min_frames: int = MIN_FRAMES)
         k += 1
     if k == len(lines):
         raise InputError(name, "no header row", "a row of column names starting with 'time'")
-    labels = tuple(f.strip() for f in lines[k].split(","))
+    labels = tuple(split_fields(lines[k], ","))
     check_labels(name, k + 1, labels, required)
     if units is not None and len(units) != len(labels):
         raise InputError(f"{name} line {units_line}", f"{len(units)} units",

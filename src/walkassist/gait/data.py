@@ -56,9 +56,13 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from ..errors import InputError
-from ..formats import Table, read_external_loads, read_mot, read_motion, read_xml_root
+from ..formats import Table, read_external_loads, read_mot, read_motion, read_xml_root, resolve_datafile
 from ..formats.tables import TRANSLATIONS
 from ..model import HumanModel, PointForce
+from .events import (NO_FLIGHT_FRACTION, FootEvents, Uncovered, complete_uncovered, foot_events, in_stance,
+                     uncovered_intervals, unsupported_intervals)
+from .plausibility import (RESIDUAL_MOMENT_FRACTION, hip_centre_warning, mass_warning, residual_warnings,
+                           typical_hip_in_pelvis)
 from .reference import MOMENT_SIGNS, bovi_coordinates, reference_at
 from .result import CONTACT_THRESHOLD_N, Gait
 
@@ -183,17 +187,45 @@ def _samples(time: np.ndarray, start: float, period: float) -> int:
 
 # ------------------------------------------------------------------------------------ inputs
 @dataclass(frozen=True)
-class _GroundLoads:
-    """Per-foot sagittal ground reactions at the force file's frames."""
+class GroundLoads:
+    """Per-foot sagittal ground reactions at the force file's (or the plates') samples, raw.
+
+    Attributes
+    ----------
+    time : ndarray (samples,)
+        s.
+    force : dict of {"r", "l"} to ndarray (samples, 2)
+        Ground reaction on the foot, ground frame (x forward, y up), N.
+    moment : dict of {"r", "l"} to ndarray (samples,)
+        Its moment about the ground origin, ``M_O = p_x F_y - p_y F_x + T_z``, N m.
+    path : str
+        Where they were read from, for messages.
+    notes : tuple of str
+        What was done to read them (a datafile found by its name, a sign turned ...).
+    """
 
     time: np.ndarray
-    force: dict  # side -> (frames, 2), N
-    moment: dict  # side -> (frames,), N m about the ground origin
+    force: dict
+    moment: dict
     path: str
+    notes: tuple[str, ...] = ()
 
 
-def _read_kinematics(path, names) -> tuple[Table, dict[str, np.ndarray], bool]:
-    """The kinematics file, its coordinates ``names`` (SI) by name, and whether it holds exact states."""
+#: Knee coordinates of the OpenSim models whose ``knee_angle`` is positive in flexion (Rajagopal
+#: et al. 2015 and Lai, Arnold et al. 2017: the knee flexion of their walker knee runs 0 to 2.09 rad,
+#: as the interpolation table of their knee in gurchiek/nms-dyn, rajagopalKnee.m, shows); a file
+#: with one of these columns comes from such a model.
+FLEXION_POSITIVE_KNEE_MARKERS = ("knee_angle_r_beta", "knee_angle_l_beta")
+#: The OpenSim gait models whose coordinate names files are read by: gait2354, gait2392,
+#: gait10dof18musc, Rajagopal 2015, Lai-Arnold 2017 (pelvis_tilt, pelvis_tx, pelvis_ty,
+#: lumbar_extension, hip_flexion_r, knee_angle_r, ankle_angle_r and the left leg's, with
+#: 3D models' further coordinates ignored).
+OPENSIM_MODELS = "gait2354, gait2392, gait10dof18musc, Rajagopal 2015 and Lai-Arnold 2017"
+
+
+def _read_kinematics(path, names) -> tuple[Table, dict[str, np.ndarray], bool, list[str]]:
+    """The kinematics file, its coordinates ``names`` (SI) by name, whether it holds exact states,
+    and what was done to read it."""
     name = str(path)
     if isinstance(path, Table):
         table = path
@@ -203,25 +235,39 @@ def _read_kinematics(path, names) -> tuple[Table, dict[str, np.ndarray], bool]:
     name = table.path or name
     states = [f"{p}_{n}" for p in ("q", "qd", "qdd") for n in names]
     if all(s in table.labels for s in states):
-        return table, {s: table.column(s) for s in states}, True
+        return table, {s: table.column(s) for s in states}, True, []
     present = [n for n in names if n in table.labels]
     missing = [n for n in RIGHT_LEG if n not in present]
     if missing:
-        raise InputError(f"{name}: columns", ", ".join(missing) + " missing",
-                         "OpenSim coordinate columns with at least hip_flexion_r, knee_angle_r, ankle_angle_r "
-                         "(or a walkassist states.csv with q_, qd_, qdd_ columns)")
+        joints = {n.split("_")[0] for n in missing}
+        alike = [label for label in table.labels[1:] if any(j in label.lower() for j in joints)]
+        found = f"; found {', '.join(alike)}" if alike else ""
+        raise InputError(f"{name}: columns", ", ".join(missing) + f" missing{found}",
+                         "OpenSim coordinate columns with at least hip_flexion_r, knee_angle_r, ankle_angle_r, "
+                         f"the names of {OPENSIM_MODELS} (rename other columns to these), or a walkassist "
+                         "states.csv with q_, qd_, qdd_ columns")
     values = table.coordinates(present)
+    notes = []
+    knees = [k for k, n in enumerate(present) if n.startswith("knee_angle_")]
+    if any(m in table.labels for m in FLEXION_POSITIVE_KNEE_MARKERS) and np.mean(values[:, knees[0]]) > 0.0:
+        values[:, knees] *= -1.0
+        notes.append(f"knee_angle positive in flexion (a Rajagopal or Lai-Arnold model: {name} has "
+                     f"{', '.join(m for m in FLEXION_POSITIVE_KNEE_MARKERS if m in table.labels)}): negated to "
+                     "OpenSim's gait2392 convention, negative in flexion")
     angles = [k for k, n in enumerate(present) if n not in TRANSLATIONS]
     check_joint_angles(name, [present[k] for k in angles], values[:, angles])
-    return table, {n: values[:, k] for k, n in enumerate(present)}, False
+    return table, {n: values[:, k] for k, n in enumerate(present)}, False, notes
 
 
-def _read_ground_loads(grf, external_loads) -> _GroundLoads:
+def _read_ground_loads(grf, external_loads) -> GroundLoads:
     """Per-foot force and moment about the ground origin from a GRF file and its ExternalLoads."""
     xml = str(external_loads)
     datafile, specs = read_external_loads(external_loads)
+    notes = []
     if grf is None:
-        grf = Path(xml).parent / datafile
+        grf, note = resolve_datafile(xml, datafile)
+        if note:
+            notes.append(note)
     columns = []
     for spec in specs:
         field = f"{xml}: ExternalForce {spec.name!r}"
@@ -246,18 +292,17 @@ def _read_ground_loads(grf, external_loads) -> _GroundLoads:
         tz = table.column(f"{spec.torque_identifier}z") if spec.torque_identifier else 0.0
         force[side] += np.column_stack([fx, fy])
         moment[side] += px * fy - py * fx + tz
-    if not np.any(force["r"][:, 1] > CONTACT_THRESHOLD_N):
-        raise InputError(f"{table.path}: right-foot vertical force", f"at most {force['r'][:, 1].max():.3g} N",
-                         f"a stance with more than {CONTACT_THRESHOLD_N:g} N on foot_r (check applied_to_body)")
-    return _GroundLoads(table.time.copy(), force, moment, table.path)
+    check_loaded(table.path, force)
+    return GroundLoads(table.time.copy(), force, moment, table.path, tuple(notes))
 
 
-def _initial_contacts(loads: _GroundLoads) -> np.ndarray:
-    """Times (s) where the right foot's vertical force rises through the contact threshold."""
-    fy = loads.force["r"][:, 1] - CONTACT_THRESHOLD_N
-    k = np.flatnonzero((fy[:-1] < 0.0) & (fy[1:] >= 0.0))
-    t = loads.time
-    return t[k] + (t[k + 1] - t[k]) * (-fy[k]) / (fy[k + 1] - fy[k])
+def check_loaded(name: str, force: dict) -> None:
+    """Reject loads in which neither foot ever carries more than the contact threshold."""
+    if not any(np.any(force[side][:, 1] > CONTACT_THRESHOLD_N) for side in ("r", "l")):
+        peak = max(float(force[side][:, 1].max()) for side in ("r", "l"))
+        raise InputError(f"{name}: vertical force", f"at most {peak:.3g} N on either foot",
+                         f"a stance with more than {CONTACT_THRESHOLD_N:g} N (check applied_to_body, and that "
+                         "the y axis points up)")
 
 
 def _kinematic_cycle_end(name: str, time: np.ndarray, coordinates: dict, start: float) -> float:
@@ -276,28 +321,67 @@ def _kinematic_cycle_end(name: str, time: np.ndarray, coordinates: dict, start: 
     for i, k in enumerate(inside):
         neighbours = distance[max(0, i - half_width):i + half_width + 1]
         if distance[i] <= neighbours.min() and distance[i] < KINEMATIC_MATCH_DEG:
-            return float(time[k])
+            return _refined_minimum(time, distance ** 2, inside, i)
     raise InputError(f"{name}: end of the gait cycle", f"right-leg state {distance.min():.1f} deg RMS from t = "
                      f"{start:g} s at best", f"a return within {KINEMATIC_MATCH_DEG:g} deg "
-                     f"{low:g}-{high:g} s later (give ground reaction forces to find the cycle, or a file of one cycle)")
+                     f"{low:g}-{high:g} s later (a recording of a whole cycle, ground reactions with the next right-foot heel "
+                     "strike, or a file of one cycle)")
 
 
-def _cycle(name: str, time: np.ndarray, coordinates: dict, loads: _GroundLoads | None,
-           start: float | None) -> tuple[float, float, str]:
-    """``(t_0, t_0 + T, how)`` of the first full cycle (module Notes)."""
+def _refined_minimum(time: np.ndarray, squared: np.ndarray, inside: np.ndarray, i: int) -> float:
+    """The time of the minimum of the squared state distance near sample ``inside[i]``: the vertex
+    of the parabola through it and its two neighbours (the distance is sampled at the file's
+    frames; the squared distance is smooth and quadratic near its minimum)."""
+    k = int(inside[i])
+    if i == 0 or i == len(inside) - 1:
+        return float(time[k])
+    a, b, c = squared[i - 1], squared[i], squared[i + 1]
+    curvature = a - 2.0 * b + c
+    if curvature <= 0.0:
+        return float(time[k])
+    offset = float(np.clip(0.5 * (a - c) / curvature, -0.5, 0.5))
+    step = time[k + 1] - time[k] if offset > 0 else time[k] - time[k - 1]
+    return float(time[k] + offset * step)
+
+
+def _cycle(name: str, time: np.ndarray, coordinates: dict, right: FootEvents | None,
+           start: float | None) -> tuple[float, float, str, bool]:
+    """``(t_0, t_0 + T, how, assumed)`` of the first full cycle (module Notes, "Cycle");
+    ``assumed``: the start is neither a measured heel strike nor the given ``start``."""
     if start is not None:
         if not (isinstance(start, (int, float)) and not isinstance(start, bool) and math.isfinite(start)) \
                 or not time[0] <= start < time[-1]:
             raise InputError("start", start, f"a time within the kinematics, {time[0]:g}-{time[-1]:g} s")
     low, high = CYCLE_RANGE_S
-    if loads is not None:
-        contacts = _initial_contacts(loads)
-        contacts = contacts[(contacts >= (time[0] if start is None else start) - 1e-9) & (contacts <= time[-1] + 1e-9)]
-        for a, b in zip(contacts[:-1], contacts[1:]):
-            if low <= b - a <= high:
-                return float(a), float(b), "ground reaction forces (right-foot initial contacts)"
-    begin = float(time[0]) if start is None else float(start)
-    return begin, _kinematic_cycle_end(name, time, coordinates, begin), "kinematics (right-leg angles return)"
+    if right is None:
+        begin = float(time[0]) if start is None else float(start)
+        how = "the given start" if start is not None else "the first frame"
+        return (begin, _kinematic_cycle_end(name, time, coordinates, begin),
+                f"{how}; end where the right leg's angles return (kinematics)", start is None)
+    first = time[0] if start is None else start
+    strikes = [h for h in right.heel_strikes if first - 1e-9 <= h <= time[-1] - low]
+    for a, b in zip(strikes[:-1], strikes[1:]):
+        if low <= b - a <= high and b <= time[-1] + 1e-9:
+            return float(a), float(b), "ground reaction forces (right-foot heel strikes)", False
+    failure = None
+    for a in strikes:
+        try:
+            return (float(a), _kinematic_cycle_end(name, time, coordinates, float(a)),
+                    "ground reaction forces (right-foot heel strike); end where the right leg's angles return "
+                    "(kinematics)", False)
+        except InputError as err:
+            failure = failure or err
+    if failure is not None:
+        raise failure
+    if start is not None:
+        return (float(start), _kinematic_cycle_end(name, time, coordinates, float(start)),
+                "the given start (no right-foot heel strike on a plate after it); end where the right leg's "
+                "angles return (kinematics)", False)
+    seen = ", ".join(f"{h:.3f}" for h in right.heel_strikes) or "none"
+    raise InputError("ground reactions: right-foot heel strikes", f"{seen} s, kinematics {time[0]:g}-{time[-1]:g} s",
+                     f"a right-foot heel strike on a plate (the foot_r vertical force rising through "
+                     f"{right.threshold_N:g} N) at least {low:g} s before the kinematics end, or --start SECONDS "
+                     "(start=) at a right-foot initial contact")
 
 
 def _check_covers(name: str, time: np.ndarray, start: float, end: float, what: str) -> None:
@@ -322,7 +406,7 @@ def _on_a_treadmill(time: np.ndarray, coordinates: dict, speed: float) -> bool:
     return abs(tx[-1] - tx[0]) < TREADMILL_FRACTION * abs(speed) * (time[-1] - time[0])
 
 
-def _overground(time: np.ndarray, coordinates: dict, loads: _GroundLoads | None, speed: float):
+def _overground(time: np.ndarray, coordinates: dict, loads: GroundLoads | None, speed: float):
     """A treadmill trial in the frame of the ground walked over: every x plus ``v (t - t_first)``.
 
     The frame moves at constant velocity, so accelerations, forces and the inverse dynamics are
@@ -335,7 +419,7 @@ def _overground(time: np.ndarray, coordinates: dict, loads: _GroundLoads | None,
         return out, None
     shift = speed * (loads.time - time[0])
     moment = {side: loads.moment[side] + shift * loads.force[side][:, 1] for side in loads.moment}
-    return out, _GroundLoads(loads.time, loads.force, moment, loads.path)
+    return out, GroundLoads(loads.time, loads.force, moment, loads.path)
 
 
 def _check_speed(speed, field: str) -> float:
@@ -409,7 +493,7 @@ def _hips_centred(coordinates: dict, hip_in_pelvis: tuple[float, float], name: s
 
 def from_data(model: HumanModel, kinematics, *, moments=None, grf=None, external_loads=None,
               speed: float | None = None, start: float | None = None,
-              cutoff_hz: float | None = CUTOFF_HZ, hip_in_pelvis=None) -> Gait:
+              cutoff_hz: float | None = CUTOFF_HZ, hip_in_pelvis=None, only_leg: str | None = None) -> Gait:
     """A gait from a lab's files: measured kinematics with measured moments or ground reactions.
 
     Parameters
@@ -419,23 +503,27 @@ def from_data(model: HumanModel, kinematics, *, moments=None, grf=None, external
     kinematics : str, Path or walkassist.formats.Table
         OpenSim ``.mot``/``.sto`` (as InverseKinematicsTool writes it; degrees or radians per its
         ``inDegrees`` header; a 3D model's extra columns are ignored) or a walkassist CSV, with
-        OpenSim coordinate names (at least ``hip_flexion_r``, ``knee_angle_r``,
-        ``ankle_angle_r``); or a walkassist ``states.csv`` (``q_``, ``qd_``, ``qdd_`` columns),
-        taken as exactly one cycle with exact derivatives (no filter).
+        the coordinate names of OpenSim's gait models (:data:`OPENSIM_MODELS`; at least
+        ``hip_flexion_r``, ``knee_angle_r``, ``ankle_angle_r``; a Rajagopal or Lai-Arnold knee,
+        positive in flexion, is recognised by its ``knee_angle_r_beta`` column and negated); or a
+        walkassist ``states.csv`` (``q_``, ``qd_``, ``qdd_`` columns), taken as exactly one cycle
+        with exact derivatives (no filter).
     moments : str or Path, optional
         OpenSim InverseDynamicsTool output (``hip_flexion_r_moment``, ``pelvis_tx_force``, ...),
         N m and N, used as they are (interpolated to the gait's frames).
     grf, external_loads : str or Path, optional
         Ground reactions (``.mot``) and the OpenSim ExternalLoads ``.xml`` that names their
-        columns and bodies; ``grf`` defaults to the XML's ``<datafile>``. Without ``moments``
-        the joint moments are our model's inverse dynamics with these loads.
+        columns and bodies; ``grf`` defaults to the XML's ``<datafile>`` (a path that does not
+        exist on this machine, such as the Windows path of the machine that wrote the XML, is
+        looked for by its file name next to the XML). Without ``moments`` the joint moments are
+        our model's inverse dynamics with these loads.
     speed : float, optional
         Walking speed, m/s; default from ``pelvis_tx`` (required when the file has none, or on a
         treadmill: a trial whose pelvis advances at under half this speed is moved into the frame
         of the ground walked over, ``x + v t``, which leaves the dynamics unchanged).
     start : float, optional
-        Time (s) of a right-foot initial contact to start the cycle at, when the loads do not
-        give one.
+        Time (s) of a right-foot initial contact to start the cycle at, when the loads have no
+        right-foot heel strike (a plate's heel strike at or after it is used when there is one).
     cutoff_hz : float or None
         Low-pass cut-off of kinematics and loads, Hz (module Notes); None for no filter.
     hip_in_pelvis : (float, float), optional
@@ -446,23 +534,33 @@ def from_data(model: HumanModel, kinematics, *, moments=None, grf=None, external
         route on such files (measured on OpenSim's gait10dof18musc trial, 2026-12-17: without it the
         pelvis-moment residual was 51.8 instead of 9.5 N m RMS and the right hip and knee moments
         30.3 and 34.5 N m RMS off OpenSim's, instead of 4.4 and 5.4); default: the file's pelvis origin is the
-        hip centre (walkassist's own files).
+        hip centre (walkassist's own files). Without it, a warning says when the residuals point to
+        a missing hip centre (:mod:`walkassist.gait.plausibility`).
+    only_leg : {"r", "l"}, optional
+        Analyse only this leg, whose stances the plates hold: its moments come from its own loads
+        (a leg's joint moments depend on no other load), and the other leg is this one half a
+        cycle later (angles, loads and moments). Default: both legs, the stances off the plates
+        completed from the same foot's stance a stride away (module Notes, "Plates").
 
     Returns
     -------
     Gait
         ``source = "measured"``; ``solver`` records the files, the cycle and how it was found,
         the filter, the periodicity mismatch of every coordinate (deg or m), the coordinates held
-        at 0 or taken from the other leg, and where the pelvis residuals come from.
+        at 0 or taken from the other leg, where the pelvis residuals come from, and with loads
+        the plates' events (``events``), the completed stances (``completed``) and the
+        plausibility warnings (``warnings``, one line each).
 
     Raises
     ------
     InputError
         A file that fails its reader's checks (named by file, line and column), missing
         columns, angles in the wrong unit or sign, a recording shorter than one cycle, loads or
-        moments that do not cover the cycle, an ExternalForce on a body that is not a foot, a
-        speed outside 0.7-1.8 m/s, or neither ``moments`` nor the loads (with both, the moments
-        are used as given and the loads give the cycle and the ground forces).
+        moments that do not cover the cycle, an ExternalForce on a body that is not a foot, loads
+        with no right-foot heel strike (and no ``start``), a foot on the ground off the plates that
+        no stance of it on a plate completes (the interval named), a speed outside 0.7-1.8 m/s,
+        or neither ``moments`` nor the loads (with both, the moments are used as given and the
+        loads give the cycle and the ground forces).
 
     Notes
     -----
@@ -480,26 +578,77 @@ def from_data(model: HumanModel, kinematics, *, moments=None, grf=None, external
         raise InputError("moments / external_loads", None,
                          "an InverseDynamicsTool .sto of moments, or ground reactions with their ExternalLoads .xml "
                          "(angles alone leave the kinetics open: use walkassist.gait.track for those)")
+    table, coordinates, exact, notes = _read_kinematics(kinematics, model.coordinate_names)
+    loads = _read_ground_loads(grf, external_loads) if external_loads is not None else None
+    record = {"kinematics": table.path or "kinematics", "moments": None if moments is None else str(moments),
+              "grf": None if loads is None else loads.path,
+              "external_loads": None if external_loads is None else str(external_loads)}
+    return gait_from_measurements(model, table.time, coordinates, exact=exact, loads=loads, moments=moments,
+                                  speed=speed, start=start, cutoff_hz=cutoff_hz, hip_in_pelvis=hip_in_pelvis,
+                                  only_leg=only_leg, name=table.path or "kinematics", record=record,
+                                  read_notes=notes)
+
+
+def gait_from_measurements(model: HumanModel, time: np.ndarray, coordinates: dict, *, exact: bool = False,
+                           loads: GroundLoads | None = None, moments=None, speed: float | None = None,
+                           start: float | None = None, cutoff_hz: float | None = CUTOFF_HZ, hip_in_pelvis=None,
+                           only_leg: str | None = None, name: str = "kinematics", record: dict | None = None,
+                           read_notes=(), check_hip_centre: bool = True) -> Gait:
+    """The measured gait of :func:`from_data` from kinematics and loads already read.
+
+    Parameters
+    ----------
+    model : HumanModel
+    time : ndarray (frames,)
+        s, of the kinematics.
+    coordinates : dict of str to ndarray (frames,)
+        Coordinates by name, m and rad (``q_``, ``qd_``, ``qdd_`` states with ``exact``).
+    exact : bool
+        ``coordinates`` are exact states of one cycle.
+    loads : GroundLoads, optional
+    moments, speed, start, cutoff_hz, hip_in_pelvis, only_leg
+        As :func:`from_data`.
+    name : str
+        The kinematics' source, for messages.
+    record : dict, optional
+        Where the inputs came from, copied into ``solver``.
+    read_notes : sequence of str
+        What was done to read the inputs (recorded as ``read``).
+    check_hip_centre : bool
+        Run the hip-centre plausibility check (module :mod:`walkassist.gait.plausibility`).
+
+    Returns
+    -------
+    Gait
+    """
     if cutoff_hz is not None and (isinstance(cutoff_hz, bool) or not isinstance(cutoff_hz, (int, float))
                                   or not math.isfinite(cutoff_hz) or cutoff_hz <= 0):
         raise InputError("cutoff_hz", cutoff_hz, "a positive cut-off frequency in Hz, or None for no filter")
-    table, coordinates, exact = _read_kinematics(kinematics, model.coordinate_names)
-    name = table.path or "kinematics"
+    if only_leg not in (None, "r", "l"):
+        raise InputError("only_leg", only_leg, "'r' or 'l' (the leg whose stances the plates hold), or None")
+    if only_leg is not None and (loads is None or moments is not None or exact):
+        raise InputError("only_leg", only_leg, "None unless the moments come from the ground reactions of a "
+                         "kinematics file (it chooses which foot's plates to use)")
+    original = coordinates
     if hip_in_pelvis is not None:
         hip_in_pelvis = _pair_of_numbers("hip_in_pelvis", hip_in_pelvis)
         if exact:
             raise InputError("hip_in_pelvis", hip_in_pelvis, "None with a walkassist states file (already at the hips)")
         coordinates = _hips_centred(coordinates, hip_in_pelvis, name)
-    time = table.time
-    loads = _read_ground_loads(grf, external_loads) if external_loads is not None else None
     notes: dict = {}
+    warnings: list[str] = []
+    if read_notes:
+        notes["read"] = list(read_notes)
+    if loads is not None and loads.notes:
+        notes.setdefault("read", []).extend(loads.notes)
     if not exact and speed is not None and _on_a_treadmill(time, coordinates, speed):
         coordinates, loads = _overground(time, coordinates, loads, speed)
         notes["treadmill"] = (f"pelvis_tx advances at under {TREADMILL_FRACTION:g} x the speed: moved to the ground "
                               "frame, x + v (t - t_first) for the pelvis and the loads' points")
         notes["treadmill_frame_speed_m_s"] = float(speed)
+    events = None if loads is None else {s: foot_events(loads.time, loads.force[s][:, 1]) for s in ("r", "l")}
     if exact:
-        t0, t1, how = float(time[0]), float(time[-1]), "the states file (one cycle)"
+        t0, t1, how, assumed_start = float(time[0]), float(time[-1]), "the states file (one cycle)", False
         if not CYCLE_RANGE_S[0] <= t1 - t0 <= CYCLE_RANGE_S[1]:
             raise InputError(f"{name}: time span", t1 - t0, f"one gait cycle of {CYCLE_RANGE_S[0]:g}-{CYCLE_RANGE_S[1]:g} s")
         grid = time - t0
@@ -507,16 +656,19 @@ def from_data(model: HumanModel, kinematics, *, moments=None, grf=None, external
                       for p in ("q", "qd", "qdd"))
         notes["filter"] = "none (exact states)"
     else:
-        t0, t1, how = _cycle(name, time, coordinates, loads, start)
+        t0, t1, how, assumed_start = _cycle(name, time, coordinates, None if events is None else events["r"], start)
         period = t1 - t0
         samples = _samples(time, t0, period)
         grid = period * np.arange(samples + 1) / samples
         q, qd, qdd, assumed = _coordinates_on_cycle(coordinates, time, t0, period, samples, cutoff_hz, speed, name,
                                                     needs_pelvis=loads is not None and moments is None,
-                                                    names=model.coordinate_names)
+                                                    names=model.coordinate_names, only_leg=only_leg)
         notes.update(assumed)
         notes["filter"] = ("none (periodic cubic spline)" if cutoff_hz is None else
                            f"periodic zero-phase Butterworth gain 1/(1+(f/fc)^4), fc = {cutoff_hz:g} Hz")
+    if assumed_start:
+        warnings.append(f"no ground reactions: assumed a right-foot initial contact at {t0:.4f} s, the first frame "
+                        "(the cycle's t = 0); give --start SECONDS (start=) at one, or the GRF")
     period = t1 - t0
     tx = q[:, model.coordinate_names.index("pelvis_tx")]
     if speed is None:
@@ -529,8 +681,28 @@ def from_data(model: HumanModel, kinematics, *, moments=None, grf=None, external
     contact, ground_moments = {}, None
     if loads is not None:
         _check_covers(loads.path, loads.time, t0, t1, "ground reactions")
-        progression = (tx[0], tx[-1])
-        forces, ground_moments = _loads_on_cycle(loads, t0, period, grid, None if exact else cutoff_hz, progression)
+        stride = float(tx[-1] - tx[0])
+        loads, gaps = _covered_loads(loads, events, t0, period, stride, only_leg, model.mass * model.gravity)
+        on_ground = {s: _on_ground(events[s], [g for g in gaps if g.side == s], t0 + grid) for s in ("r", "l")}
+        filtered = not exact and cutoff_hz is not None
+        forces, ground_moments = _loads_on_cycle(loads, t0, period, grid, cutoff_hz if filtered else None,
+                                                 (tx[0], tx[-1]), on_ground if filtered else None)
+        covered = only_leg or "r"
+        notes["events"] = {"threshold_N": CONTACT_THRESHOLD_N, "from": "the raw (unfiltered) vertical forces",
+                           "r": events["r"].as_dict(), "l": events["l"].as_dict(),
+                           "stance_fraction": _stance_share(events[covered], gaps, covered, t0, period)}
+        if gaps:
+            notes["completed"] = [{"foot": f"foot_{g.side}", "start_s": max(g.start, t0), "end_s": min(g.end, t1),
+                                   "from_strides": g.strides} for g in gaps]
+            warnings.append("completed from periodicity (each from the same foot's stance on a plate one stride "
+                            "away, its centre of pressure moved by the stride): "
+                            + "; ".join(f"{g.describe(t0, period)} from {g.strides:+d} stride" for g in gaps))
+        if only_leg is not None:
+            other = "l" if only_leg == "r" else "r"
+            forces[other], ground_moments[other] = _half_cycle_later(grid, forces[only_leg], ground_moments[only_leg],
+                                                                     stride)
+            notes["only_leg"] = (f"foot_{only_leg}'s loads only; foot_{other}'s are foot_{only_leg}'s half a cycle "
+                                 "later")
         contact = {f"{s}_measured": forces[s] for s in ("r", "l")}
     if moments is not None:
         generalized, residual_note = _moments_on_cycle(moments, t0, grid, model.coordinate_names)
@@ -538,20 +710,120 @@ def from_data(model: HumanModel, kinematics, *, moments=None, grf=None, external
     else:
         generalized = model.inverse_dynamics(q, qd, qdd, external_forces=_foot_forces(model, q, forces, ground_moments))
         residual_note = "inverse dynamics of the model with the measured ground reactions"
+        if only_leg is not None:
+            generalized = _mirror_leg_moments(generalized, model.coordinate_names, only_leg, grid)
+            residual_note += f" (the other foot's loads mirrored from foot_{only_leg})"
         notes["moments_from"] = residual_note
-    solver = {"method": "from_data", "status": "data", "kinematics": name,
-              "moments": None if moments is None else str(moments),
-              "grf": None if loads is None else loads.path,
-              "external_loads": None if external_loads is None else str(external_loads),
+    solver = {"method": "from_data", "status": "data", **(record or {"kinematics": name}),
               "cycle": {"start_s": t0, "end_s": t1, "found_from": how}, "pelvis_residuals": residual_note,
               "hip_in_pelvis_m": None if hip_in_pelvis is None else list(hip_in_pelvis), **notes}
-    return Gait(model, speed, grid, q, qd, qdd, generalized, contact, solver, "measured", ground_moments)
+    gait = Gait(model, speed, grid, q, qd, qdd, generalized, contact, solver, "measured", ground_moments)
+    if loads is not None and moments is None:
+        warnings += residual_warnings(gait)
+        mass = mass_warning(gait)
+        if mass:
+            warnings.append(mass)
+        hip = gait.moments[:, 2]
+        if (check_hip_centre and hip_in_pelvis is None and not exact
+                and np.sqrt(np.mean(hip ** 2)) > RESIDUAL_MOMENT_FRACTION * model.mass * model.gravity * model.height):
+            try:
+                alternative = gait_from_measurements(model, time, original, loads=loads, speed=speed, start=start,
+                                                     cutoff_hz=cutoff_hz, only_leg=only_leg, name=name,
+                                                     hip_in_pelvis=typical_hip_in_pelvis(model.height),
+                                                     check_hip_centre=False)
+            except InputError:
+                alternative = None
+            line = None if alternative is None else hip_centre_warning(gait, alternative)
+            if line:
+                warnings.append(line)
+    if warnings:
+        solver["warnings"] = warnings
+    return gait
+
+
+def _covered_loads(loads: GroundLoads, events: dict, t0: float, period: float, stride: float, only_leg: str | None,
+                   weight: float) -> tuple[GroundLoads, list[Uncovered]]:
+    """The loads with each foot's stances off the plates completed (module Notes, "Plates"), and
+    those stances; refuses a foot on the ground that no stance on a plate completes."""
+    sides = ("r", "l") if only_leg is None else (only_leg,)
+    step = float(np.median(np.diff(loads.time)))
+    gaps = uncovered_intervals({s: events[s] for s in sides}, t0, period, margin=2.0 * step)
+    force, moment = dict(loads.force), dict(loads.moment)
+    for side in sides:
+        force[side], moment[side] = complete_uncovered(loads.time, loads.force[side], loads.moment[side],
+                                                       [g for g in gaps if g.side == side], period, stride)
+    if only_leg is None:
+        inside = (loads.time >= t0 - 1e-9) & (loads.time <= t0 + period + 1e-9)
+        vertical = {s: force[s][inside, 1] for s in ("r", "l")}
+        holes = unsupported_intervals(loads.time[inside], vertical["r"] + vertical["l"], weight)
+        if holes:
+            a, b = holes[0]
+            where = (loads.time[inside] >= a) & (loads.time[inside] <= b)
+            off = [f"foot_{s}" for s in ("r", "l") if np.max(vertical[s][where]) <= CONTACT_THRESHOLD_N] or ["a foot"]
+            lowest = float(np.min(vertical["r"][where] + vertical["l"][where]))
+            raise InputError(f"{loads.path}: ground reactions at {a:.3f}-{b:.3f} s ({100 * (a - t0) / period:.0f}-"
+                             f"{100 * (b - t0) / period:.0f} % of the cycle)",
+                             f"{lowest:.0f} N on both feet together (under {NO_FLIGHT_FRACTION:g} body weight: "
+                             f"{' or '.join(off)} on the ground off the plates, and no stance of it on a plate a "
+                             "stride away to complete it from)",
+                             "a trial with every foot on the ground during the cycle either on a plate or on one a "
+                             "stride earlier or later; or only_leg 'r' or 'l' (--only-leg) to analyse the leg whose "
+                             "stances the plates hold")
+    return GroundLoads(loads.time, force, moment, loads.path, loads.notes), gaps
+
+
+def _on_ground(events: FootEvents, gaps: list[Uncovered], times: np.ndarray) -> np.ndarray:
+    """Whether the foot is on the ground at ``times`` (s): in a measured or completed stance."""
+    mask = in_stance(events, times)
+    for g in gaps:
+        mask |= (times >= g.start) & (times <= g.end)
+    return mask
+
+
+def _stance_share(events: FootEvents, gaps: list[Uncovered], side: str, t0: float, period: float) -> float:
+    """The fraction of ``[t0, t0 + period]`` in which the foot is in a measured or completed stance."""
+    intervals = sorted([(s.start, s.end) for s in events.stances] + [(g.start, g.end) for g in gaps if g.side == side])
+    total, reach = 0.0, t0
+    for a, b in intervals:
+        a, b = max(a, reach), min(b, t0 + period)
+        if b > a:
+            total += b - a
+            reach = b
+    return total / period
+
+
+def _half_cycle_later(grid: np.ndarray, force: np.ndarray, moment: np.ndarray, stride: float):
+    """The other foot's force and moment about the ground origin on the gait grid: this foot's half
+    a cycle later, half a stride back: ``F_o(t) = F(t + T/2)``, ``M_o(t) = M(t + T/2) - (L/2) F_y(t + T/2)``,
+    with ``M(t + T) = M(t) + L F_y(t)`` past the cycle's end (the same stance a stride on)."""
+    period = grid[-1]
+    later = grid + 0.5 * period
+    wrapped = later > period
+    tau = np.where(wrapped, later - period, later)
+    f = np.column_stack([np.interp(tau, grid, force[:, a]) for a in (0, 1)])
+    m = np.interp(tau, grid, moment) + (np.where(wrapped, stride, 0.0) - 0.5 * stride) * f[:, 1]
+    return f, m
+
+
+def _mirror_leg_moments(moments: np.ndarray, names, leg: str, grid: np.ndarray) -> np.ndarray:
+    """``moments`` with the other leg's joint moments replaced by ``leg``'s half a cycle later."""
+    out = moments.copy()
+    period = grid[-1]
+    tau = np.mod(grid + 0.5 * period, period)
+    other = "l" if leg == "r" else "r"
+    for joint in ("hip_flexion", "knee_angle", "ankle_angle"):
+        out[:, names.index(f"{joint}_{other}")] = np.interp(tau, grid, moments[:, names.index(f"{joint}_{leg}")])
+    return out
 
 
 def _coordinates_on_cycle(coordinates: dict, time: np.ndarray, t0: float, period: float, samples: int,
-                          cutoff_hz: float | None, speed: float | None, name: str, needs_pelvis: bool, names):
-    """``q, qd, qdd`` (frames, coordinates ``names``) on the uniform cycle grid, and what was assumed."""
-    present = list(coordinates)
+                          cutoff_hz: float | None, speed: float | None, name: str, needs_pelvis: bool, names,
+                          only_leg: str | None = None):
+    """``q, qd, qdd`` (frames, coordinates ``names``) on the uniform cycle grid, and what was assumed;
+    with ``only_leg`` the other leg's angles are that leg's half a cycle later."""
+    source = only_leg or "r"
+    other = "l" if source == "r" else "r"
+    present = [n for n in coordinates if only_leg is None or not n.endswith(f"_{other}") or n.startswith("pelvis")]
     values = np.column_stack([coordinates[n] for n in present])
     series = PeriodicFit.fit(time, values, t0, period, samples, cutoff_hz)
     grid = t0 + period * np.arange(samples + 1) / samples
@@ -569,16 +841,17 @@ def _coordinates_on_cycle(coordinates: dict, time: np.ndarray, t0: float, period
         if lacking:
             raise InputError(f"{name}: columns", ", ".join(lacking) + " missing",
                              "pelvis_tx and pelvis_ty (the ground reactions' points are in the lab frame)")
-    from_right = []
-    for side_joint in RIGHT_LEG:
-        left = side_joint[:-2] + "_l"
-        if left not in present:
-            shifted = [series.evaluate(grid + 0.5 * period, order)[:, present.index(side_joint)] for order in (0, 1, 2)]
+    mirrored = []
+    for joint in RIGHT_LEG:
+        own, target = f"{joint[:-2]}_{source}", f"{joint[:-2]}_{other}"
+        if target not in present and own in present:
+            shifted = [series.evaluate(grid + 0.5 * period, order)[:, present.index(own)] for order in (0, 1, 2)]
             for array, f in zip(out, shifted):
-                array[:, names.index(left)] = f
-            from_right.append(left)
-    if from_right:
-        assumed["from_the_right_leg_half_a_cycle_later"] = from_right
+                array[:, names.index(target)] = f
+            mirrored.append(target)
+    if mirrored:
+        side = {"r": "right", "l": "left"}[source]
+        assumed[f"from_the_{side}_leg_half_a_cycle_later"] = mirrored
     held = [n for n in ("pelvis_tilt", "lumbar_extension", "neck_flexion") if n not in present]
     if held:
         assumed["held_at_zero"] = held
@@ -591,14 +864,16 @@ def _coordinates_on_cycle(coordinates: dict, time: np.ndarray, t0: float, period
     return out[0], out[1], out[2], assumed
 
 
-def _loads_on_cycle(loads: _GroundLoads, t0: float, period: float, grid: np.ndarray, cutoff_hz: float | None,
-                    progression: np.ndarray):
+def _loads_on_cycle(loads: GroundLoads, t0: float, period: float, grid: np.ndarray, cutoff_hz: float | None,
+                    progression: np.ndarray, on_ground: dict | None = None):
     """Per-foot force (frames, 2) and moment about the ground origin (frames,) on the gait grid.
 
     The moment is filtered about the point ``(x_p(t), 0)`` that moves with the walking progression
     (``x_p = progression[0] + (progression[1] - progression[0]) (t - t0) / T``, the pelvis's mean
     advance): about it each foot's moment is periodic over the cycle (a foot's next stance is one
-    stride further on, and so is the point), so the periodic filter sees no jump."""
+    stride further on, and so is the point), so the periodic filter sees no jump. ``on_ground``
+    (side -> bool per grid frame): the filtered loads are zero where the foot is off the ground
+    (module Notes, "Plates")."""
     forces, moments = {}, {}
     start, end = progression
     for side in ("r", "l"):
@@ -610,8 +885,9 @@ def _loads_on_cycle(loads: _GroundLoads, t0: float, period: float, grid: np.ndar
         else:
             series = PeriodicFit.fit(loads.time, values, t0, period, _samples(loads.time, t0, period), cutoff_hz)
             fitted = series.evaluate(t0 + grid, 0, True)
-        forces[side] = fitted[:, :2]
-        moments[side] = fitted[:, 2] + (start + (end - start) * grid / period) * fitted[:, 1]
+        on = np.ones(len(grid)) if on_ground is None else on_ground[side].astype(float)
+        forces[side] = fitted[:, :2] * on[:, None]
+        moments[side] = (fitted[:, 2] + (start + (end - start) * grid / period) * fitted[:, 1]) * on
     return forces, moments
 
 

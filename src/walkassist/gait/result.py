@@ -157,7 +157,14 @@ class Gait:
     @property
     def stance_fraction(self) -> float:
         """Fraction of the cycle during which the right foot carries more than 20 N (NaN when the
-        gait has no ground forces)."""
+        gait has no ground forces).
+
+        A measured gait whose ``solver`` records the force plates' events (``events``, from the raw
+        vertical forces: :mod:`walkassist.gait.events`) takes the stance from them, not from its
+        low-pass filtered forces, whose ringing around the contacts shifts the 20 N crossings."""
+        recorded = self.solver.get("events", {}).get("stance_fraction")
+        if recorded is not None:
+            return float(recorded)
         if not self.has_ground_forces:
             return float("nan")
         on = self.foot_force("r")[:, 1] > CONTACT_THRESHOLD_N
