@@ -30,6 +30,8 @@ from pathlib import Path
 
 import click
 
+from .._labels import reduction_words
+
 #: Exit statuses of the error policy.
 EXIT_SOLVER = 1
 EXIT_INPUT = 2
@@ -353,8 +355,8 @@ def _predict_with_device(unassisted, device_file: Path, second_order: bool, sett
                    second_order=second_order)
     baseline, with_device = unassisted.objective, gait.solver["objective_with_device_W"]
     lines = [f"Eq. 2 unassisted {baseline:.2f} W; device on the unassisted motion {fixed.assisted.objective:.2f} W "
-             f"({fixed.assisted.reduction_pct:.1f} % less); gait re-predicted with the device {with_device:.2f} W "
-             f"({100.0 * (1.0 - with_device / baseline):.1f} % less)"]
+             f"({reduction_words(fixed.assisted.reduction_pct)}); gait re-predicted with the device {with_device:.2f} W "
+             f"({reduction_words(100.0 * (1.0 - with_device / baseline))})"]
     return gait, lines
 
 
@@ -503,7 +505,7 @@ def optimize_placement_command(gait_dir: Path, stiffness: float | None, seed: in
                                 seed=defaults.seed if seed is None else seed, restarts=defaults.restarts)
     result.save(out)
     click.echo(f"placement: {result.body1} - {result.body2}, objective {result.objective_baseline:.2f} -> "
-               f"{result.objective_assisted:.2f} W ({result.reduction_pct:.1f} % less) -> {out}")
+               f"{result.objective_assisted:.2f} W ({reduction_words(result.reduction_pct)}) -> {out}")
     _echo_placement_bound_note(result.as_dict()["on_search_bound"])
     _echo_warning(_validation_warning({gait_dir: gait}))
 

@@ -166,7 +166,7 @@ def resolve_datafile(path, datafile: str) -> tuple[Path, str | None]:
     name = PureWindowsPath(datafile).name
     beside = xml.parent / name
     if name and beside.is_file():
-        return beside, (f"{xml.name}: datafile {datafile!r} does not exist here; using {name} next to the "
+        return beside, (f"{xml.name}: datafile '{datafile}' does not exist here; using {name} next to the "
                         "ExternalLoads file")
     raise InputError(f"{xml}: <datafile>", datafile,
                      f"an existing ground-reaction file (looked for it as written and as {name or datafile!r} next to "

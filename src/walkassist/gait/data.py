@@ -757,18 +757,17 @@ def _covered_loads(loads: GroundLoads, events: dict, t0: float, period: float, s
         vertical = {s: force[s][inside, 1] for s in ("r", "l")}
         holes = unsupported_intervals(loads.time[inside], vertical["r"] + vertical["l"], weight)
         if holes:
-            a, b = holes[0]
+            a, b = max(holes, key=lambda hole: hole[1] - hole[0])
             where = (loads.time[inside] >= a) & (loads.time[inside] <= b)
             off = [f"foot_{s}" for s in ("r", "l") if np.max(vertical[s][where]) <= CONTACT_THRESHOLD_N] or ["a foot"]
             lowest = float(np.min(vertical["r"][where] + vertical["l"][where]))
-            raise InputError(f"{loads.path}: ground reactions at {a:.3f}-{b:.3f} s ({100 * (a - t0) / period:.0f}-"
-                             f"{100 * (b - t0) / period:.0f} % of the cycle)",
-                             f"{lowest:.0f} N on both feet together (under {NO_FLIGHT_FRACTION:g} body weight: "
-                             f"{' or '.join(off)} on the ground off the plates, and no stance of it on a plate a "
-                             "stride away to complete it from)",
-                             "a trial with every foot on the ground during the cycle either on a plate or on one a "
-                             "stride earlier or later; or only_leg 'r' or 'l' (--only-leg) to analyse the leg whose "
-                             "stances the plates hold")
+            raise InputError(f"{loads.path}: {' or '.join(off)} on the ground off the plates at {a:.3f}-{b:.3f} s "
+                             f"({100 * (a - t0) / period:.0f}-{100 * (b - t0) / period:.0f} % of the cycle)",
+                             f"{lowest:.0f} N on both feet",
+                             f"at least {NO_FLIGHT_FRACTION:g} body weight on the feet at every instant (walking has "
+                             "no flight phase), each foot on a plate or completed from its stance on a plate a "
+                             "stride away, which this trial does not hold; or --only-leg r|l (only_leg=) to analyse "
+                             "the leg whose stances the plates hold")
     return GroundLoads(loads.time, force, moment, loads.path, loads.notes), gaps
 
 

@@ -243,7 +243,8 @@ def _merged(items: list[Uncovered]) -> list[Uncovered]:
 
 
 def complete_uncovered(time: np.ndarray, force: np.ndarray, moment: np.ndarray, gaps: list[Uncovered],
-                       period: float, stride_length: float) -> tuple[np.ndarray, np.ndarray]:
+                       period: float, stride_length: float,
+                       threshold: float = CONTACT_THRESHOLD_N) -> tuple[np.ndarray, np.ndarray]:
     """A foot's force and moment about the ground origin with its uncovered stances completed.
 
     Parameters
@@ -258,6 +259,9 @@ def complete_uncovered(time: np.ndarray, force: np.ndarray, moment: np.ndarray, 
         This foot's, each with its shift ``k``.
     period, stride_length : float
         s and m.
+    threshold : float
+        N: within :data:`MERGE_GAP_S` of a gap, the samples below it are completed too (the
+        stance's ends, where the force rises from and falls to zero below the event threshold).
 
     Returns
     -------
@@ -266,7 +270,9 @@ def complete_uncovered(time: np.ndarray, force: np.ndarray, moment: np.ndarray, 
     """
     force, moment = force.copy(), moment.copy()
     for gap in gaps:
-        inside = (time >= gap.start) & (time <= gap.end)
+        # the stance's ends below the threshold (the force rising from and falling to zero) too
+        tails = (time >= gap.start - MERGE_GAP_S) & (time <= gap.end + MERGE_GAP_S) & (force[:, 1] < threshold)
+        inside = ((time >= gap.start) & (time <= gap.end)) | tails
         source = time[inside] + gap.strides * period
         fx, fy = (np.interp(source, time, force[:, a]) for a in (0, 1))
         force[inside] = np.column_stack([fx, fy])

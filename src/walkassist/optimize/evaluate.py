@@ -38,6 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._labels import reduction_words
 from ..device.design_space import SIDES
 from ..device.spring import (FREE_LENGTH_SCALE, AssistedGait, Design, Spring, assist, initial_length,
                              springs_for_design)
@@ -173,7 +174,7 @@ class DesignEvaluation:
                          f"{with_device[name] - base[name]:+10.3f}")
         lines.append(f"Eq. 2: {self.objective_baseline:.2f} W ({self.objective_baseline / model.mass:.3f} W/kg) "
                      f"-> {self.objective_assisted:.2f} W ({self.objective_assisted / model.mass:.3f} W/kg), "
-                     f"{self.reduction_pct:.2f} % less")
+                     f"{reduction_words(self.reduction_pct, 2)}")
         return "\n".join(lines)
 
     def save(self, directory) -> Path:

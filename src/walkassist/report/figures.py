@@ -26,6 +26,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
 import numpy as np  # noqa: E402
 
+from .._labels import change_label, reduction_words  # noqa: E402
 from ..errors import InputError  # noqa: E402
 from .results import CASE_LABELS, StudyResults, cycle_percent  # noqa: E402
 
@@ -198,7 +199,7 @@ def fig4_placement(results: StudyResults):
     _cycle_axis(moment_ax, "hip moment (N m/kg)\nextension +")
     _cycle_axis(power_ax, "hip power (W/kg)")
     moment_ax.set_title(f"right hip, {v:g} m/s: Eq. 2 objective {p['objective_baseline_W']:.1f} -> "
-                        f"{p['objective_assisted_W']:.1f} W ({p['reduction_pct']:.1f} % less)", fontsize=10)
+                        f"{p['objective_assisted_W']:.1f} W ({reduction_words(p['reduction_pct'])})", fontsize=10)
     moment_ax.legend(fontsize=8)
     return fig
 
@@ -243,7 +244,7 @@ def fig6_energy(results: StudyResults):
         if case != "none":
             for bar, v in zip(bars, speeds):
                 reduction = 100.0 * (1.0 - results.objective(v, case) / results.objective(v, "none"))
-                ax.annotate(f"-{reduction:.1f} %", (bar.get_x() + bar.get_width() / 2, bar.get_height()),
+                ax.annotate(change_label(reduction), (bar.get_x() + bar.get_width() / 2, bar.get_height()),
                             ha="center", va="bottom", fontsize=7, rotation=90, xytext=(0, 2),
                             textcoords="offset points")
     ax.set_ylim(0.0, 1.25 * top if top > 0 else 1.0)

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._labels import speed_key
+from .._labels import reduction_words, speed_key
 from ..device.design_space import JOINTS_BETWEEN_BANDS, band_of
 from ..optimize.placement import placement_at_bounds
 from ..optimize.stiffness import designs_at_bounds
@@ -232,10 +232,10 @@ def compare_findings(results: StudyResults) -> list[Finding]:
                                                               / _mean_abs(gait.time, gait.moments[:, hip]))}
     smallest = min(min(c.values()) for c in hip_changes.values())
     made["hip_reduced_both_designs"] = (
-        "hip positive power reduced by " + ", ".join(
-            f"{c['hip_positive_power_reduction_pct']:.0f} %" for c in hip_changes.values())
-        + " and mean |hip moment| by " + ", ".join(
-            f"{c['hip_mean_abs_moment_reduction_pct']:.0f} %" for c in hip_changes.values())
+        "hip positive power " + ", ".join(
+            reduction_words(c['hip_positive_power_reduction_pct'], 0) for c in hip_changes.values())
+        + "; mean |hip moment| " + ", ".join(
+            reduction_words(c['hip_mean_abs_moment_reduction_pct'], 0) for c in hip_changes.values())
         + " (" + ", ".join(hip_changes) + ")",
         "agree" if smallest >= SIGNIFICANT_PCT else "partly" if smallest > 0 else "differ",
         f"agree: every reduction at least {SIGNIFICANT_PCT:g} %; partly: all reduced", hip_changes)
@@ -465,8 +465,8 @@ def render_report(results: StudyResults, findings: list[Finding], files: dict, v
                "to come from the gait rather than from the device optimization."),
             f"- Paper findings: {verdicts.count('agree')} agree, {verdicts.count('partly')} partly, "
             f"{verdicts.count('differ')} differ, {verdicts.count('n/a')} not applicable (of {len(findings)}).",
-            f"- Step 1: spring from {p['body1']} to {p['body2']}, Eq. 2 reduced by {_p2(p['reduction_pct'])} % "
-            f"(paper: {PAPER_REDUCTION_PCT} %).",
+            f"- Step 1: spring from {p['body1']} to {p['body2']}, Eq. 2 {reduction_words(p['reduction_pct'], 2)} "
+            f"(paper: {PAPER_REDUCTION_PCT} % less).",
             f"- Kinetic realism (joint moments and powers, hip negative work, stance against Bovi et al. 2011): "
             f"**{sum(bool(results.validation[v].get('kinetics_passed')) for v in speeds)} of {len(speeds)}** gaits pass; "
             "the device is designed on these kinetics."]
