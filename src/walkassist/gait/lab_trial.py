@@ -312,3 +312,108 @@ def _write_external_loads(path: Path, plates, datafile: str) -> None:
     ET.SubElement(loads, "datafile").text = datafile
     ET.indent(doc, space="\t")
     ET.ElementTree(doc).write(os.fspath(path), encoding="UTF-8", xml_declaration=True)
+
+
+#: Half-width of a synthetic plate across the walk, m, and the depth of its sensor origin below the
+#: working surface (the C3D ``FORCE_PLATFORM:ORIGIN``, as AMTI's plates have it), m.
+PLATE_HALF_WIDTH_M = 0.25
+PLATE_ORIGIN_DEPTH_M = 0.04
+
+
+def write_c3d_trial(trial: OvergroundTrial, path, marker_set=None) -> Path:
+    """The trial as a C3D file: the markers of ``marker_set`` at 100 Hz (mm) and each plate as six
+    analog channels of a type-2 force platform (Fx, Fy, Fz, Mx, My, Mz at the sensor origin, N and
+    N mm, 10 samples per marker frame).
+
+    Parameters
+    ----------
+    trial : OvergroundTrial
+    path : str or path-like
+    marker_set : MarkerSet, optional
+        Default: :func:`walkassist.gait.markers.load_marker_set`.
+
+    Returns
+    -------
+    Path
+
+    Notes
+    -----
+    Lab frame: X along the walk, Y to the subject's left, Z up (walking along +X). A marker at
+    ``(x, y)`` in the model's plane, ``lateral_m`` to the right, is at ``(x, -lateral_m, y)``. Each
+    plate is ``2 PLATE_HALF_WIDTH_M`` wide across the walk, its frame x along X and z down (y = -Y),
+    its sensor origin :data:`PLATE_ORIGIN_DEPTH_M` below the surface; the channels hold the
+    reaction on the subject (``Fz`` negative under load, as AMTI's). The wrench of each sample acts
+    at the centre of pressure ``(M_O / F_y, Y_foot, 0)`` on the surface (``Y_foot`` the mean lateral
+    position of that foot's markers), plus the couple about the lateral axis that keeps the
+    sagittal moment exact where the foot carries under 1 N; so the moment about the lateral axis
+    of every sample is the trial's, to the C3D file's single precision.
+    """
+    import ezc3d  # heavy compiled dependency: imported only where C3D files are read or written
+
+    from .markers import load_marker_set
+
+    marker_set = marker_set or load_marker_set()
+    model = trial.gait.model
+    frames = len(trial.time)
+    rate = 1.0 / float(np.median(np.diff(trial.time)))
+    per_frame = 10
+    analog_time = np.arange(frames * per_frame) / (rate * per_frame)
+    poses = model.body_poses(trial.q)
+    points = np.zeros((4, len(marker_set.markers), frames))
+    for j, spec in enumerate(marker_set.markers):
+        x, y, theta = poses[spec.body].T
+        px, py = spec.point(model)
+        points[0, j] = x + np.cos(theta) * px - np.sin(theta) * py
+        points[1, j] = -spec.lateral_m
+        points[2, j] = y + np.sin(theta) * px + np.cos(theta) * py
+    points[:3] *= 1000.0
+    points[3] = 1.0
+    rotation = np.diag([1.0, -1.0, -1.0])
+    origin = np.array([0.0, 0.0, PLATE_ORIGIN_DEPTH_M])
+    analogs, labels, corners_all, origins = [], [], [], []
+    for k, plate in enumerate(trial.plates):
+        x0, x1 = plate.x_range_m
+        corners = np.array([[x1, -PLATE_HALF_WIDTH_M, 0.0], [x0, -PLATE_HALF_WIDTH_M, 0.0],
+                            [x0, PLATE_HALF_WIDTH_M, 0.0], [x1, PLATE_HALF_WIDTH_M, 0.0]])
+        centre = corners.mean(axis=0)
+        feet = [m.lateral_m for m in marker_set.on_body(f"foot_{plate.side}")]
+        lateral = -float(np.mean(feet)) if feet else 0.0
+        fx, fy = (np.interp(analog_time, trial.force_time, plate.force[:, a]) for a in (0, 1))
+        sagittal = np.interp(analog_time, trial.force_time, plate.moment)
+        force = np.column_stack([fx, np.zeros_like(fx), fy])
+        loaded = fy > 1.0
+        cop = np.column_stack([np.where(loaded, sagittal / np.where(loaded, fy, 1.0), centre[0]),
+                               np.full_like(fx, lateral), np.zeros_like(fx)])
+        right = np.array([0.0, -1.0, 0.0])
+        moment_origin = np.cross(cop, force)
+        moment_origin += np.outer(sagittal - moment_origin @ right, right)
+        about_centre = moment_origin - np.cross(centre, force)
+        force_raw = force @ rotation  # rotation is its own transpose
+        surface_raw = about_centre @ rotation
+        sensor_raw = surface_raw - np.cross(force_raw, -origin)
+        analogs += [force_raw[:, 0], force_raw[:, 1], force_raw[:, 2], 1000.0 * sensor_raw[:, 0],
+                    1000.0 * sensor_raw[:, 1], 1000.0 * sensor_raw[:, 2]]
+        labels += [f"{c}{k + 1}" for c in ("Fx", "Fy", "Fz", "Mx", "My", "Mz")]
+        corners_all.append(1000.0 * corners.T)
+        origins.append(1000.0 * origin)
+    c3d = ezc3d.c3d()
+    c3d["parameters"]["POINT"]["RATE"]["value"] = [rate]
+    c3d["parameters"]["POINT"]["LABELS"]["value"] = list(marker_set.names)
+    c3d["parameters"]["POINT"]["UNITS"]["value"] = ["mm"]
+    c3d["data"]["points"] = points
+    c3d["parameters"]["ANALOG"]["RATE"]["value"] = [rate * per_frame]
+    c3d["parameters"]["ANALOG"]["LABELS"]["value"] = labels
+    c3d["parameters"]["ANALOG"]["UNITS"]["value"] = ["N", "N", "N", "Nmm", "Nmm", "Nmm"] * len(trial.plates)
+    c3d["data"]["analogs"] = np.array(analogs)[None, :, :]
+    n = len(trial.plates)
+    plates = c3d["parameters"]["FORCE_PLATFORM"]  # the empty file's group: INT and FLOAT parameters, kept
+    plates["USED"]["value"] = np.array([n])
+    plates["TYPE"]["value"] = np.array([2] * n)
+    plates["ZERO"]["value"] = np.array([1, 0])
+    plates["CORNERS"]["value"] = np.stack(corners_all, axis=-1)
+    plates["ORIGIN"]["value"] = np.stack(origins, axis=-1)
+    plates["CHANNEL"]["value"] = np.arange(1, 6 * n + 1).reshape(n, 6).T
+    out = Path(os.fspath(path))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    c3d.write(str(out))
+    return out
