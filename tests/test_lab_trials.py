@@ -17,6 +17,7 @@ the trial with every stance on a plate, against +0.5 % for the 50-node gait).
 """
 
 import functools
+import json
 import shutil
 
 import numpy as np
@@ -271,3 +272,59 @@ def test_a_two_plate_trial_gives_the_predicted_gaits_eq2_and_step1_design(tmp_pa
     # which end is called 1 does not matter
     ends = lambda p: {p.body1: np.sign(p.v1), p.body2: np.sign(p.v2)}  # noqa: E731
     assert ends(ours) == ends(theirs)
+
+
+def test_a_synthetic_c3d_gives_back_the_predicted_angles_and_moments(tmp_path):
+    """The C3D route on a C3D made from the prediction (markers from the body's kinematics, each
+    plate's six analog channels from its contact forces): the joint angles within 0.5 deg RMS with
+    the default options (measured 2026-12-23: at most 0.42 deg, the 6 Hz filter), and the joint
+    moments within 3 % RMS of their range read without the filter (measured: at most 1.8 %; with
+    the 6 Hz filter the prediction's heel-strike transients are smoothed, 2-11 %, as in the .mot
+    route). The inverse kinematics fits the markers to the file's single precision."""
+    from walkassist.gait.c3d import from_c3d
+    from walkassist.gait.lab_trial import write_c3d_trial
+
+    gait = coarse()
+    path = write_c3d_trial(two_plate(), tmp_path / "trial.c3d")
+    pct = np.linspace(0.0, 100.0, 201)
+
+    def on_phase(g, values):
+        return np.array([np.interp(pct, 100 * g.time / g.stride_time, c) for c in values.T]).T
+
+    default = from_c3d(gait.model, path)
+    assert default.solver["inverse_kinematics"]["max_marker_error_m"] < 1e-6
+    angles = np.degrees(np.sqrt(np.mean((on_phase(default, default.q[:, 3:]) - on_phase(gait, gait.q[:, 3:])) ** 2,
+                                        axis=0)))
+    assert np.all(angles < 0.5), angles
+    unfiltered = from_c3d(gait.model, path, cutoff_hz=None)
+    ours, theirs = on_phase(unfiltered, unfiltered.moments[:, 3:]), on_phase(gait, gait.moments[:, 3:])
+    relative = np.sqrt(np.mean((ours - theirs) ** 2, axis=0)) / np.ptp(theirs, axis=0)
+    assert np.all(relative < 0.03), relative
+
+
+def test_several_trials_through_the_cli_give_a_mean_gait_with_its_spread(tmp_path, capsys):
+    """Two trials of one subject (the same prediction started at two phases, one written with
+    trailing tabs) through --from-data twice, and as C3D through a folder: OUT is the validated mean
+    gait, OUT/trials/ each trial, OUT/trials.json the SD per point; identical cycles have zero spread
+    and their mean is either of them (Eq. 2 within 0.5 %)."""
+    from walkassist.gait.lab_trial import write_c3d_trial
+
+    gait = coarse()
+    first = write_opensim_trial(two_plate(), tmp_path / "a")
+    second = write_opensim_trial(overground_trial(gait, first_phase=-0.4), tmp_path / "b", trailing_tabs=True)
+    out = tmp_path / "mean"
+    code, stdout, stderr = run(capsys, "gait", "--from-data", first["kinematics"], "--external-loads",
+                               first["external_loads"], "--from-data", second["kinematics"], "--external-loads",
+                               second["external_loads"], "--out", out)
+    assert code == 0, stderr
+    assert "mean of 2 trials" in stdout and sorted(p.name for p in (out / "trials").iterdir()) == ["1_ik", "2_ik"]
+    spread = json.loads((out / "trials.json").read_text())
+    assert len(spread["phase_percent"]) == 101
+    assert max(spread["sd"]["q_knee_angle_r_deg_or_m"]) < 0.5
+    assert Gait.load(out).objective == pytest.approx(Gait.load(out / "trials" / "1_ik").objective, rel=5e-3)
+    folder = tmp_path / "c3d"
+    write_c3d_trial(two_plate(), folder / "walk_01.c3d")
+    write_c3d_trial(overground_trial(gait, first_phase=-0.4), folder / "walk_02.c3d")
+    code, stdout, stderr = run(capsys, "gait", "--from-c3d", folder, "--out", tmp_path / "c3d_mean")
+    assert code == 0, stderr
+    assert sorted(p.name for p in (tmp_path / "c3d_mean" / "trials").iterdir()) == ["walk_01", "walk_02"]

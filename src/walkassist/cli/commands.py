@@ -200,15 +200,24 @@ def config_command(show: bool, check: str | None, population: bool) -> None:
 @click.option("--source", type=click.Choice(["predicted", "normative"]), default="predicted", show_default=True,
               help="predicted: solve for the gait of least positive joint power; normative: the average adult "
                    "(Bovi et al. 2011 mean angles and moments scaled to the body), no solve.")
-@click.option("--from-data", "kinematics", type=click.Path(exists=True, dir_okay=False, path_type=Path), default=None,
+@click.option("--from-data", "kinematics", type=click.Path(exists=True, dir_okay=False, path_type=Path), multiple=True,
               metavar="KINEMATICS", help="A lab's gait instead: joint angles (OpenSim IK .mot/.sto, CSV, or a "
-                                         "walkassist states.csv) with --moments or --grf and --external-loads.")
-@click.option("--moments", type=click.Path(exists=True, dir_okay=False, path_type=Path), default=None,
+                                         "walkassist states.csv) with --moments or --grf and --external-loads. "
+                                         "Repeat for several trials of one subject (each with its own --moments or "
+                                         "--external-loads, in the same order): OUT holds their mean gait.")
+@click.option("--from-c3d", "c3d", type=click.Path(exists=True, path_type=Path), multiple=True, metavar="TRIAL.c3d",
+              help="A lab's gait from a C3D trial: its markers (--markers) by planar inverse kinematics, its force "
+                   "platforms as the ground reactions. Repeat, or give a folder of .c3d files, for several trials "
+                   "of one subject: OUT holds their mean gait.")
+@click.option("--markers", "marker_file", type=click.Path(exists=True, dir_okay=False, path_type=Path), default=None,
+              metavar="MARKERS.toml", help="With --from-c3d: the marker set (default: Plug-in Gait, "
+                                           "walkassist/data/markers/plug_in_gait_sagittal.toml).")
+@click.option("--moments", type=click.Path(exists=True, dir_okay=False, path_type=Path), multiple=True,
               metavar="ID.sto", help="With --from-data: OpenSim inverse-dynamics moments, used as given.")
-@click.option("--grf", type=click.Path(exists=True, dir_okay=False, path_type=Path), default=None, metavar="GRF.mot",
+@click.option("--grf", type=click.Path(exists=True, dir_okay=False, path_type=Path), multiple=True, metavar="GRF.mot",
               help="With --from-data and --external-loads: ground reaction forces (default: the datafile the "
                    "ExternalLoads names); without --moments the joint moments are our inverse dynamics with them.")
-@click.option("--external-loads", type=click.Path(exists=True, dir_okay=False, path_type=Path), default=None,
+@click.option("--external-loads", type=click.Path(exists=True, dir_okay=False, path_type=Path), multiple=True,
               metavar="LOADS.xml", help="With --from-data: the OpenSim ExternalLoads file of the GRF.")
 @click.option("--start", type=float, default=None, metavar="SECONDS",
               help="With --from-data: a right-foot initial contact to start the cycle at when the GRF give none "
@@ -241,10 +250,10 @@ def config_command(show: bool, check: str | None, population: bool) -> None:
                    "started from the unassisted prediction; Eq. 2 counts the human's net joint moments.")
 @_out("Directory for the gait files (gait.json, kinematics.mot, moments.csv, ..., validation.txt).")
 @click.pass_context
-def gait_command(ctx, speed: float | None, height: float, mass: float, source: str, kinematics: Path | None,
-                 moments: Path | None, grf: Path | None, external_loads: Path | None, start: float | None,
-                 osim: Path | None, only_leg: str | None, cutoff_hz: float, restarts: int, nodes: int | None, second_order: bool,
-                 device_file: Path | None,
+def gait_command(ctx, speed: float | None, height: float, mass: float, source: str, kinematics: tuple[Path, ...],
+                 c3d: tuple[Path, ...], marker_file: Path | None, moments: tuple[Path, ...], grf: tuple[Path, ...],
+                 external_loads: tuple[Path, ...], start: float | None, osim: Path | None, only_leg: str | None,
+                 cutoff_hz: float, restarts: int, nodes: int | None, second_order: bool, device_file: Path | None,
                  out: Path) -> None:
     """Make a gait (predicted, normative or from a lab's files), save it and validate it.
 
@@ -256,10 +265,16 @@ def gait_command(ctx, speed: float | None, height: float, mass: float, source: s
 
     --source normative: the average adult of Bovi et al. (2011) at SPEED, scaled to the body.
 
-    --from-data KINEMATICS: the first full cycle of the recording (from the GRF's right-foot initial
-    contacts, else from the kinematics), filtered at --cutoff-hz, with the moments of --moments or
-    our inverse dynamics with --grf/--external-loads; the pelvis residuals and what was assumed
-    are printed.
+    --from-data KINEMATICS: the first full cycle of the recording (from a right-foot heel strike on
+    the plates, else from the kinematics), filtered at --cutoff-hz, with the moments of --moments or
+    our inverse dynamics with --grf/--external-loads (a foot's stance off the plates completed from
+    its stance on a plate a stride away, or --only-leg); the pelvis residuals, what was assumed and
+    the plausibility warnings are printed.
+
+    --from-c3d TRIAL.c3d: the same from a C3D file, its markers by planar inverse kinematics.
+    Several trials (--from-data or --from-c3d repeated, or a folder of .c3d): each is read as one,
+    OUT holds the mean gait (validated), OUT/trials/<name>/ each trial and OUT/trials.json the
+    between-trial SD per point of the cycle.
 
     --device PLACEMENT.json: the predicted gait with the springs worn, started from the unassisted
     one; gait.json's solver record holds the springs, and Eq. 2 without the device, with it on the
@@ -269,15 +284,22 @@ def gait_command(ctx, speed: float | None, height: float, mass: float, source: s
     validation.json (comparison with Bovi 2011, also printed)."""
     from .. import HumanModel
 
-    _check_gait_options(ctx, speed, source, kinematics, grf, external_loads, moments)
+    c3d = _c3d_trials(c3d)
+    _check_gait_options(ctx, speed, source, kinematics, c3d, grf, external_loads, moments)
     _check_out(out, "gait.json", "gait folder")
     body = HumanModel(height, mass)
-    if kinematics is not None:
-        from ..gait.data import from_data, hip_in_pelvis_of_osim
+    data_route = bool(kinematics or c3d)
+    trials = None
+    if data_route:
+        trials = _read_trials(body, kinematics, c3d, marker_file, moments, grf, external_loads, speed, start,
+                              cutoff_hz or None, only_leg, osim)
+        if len(trials) == 1:
+            gait = trials[0][1]
+        else:
+            from ..gait.trials import mean_gait
 
-        gait = from_data(body, kinematics, moments=moments, grf=grf, external_loads=external_loads, speed=speed,
-                         start=start, cutoff_hz=cutoff_hz or None, only_leg=only_leg,
-                         hip_in_pelvis=None if osim is None else hip_in_pelvis_of_osim(osim))
+            trial_set = mean_gait([g for _, g in trials], [n for n, _ in trials])
+            gait = trial_set.mean
     elif source == "normative":
         from ..gait import normative
 
@@ -290,7 +312,7 @@ def gait_command(ctx, speed: float | None, height: float, mass: float, source: s
     device_lines = []
     if device_file is not None:
         gait, device_lines = _predict_with_device(gait, device_file, second_order, settings)
-    validation = _save_validated_gait(gait, out)
+    validation = _save_validated_gait(gait, out, None if trials is None or len(trials) == 1 else trial_set)
     click.echo(_gait_line(gait, out))
     for line in device_lines:
         click.echo(line)
@@ -299,48 +321,114 @@ def gait_command(ctx, speed: float | None, height: float, mass: float, source: s
         verdict = "strict local minimum" if check["passed"] else "NOT a strict local minimum"
         click.echo(f"second-order check: {verdict} (reduced Hessian on {check['null_space_dimension']} free "
                    f"directions, smallest eigenvalue {check['min_eigenvalue']:.3g})")
-    if kinematics is not None:
+    if data_route and len(trials) == 1:
         click.echo("\n".join(_data_lines(gait)))
+    elif data_route:
+        for name, trial in trials:
+            click.echo(f"trial {name}: cycle {trial.solver['cycle']['start_s']:.4f}-{trial.solver['cycle']['end_s']:.4f} s, "
+                       f"{trial.speed:.2f} m/s, stride {trial.stride_time:.3f} s, objective {trial.objective:.1f} W")
+        click.echo(f"mean of {len(trials)} trials -> {out} (each in {out / 'trials'}, the SD per point in "
+                   f"{out / 'trials.json'})")
     click.echo(validation.table())
-    if kinematics is not None:
-        for line in gait.solver.get("read", []):
-            click.echo(f"note: {line}", err=True)
-        for line in gait.solver.get("warnings", []):
-            click.echo(f"warning: {line}", err=True)
+    if data_route:
+        several = len(trials) > 1
+        for name, trial in trials:
+            prefix = f"{name}: " if several else ""
+            for line in trial.solver.get("read", []):
+                click.echo(f"note: {prefix}{line}", err=True)
+            for line in trial.solver.get("warnings", []):
+                click.echo(f"warning: {prefix}{line}", err=True)
         if validation.failures:
             click.echo(f"warning: the cycle fails validation against Bovi et al. (2011): {'; '.join(validation.failures)}"
                        " -- check the cycle (its start and end above), --speed and --height, and that both feet's "
                        "loads are complete", err=True)
 
 
-#: Options of ``walkassist gait`` that only data gaits take, and those only predicted gaits take.
-_DATA_ONLY = ("moments", "grf", "external_loads", "start", "osim", "only_leg", "cutoff_hz")
+#: Options of ``walkassist gait`` that only data gaits take, and those only predicted gaits take; and
+#: those of the OpenSim-files route that a C3D trial does not take.
+_DATA_ONLY = ("moments", "grf", "external_loads", "start", "osim", "only_leg", "cutoff_hz", "marker_file")
 _PREDICTED_ONLY = ("restarts", "nodes", "second_order", "device_file")
+_OPENSIM_FILES_ONLY = ("moments", "grf", "external_loads", "osim")
 
 
-def _check_gait_options(ctx, speed, source, kinematics, grf, external_loads, moments) -> None:
+def _c3d_trials(paths: tuple[Path, ...]) -> tuple[Path, ...]:
+    """The C3D files of ``--from-c3d``: files as given, folders as their ``*.c3d`` files in name order."""
+    from ..errors import InputError
+
+    out = []
+    for path in paths:
+        if path.is_dir():
+            found = sorted(p for p in path.iterdir() if p.suffix.lower() == ".c3d" and p.is_file())
+            if not found:
+                raise InputError(f"--from-c3d {path}", "a folder without .c3d files", "C3D files or a folder of them")
+            out += found
+        else:
+            out.append(path)
+    return tuple(out)
+
+
+def _check_gait_options(ctx, speed, source, kinematics, c3d, grf, external_loads, moments) -> None:
     """Usage errors of ``walkassist gait``: options that make no sense together (one line, exit 2)."""
     from click.core import ParameterSource
 
     given = {p.name for p in ctx.command.params
              if ctx.get_parameter_source(p.name) not in (ParameterSource.DEFAULT, ParameterSource.DEFAULT_MAP, None)}
     flag = {p.name: p.opts[0] for p in ctx.command.params}
-    route = "--from-data" if kinematics is not None else f"--source {source}"
-    if kinematics is not None and "source" in given:
-        raise click.UsageError("--from-data and --source exclude each other (a data gait is its own source)", ctx)
-    lacking = [flag[n] for n in _DATA_ONLY if n in given] if kinematics is None else []
+    data = bool(kinematics or c3d)
+    route = "--from-data" if kinematics else "--from-c3d" if c3d else f"--source {source}"
+    if kinematics and c3d:
+        raise click.UsageError("--from-data and --from-c3d exclude each other (one kind of trial at a time)", ctx)
+    if data and "source" in given:
+        raise click.UsageError(f"{route} and --source exclude each other (a data gait is its own source)", ctx)
+    lacking = [flag[n] for n in _DATA_ONLY if n in given] if not data else []
     if lacking:
         raise click.UsageError(f"{', '.join(lacking)} needs --from-data KINEMATICS", ctx)
-    wrong = [flag[n] for n in _PREDICTED_ONLY if n in given] if kinematics is not None or source != "predicted" else []
+    wrong = [flag[n] for n in _PREDICTED_ONLY if n in given] if data or source != "predicted" else []
     if wrong:
         raise click.UsageError(f"{', '.join(wrong)} cannot be used with {route} (predicted gaits only)", ctx)
-    if grf is not None and external_loads is None:
+    if c3d:
+        wrong = [flag[n] for n in _OPENSIM_FILES_ONLY if n in given]
+        if wrong:
+            raise click.UsageError(f"{', '.join(wrong)} cannot be used with --from-c3d (the C3D file holds the "
+                                   "markers and the force platforms)", ctx)
+    elif "marker_file" in given:
+        raise click.UsageError("--markers needs --from-c3d TRIAL.c3d", ctx)
+    if grf and not external_loads:
         raise click.UsageError("--grf needs --external-loads (the ExternalLoads .xml naming its columns and bodies)",
                                ctx)
-    if kinematics is not None and moments is None and external_loads is None:
+    if kinematics and not moments and not external_loads:
         raise click.UsageError("--from-data needs --moments ID.sto or --external-loads LOADS.xml (with --grf)", ctx)
-    if kinematics is None and speed is None:
+    for name, values in (("moments", moments), ("grf", grf), ("external_loads", external_loads)):
+        if values and kinematics and len(values) != len(kinematics):
+            raise click.UsageError(f"{flag[name]} given {len(values)} times for {len(kinematics)} --from-data trials "
+                                   "(one per trial, in the same order)", ctx)
+    if not data and speed is None:
         raise click.UsageError(f"Missing option '--speed' (required with {route})", ctx)
+
+
+def _read_trials(body, kinematics, c3d, marker_file, moments, grf, external_loads, speed, start, cutoff_hz, only_leg,
+                 osim) -> list:
+    """``[(name, Gait)]``: each trial of ``--from-data`` or ``--from-c3d``, read as one."""
+    if c3d:
+        from ..gait.c3d import from_c3d
+        from ..gait.markers import load_marker_set
+
+        markers = load_marker_set(marker_file, body)
+        return [(path.stem, from_c3d(body, path, marker_set=markers, speed=speed, start=start, cutoff_hz=cutoff_hz,
+                                     only_leg=only_leg)) for path in c3d]
+    from ..gait.data import from_data, hip_in_pelvis_of_osim
+
+    hip = None if osim is None else hip_in_pelvis_of_osim(osim)
+    out = []
+    for k, path in enumerate(kinematics):
+        pick = lambda values: values[k] if values else None  # noqa: E731
+        out.append((path.stem, from_data(body, path, moments=pick(moments), grf=pick(grf),
+                                         external_loads=pick(external_loads), speed=speed, start=start,
+                                         cutoff_hz=cutoff_hz, only_leg=only_leg, hip_in_pelvis=hip)))
+    names = [n for n, _ in out]
+    if len(set(names)) != len(names):
+        out = [(f"{k + 1}_{n}", g) for k, (n, g) in enumerate(out)]
+    return out
 
 
 def _predict_with_device(unassisted, device_file: Path, second_order: bool, settings=None):
@@ -360,10 +448,12 @@ def _predict_with_device(unassisted, device_file: Path, second_order: bool, sett
     return gait, lines
 
 
-def _save_validated_gait(gait, out: Path):
-    """Save ``gait`` to ``out`` with validation.json and validation.txt, and return the validation.
+def _save_validated_gait(gait, out: Path, trial_set=None):
+    """Save ``gait`` to ``out`` with validation.json and validation.txt, and return the validation;
+    with ``trial_set`` (several trials, ``gait`` their mean) also each trial in ``out/trials/<name>/``
+    and the trials and their SD curves in ``out/trials.json``.
 
-    The gait folder and the two files are written into one temporary sibling of ``out`` that is
+    The gait folder and the files are written into one temporary sibling of ``out`` that is
     renamed into place only when all are complete: an interrupted or failed command leaves no
     partial result (``gait.save`` into that temporary folder is itself atomic)."""
     import json
@@ -378,6 +468,11 @@ def _save_validated_gait(gait, out: Path):
         (tmp / "validation.json").write_text(json.dumps(validation.as_dict(), indent=2, allow_nan=False) + "\n",
                                              encoding="utf-8")
         (tmp / "validation.txt").write_text(validation.table() + "\n", encoding="utf-8")
+        if trial_set is not None:
+            for name, trial in zip(trial_set.names, trial_set.trials):
+                trial.save(tmp / "trials" / name)
+            (tmp / "trials.json").write_text(json.dumps(trial_set.as_dict(), indent=2, allow_nan=False) + "\n",
+                                             encoding="utf-8")
 
     replace_directory(out, "gait.json", write, "gait folder")
     return validation

@@ -17,7 +17,7 @@ walking direction.
 **Inverse kinematics.** Frame by frame, the coordinates ``q`` minimise
 ``sum_m |x_m(q) - y_m|^2`` over the markers seen in that frame (``x_m`` the model's marker, ``y_m``
 the projected measurement): nonlinear least squares (``scipy.optimize.least_squares``,
-Levenberg-Marquardt, the analytic Jacobian of the marker positions), each frame started from the
+Levenberg-Marquardt, the Jacobian of the marker positions by central differences), each frame started from the
 previous frame's solution and the first from standing upright at the pelvis markers. The
 residual of every marker in every frame is reported (:class:`IKResult`): the distance between model
 and measurement in the plane.
@@ -42,6 +42,9 @@ from ..model import HumanModel
 DEFAULT_MARKER_SET = "plug_in_gait_sagittal.toml"
 #: Height at which the marker offsets are given, m.
 REFERENCE_HEIGHT_M = 1.70
+#: Step of the central differences of the marker positions (m or rad): their error, about
+#: step^2 times the third derivative, is under 1e-9 m per unit of coordinate.
+JACOBIAN_STEP = 1e-5
 #: Fewest markers a frame needs (two per segment chain suffice in the plane; fewer leave the pose open).
 MIN_MARKERS = 8
 _AXES = {"+x": (1, 0, 0), "-x": (-1, 0, 0), "+y": (0, 1, 0), "-y": (0, -1, 0), "+z": (0, 0, 1), "-z": (0, 0, -1)}
@@ -263,48 +266,81 @@ def inverse_kinematics(model: HumanModel, marker_set: MarkerSet, time: np.ndarra
     nq = len(model.coordinate_names)
     q = np.zeros((frames, nq))
     residuals = np.full((frames, count), np.nan)
-    used = np.zeros(frames, dtype=int)
+
+    def many(states):
+        """The markers at each row of ``states`` (rows, nq): (rows, markers, 2), one kinematics pass."""
+        out = np.empty((len(states), count, 2))
+        poses = model.body_poses(states)
+        for body, ks in rows.items():
+            px, py, theta = (poses[body][:, i][:, None] for i in range(3))
+            c, s = np.cos(theta), np.sin(theta)
+            out[:, ks, 0] = px + c * points[ks, 0] - s * points[ks, 1]
+            out[:, ks, 1] = py + s * points[ks, 0] + c * points[ks, 1]
+        return out
+
+    steps = np.eye(nq) * JACOBIAN_STEP
 
     def positions(x, seen):
-        out = np.empty((count, 2))
-        poses = model.body_poses(x[None, :])
-        for body, ks in rows.items():
-            px, py, theta = poses[body][0]
-            c, s = math.cos(theta), math.sin(theta)
-            local = points[ks]
-            out[ks, 0] = px + c * local[:, 0] - s * local[:, 1]
-            out[ks, 1] = py + s * local[:, 0] + c * local[:, 1]
-        return out[seen]
+        return many(x[None, :])[0][seen]
 
     def jacobian(x, seen):
-        out = np.empty((count, 2, nq))
-        for body, ks in rows.items():
-            out[ks] = model.point_jacobian(body, points[ks], np.repeat(x[None, :], len(ks), axis=0))
-        return out[seen].reshape(-1, nq)
+        # central differences of the exact positions, all 2 nq perturbed poses in one kinematics pass
+        around = many(np.vstack([x + steps, x - steps]))
+        return ((around[:nq] - around[nq:]) / (2.0 * JACOBIAN_STEP))[:, seen].transpose(1, 2, 0).reshape(-1, nq)
 
-    previous = None
+    seen_all = np.all(np.isfinite(measured), axis=2)
+    used = seen_all.sum(axis=1)
+    if used.min() < MIN_MARKERS:
+        k = int(np.argmin(used))
+        raise InputError(f"markers at t = {time[k]:.3f} s", f"{used[k]} of the marker set seen",
+                         f"at least {MIN_MARKERS} markers in every frame (fill gaps in the capture software)")
+    starts = _batched_start(model, specs, points, measured, seen_all, many)
     for k in range(frames):
-        seen = np.all(np.isfinite(measured[k]), axis=1)
-        used[k] = int(seen.sum())
-        if used[k] < MIN_MARKERS:
-            raise InputError(f"markers at t = {time[k]:.3f} s", f"{used[k]} of the marker set seen",
-                             f"at least {MIN_MARKERS} markers in every frame (fill gaps in the capture software)")
+        seen = seen_all[k]
         target = measured[k][seen].ravel()
-        start = _standing_start(model, specs, points, measured[k], seen) if previous is None else previous
-        fit = least_squares(lambda x: positions(x, seen).ravel() - target, start,
+        fit = least_squares(lambda x: positions(x, seen).ravel() - target, starts[k],
                             jac=lambda x: jacobian(x, seen), method="lm", xtol=1e-12, ftol=1e-12)
         q[k] = fit.x
         residuals[k, seen] = np.linalg.norm(positions(fit.x, seen) - measured[k][seen], axis=1)
-        previous = fit.x
     return IKResult(np.asarray(time, dtype=float), q, {n: residuals[:, j] for j, n in enumerate(names)}, used)
 
 
-def _standing_start(model: HumanModel, specs, points: np.ndarray, measured: np.ndarray, seen: np.ndarray) -> np.ndarray:
-    """Upright standing, translated so that the pelvis markers' centroid matches."""
-    x = np.zeros(len(model.coordinate_names))
-    pelvis = [k for k, s in enumerate(specs) if s.body == "pelvis" and seen[k]]
-    if pelvis:
-        x[0:2] = np.mean(measured[pelvis], axis=0) - np.mean(points[pelvis], axis=0)
-    else:
-        x[0:2] = np.nanmean(measured[seen], axis=0) + np.array([0.0, 0.2 * model.height])
+def _batched_start(model: HumanModel, specs, points: np.ndarray, measured: np.ndarray, seen: np.ndarray, many,
+                   iterations: int = 40) -> np.ndarray:
+    """Starting poses of every frame at once: damped Gauss-Newton (Levenberg-Marquardt) on all frames
+    together from upright standing at each frame's pelvis markers, each frame's step accepted only
+    where it lowers that frame's residual; :func:`inverse_kinematics` then solves each frame from it."""
+    frames, count, _ = measured.shape
+    nq = len(model.coordinate_names)
+    x = np.zeros((frames, nq))
+    pelvis = [k for k, s in enumerate(specs) if s.body == "pelvis"]
+    centre = np.nanmean(measured[:, pelvis], axis=1) if pelvis else np.nanmean(measured, axis=1)
+    x[:, 0:2] = centre - (np.mean(points[pelvis], axis=0) if pelvis else 0.0)
+    weight = seen[:, :, None].astype(float)
+    target = np.where(seen[:, :, None], measured, 0.0)
+
+    def residual(states):
+        return ((many(states) - target) * weight).reshape(frames, -1)
+
+    r = residual(x)
+    cost = np.sum(r ** 2, axis=1)
+    damping = np.full(frames, 1e-3)
+    for _ in range(iterations):
+        around = many(np.concatenate([x[:, None, :] + np.eye(nq) * JACOBIAN_STEP,
+                                      x[:, None, :] - np.eye(nq) * JACOBIAN_STEP], axis=1).reshape(-1, nq))
+        around = around.reshape(frames, 2 * nq, count, 2)
+        jac = ((around[:, :nq] - around[:, nq:]) / (2.0 * JACOBIAN_STEP) * weight[:, None]).reshape(frames, nq, -1)
+        normal = jac @ jac.transpose(0, 2, 1)
+        gradient = jac @ r[:, :, None]
+        diagonal = np.einsum("fii->fi", normal)
+        step = -np.linalg.solve(normal + damping[:, None, None] * (np.eye(nq) * diagonal[:, None, :] + np.eye(nq) * 1e-9),
+                                gradient)[:, :, 0]
+        trial = x + step
+        r_trial = residual(trial)
+        cost_trial = np.sum(r_trial ** 2, axis=1)
+        better = cost_trial < cost
+        x[better], r[better], cost[better] = trial[better], r_trial[better], cost_trial[better]
+        damping = np.where(better, damping / 3.0, damping * 4.0)
+        if np.max(np.abs(step[better]), initial=0.0) < 1e-10:
+            break
     return x

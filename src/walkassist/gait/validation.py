@@ -29,7 +29,12 @@ height)`` of the gait and scores (targets: :class:`ValidationTargets`):
   (internal, extension/plantarflexion positive, N m/kg) and power (W/kg) with the reference's mean
   curves; the hip's negative work in 20-55 % of the cycle, ``integral max(0, -P_hip) dt`` (J/kg),
   as % of the reference mean curve's; the right foot's stance % (:attr:`Gait.stance_fraction`)
-  against the reference's, in percentage points.
+  against the reference's, in percentage points;
+- normative bands, for information: how many of the 101 points of each right-leg angle, moment
+  and power curve fall within the reference's mean +- SD at that point (``|x - mu| <= sigma``;
+  the ankle angle against Bovi's curve re-zeroed at initial contact, as
+  :func:`walkassist.gait.reference.bovi_coordinates` does, since Bovi's ankle carries an offset of
+  about -22 deg there), next to the correlations with the mean.
 """
 
 from __future__ import annotations
@@ -317,6 +322,8 @@ def validate(gait: Gait, targets: ValidationTargets | None = None) -> GaitValida
         rms = float(np.sqrt(np.mean(((ours - ours.mean()) - (theirs - theirs.mean())) ** 2)))
         metrics.append(Metric(f"{joint}_rms_deg", f"{joint} angle RMS, offset removed (deg)", rms,
                               None, None, "", None))
+        centre = theirs - theirs[0] if joint == "ankle" else theirs
+        metrics.append(_band_metric(f"{joint}_angle", f"{joint} angle", ours, centre, ref.sd[curve], "motion"))
 
     per_joint = dict(zip(JOINT_NAMES, positive_power(gait.time, gait.powers)))
     work = float(sum(per_joint[j] for j in LEG_JOINTS) / model.mass)
@@ -350,6 +357,9 @@ def _kinetic_metrics(gait: Gait, pct: np.ndarray, ref: GaitReference, targets: V
             r = _pearson(ours, theirs)
             metrics.append(Metric(f"{joint}_{quantity}_correlation", f"{joint} {quantity} correlation", r, None, None,
                                   f">= {limit:g}", bool(r >= limit), "kinetics"))
+            band = curve if quantity == "moment" else f"{joint}_power_W_per_kg"
+            metrics.append(_band_metric(f"{joint}_{quantity}", f"{joint} {quantity}", ours, ref.mean[band],
+                                        ref.sd[band], "kinetics"))
     hip = names.index("hip_flexion_r")
     ours = _negative_work(pct, gait.powers[:, hip - 3] / mass, gait.stride_time)
     theirs = _negative_work(ref.pct, ref.mean["hip_power_W_per_kg"], ref.stride_time)
@@ -363,6 +373,13 @@ def _kinetic_metrics(gait: Gait, pct: np.ndarray, ref: GaitReference, targets: V
                           f"within {targets.stance_points:g} points",
                           None if math.isnan(stance) else bool(abs(gap) <= targets.stance_points), "kinetics"))
     return metrics
+
+
+def _band_metric(key: str, label: str, ours: np.ndarray, mean: np.ndarray, sd: np.ndarray, group: str) -> Metric:
+    """How many points of ``ours`` lie within ``mean +- sd`` (information, module Notes)."""
+    inside = int(np.sum(np.abs(ours - mean) <= sd))
+    return Metric(f"{key}_within_sd_points", f"{label}: points within mean +- SD (of {len(ours)})", float(inside),
+                  None, None, "", None, group)
 
 
 def _negative_work(pct: np.ndarray, power: np.ndarray, stride_time: float) -> float:
