@@ -325,8 +325,9 @@ def gait_command(ctx, speed: float | None, height: float, mass: float, source: s
         click.echo("\n".join(_data_lines(gait)))
     elif data_route:
         for name, trial in trials:
-            click.echo(f"trial {name}: cycle {trial.solver['cycle']['start_s']:.4f}-{trial.solver['cycle']['end_s']:.4f} s, "
-                       f"{trial.speed:.2f} m/s, stride {trial.stride_time:.3f} s, objective {trial.objective:.1f} W")
+            cycle = trial.solver["cycle"]
+            click.echo(f"trial {name}: cycle {cycle['start_s']:.4f}-{cycle['end_s']:.4f} s, {trial.speed:.2f} m/s, "
+                       f"stride {trial.stride_time:.3f} s, objective {trial.objective:.1f} W")
         click.echo(f"mean of {len(trials)} trials -> {out} (each in {out / 'trials'}, the SD per point in "
                    f"{out / 'trials.json'})")
     click.echo(validation.table())
@@ -339,9 +340,9 @@ def gait_command(ctx, speed: float | None, height: float, mass: float, source: s
             for line in trial.solver.get("warnings", []):
                 click.echo(f"warning: {prefix}{line}", err=True)
         if validation.failures:
-            click.echo(f"warning: the cycle fails validation against Bovi et al. (2011): {'; '.join(validation.failures)}"
-                       " -- check the cycle (its start and end above), --speed and --height, and that both feet's "
-                       "loads are complete", err=True)
+            click.echo("warning: the cycle fails validation against Bovi et al. (2011): "
+                       f"{'; '.join(validation.failures)} -- check the cycle (its start and end above), --speed and "
+                       "--height, and that both feet's loads are complete", err=True)
 
 
 #: Options of ``walkassist gait`` that only data gaits take, and those only predicted gaits take; and
@@ -443,8 +444,8 @@ def _predict_with_device(unassisted, device_file: Path, second_order: bool, sett
                    second_order=second_order)
     baseline, with_device = unassisted.objective, gait.solver["objective_with_device_W"]
     lines = [f"Eq. 2 unassisted {baseline:.2f} W; device on the unassisted motion {fixed.assisted.objective:.2f} W "
-             f"({reduction_words(fixed.assisted.reduction_pct)}); gait re-predicted with the device {with_device:.2f} W "
-             f"({reduction_words(100.0 * (1.0 - with_device / baseline))})"]
+             f"({reduction_words(fixed.assisted.reduction_pct)}); gait re-predicted with the device "
+             f"{with_device:.2f} W ({reduction_words(100.0 * (1.0 - with_device / baseline))})"]
     return gait, lines
 
 

@@ -324,8 +324,8 @@ def _kinematic_cycle_end(name: str, time: np.ndarray, coordinates: dict, start: 
             return _refined_minimum(time, distance ** 2, inside, i)
     raise InputError(f"{name}: end of the gait cycle", f"right-leg state {distance.min():.1f} deg RMS from t = "
                      f"{start:g} s at best", f"a return within {KINEMATIC_MATCH_DEG:g} deg "
-                     f"{low:g}-{high:g} s later (a recording of a whole cycle, ground reactions with the next right-foot heel "
-                     "strike, or a file of one cycle)")
+                     f"{low:g}-{high:g} s later (a recording of a whole cycle, ground reactions with the next "
+                     "right-foot heel strike, or a file of one cycle)")
 
 
 def _refined_minimum(time: np.ndarray, squared: np.ndarray, inside: np.ndarray, i: int) -> float:

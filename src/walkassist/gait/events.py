@@ -181,7 +181,8 @@ class Uncovered:
     def describe(self, t0: float, period: float) -> str:
         """The interval (within the cycle) in trial seconds and in % of the cycle, for messages."""
         a, b = max(self.start, t0), min(self.end, t0 + period)
-        return f"foot_{self.side} {a:.3f}-{b:.3f} s ({100.0 * (a - t0) / period:.0f}-{100.0 * (b - t0) / period:.0f} % of the cycle)"
+        share = [100.0 * (x - t0) / period for x in (a, b)]
+        return f"foot_{self.side} {a:.3f}-{b:.3f} s ({share[0]:.0f}-{share[1]:.0f} % of the cycle)"
 
 
 def uncovered_intervals(events: dict[str, FootEvents], t0: float, period: float,

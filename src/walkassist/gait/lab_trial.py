@@ -148,7 +148,8 @@ def overground_trial(gait: Gait, *, first_phase: float = -0.3, duration_cycles: 
     for side, window in windows:
         other = _other(side)
         if (_measured(*loads[other], window, other) & (loads[other][0][:, 1] > CONTACT_THRESHOLD_N)).any():
-            raise InputError("plates", f"both feet on the plate {window[0]:.3f}-{window[1]:.3f} m", "one foot per plate")
+            raise InputError("plates", f"both feet on the plate {window[0]:.3f}-{window[1]:.3f} m",
+                             "one foot per plate")
         force, moment = loads[side]
         on = _measured(force, moment, window, side)
         out.append(Plate(window, side, force * on[:, None], moment * on))
@@ -213,7 +214,8 @@ def _stance_starting_at(vertical: np.ndarray, phase: np.ndarray, start_phase: fl
 
 def _measured(force: np.ndarray, moment: np.ndarray, window: tuple[float, float], side: str) -> np.ndarray:
     """The samples at which a plate over ``window`` measures the foot: wherever its centre of
-    pressure lies in the window and it carries more than :data:`PLATE_NOISE_N`; a stance (above the contact threshold) partly on it is an error."""
+    pressure lies in the window and it carries more than :data:`PLATE_NOISE_N`; a stance (above the
+    contact threshold) partly on it is an error."""
     loaded = force[:, 1] > PLATE_NOISE_N
     cop = np.where(loaded, moment / np.where(loaded, force[:, 1], 1.0), np.nan)
     on = loaded & (cop >= window[0]) & (cop <= window[1])

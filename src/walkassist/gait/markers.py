@@ -333,8 +333,8 @@ def _batched_start(model: HumanModel, specs, points: np.ndarray, measured: np.nd
         normal = jac @ jac.transpose(0, 2, 1)
         gradient = jac @ r[:, :, None]
         diagonal = np.einsum("fii->fi", normal)
-        step = -np.linalg.solve(normal + damping[:, None, None] * (np.eye(nq) * diagonal[:, None, :] + np.eye(nq) * 1e-9),
-                                gradient)[:, :, 0]
+        damped = normal + damping[:, None, None] * (np.eye(nq) * diagonal[:, None, :] + np.eye(nq) * 1e-9)
+        step = -np.linalg.solve(damped, gradient)[:, :, 0]
         trial = x + step
         r_trial = residual(trial)
         cost_trial = np.sum(r_trial ** 2, axis=1)
