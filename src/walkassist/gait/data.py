@@ -8,14 +8,19 @@ model needs for the subject's measured motion and ground reactions, or the avera
 Notes
 -----
 **Cycle.** One gait cycle from right-foot initial contact to the next. With ground reactions
-the contacts are the upward crossings of :data:`CONTACT_THRESHOLD_N` by the right foot's
-vertical force (interpolated linearly between samples) and the first two contacts that lie
-0.5-2.5 s apart within the kinematics are used; otherwise (or when fewer than two are found) the
-cycle starts at ``start`` or the first frame and ends at the first frame, 0.5-2.5 s later, where
-the right hip, knee and ankle angles and velocities return to their starting values: the first
-minimum of ``d(t) = sqrt(mean_j [(theta_j(t) - theta_j(t_0))^2 + tau^2 (omega_j(t) - omega_j(t_0))^2])``
+the contacts are the right foot's heel strikes on the plates, the rises of its raw vertical force
+through :data:`CONTACT_THRESHOLD_N` (interpolated linearly between samples;
+:mod:`walkassist.gait.events`), at or after ``start`` when it is given: the first two that lie
+0.5-2.5 s apart within the kinematics, or, with one heel strike in the trial (two plates), that
+heel strike and the end found from the kinematics; without a right heel strike, ``start`` (else
+an error). Without ground reactions the cycle starts at ``start`` or the first frame (then a
+warning says a contact was assumed there). The end from the kinematics is the first frame,
+0.5-2.5 s after the start, where the right hip, knee and ankle angles and velocities return to
+their starting values: the first minimum of
+``d(t) = sqrt(mean_j [(theta_j(t) - theta_j(t_0))^2 + tau^2 (omega_j(t) - omega_j(t_0))^2])``
 (``tau`` = :data:`STATE_TIME_SCALE_S`, ``omega`` by finite differences) that is the lowest within
-``+-tau`` and below :data:`KINEMATIC_MATCH_DEG`.
+``+-tau`` and below :data:`KINEMATIC_MATCH_DEG`, refined between frames by the vertex of the
+parabola through ``d^2`` at it and its two neighbours.
 
 **Periodic filter.** On the cycle ``[t_0, t_0 + T]`` each column ``y`` is resampled linearly onto
 ``M`` uniform samples (``M`` from the file's own sampling interval), made periodic by removing
@@ -37,6 +42,18 @@ is applied to the ground reactions (force and moment about the ground origin, at
 file's own rate), as matched filtering of kinematics and forces recommends (Kristianslund,
 Krosshaug & van den Bogert 2012, J Biomech 45:666-671); with ``cutoff_hz = None`` the forces are
 interpolated linearly.
+
+**Plates.** A foot on the ground but on no plate during the cycle (where its own stance on a plate
+one stride away says it must be) is completed from that stance, its point of application moved by
+the stride (:func:`walkassist.gait.events.complete_uncovered`; recorded as ``completed``, and a
+warning); a foot on the ground that no plate completes (the measured feet carry under
+:data:`walkassist.gait.events.NO_FLIGHT_FRACTION` of body weight together) is an error naming the
+interval, unless ``only_leg`` analyses the covered leg alone. After the periodic filter a foot's
+loads are set to zero where it is off the ground (outside its measured and completed stances):
+the filter spreads a stance's loads into the swing, where the fast-moving foot turns them into
+joint power (measured 2026-12-23 on a predicted gait read back through its own files at 6 Hz:
+Eq. 2 +2.4 % without this, -0.3 % with it). The stance fraction of the gait is that of the raw
+events (``events``), not of the filtered forces.
 
 **Ground reactions.** Each ``ExternalForce`` of the ExternalLoads file acts on a foot (OpenSim's
 ``calcn``, ``talus`` and ``toes`` bodies are our ``foot``), force and point expressed in ground;
@@ -629,7 +646,7 @@ def gait_from_measurements(model: HumanModel, time: np.ndarray, coordinates: dic
     if only_leg is not None and (loads is None or moments is not None or exact):
         raise InputError("only_leg", only_leg, "None unless the moments come from the ground reactions of a "
                          "kinematics file (it chooses which foot's plates to use)")
-    original = coordinates
+    original, raw_loads = coordinates, loads
     if hip_in_pelvis is not None:
         hip_in_pelvis = _pair_of_numbers("hip_in_pelvis", hip_in_pelvis)
         if exact:
@@ -727,7 +744,7 @@ def gait_from_measurements(model: HumanModel, time: np.ndarray, coordinates: dic
         if (check_hip_centre and hip_in_pelvis is None and not exact
                 and np.sqrt(np.mean(hip ** 2)) > RESIDUAL_MOMENT_FRACTION * model.mass * model.gravity * model.height):
             try:
-                alternative = gait_from_measurements(model, time, original, loads=loads, speed=speed, start=start,
+                alternative = gait_from_measurements(model, time, original, loads=raw_loads, speed=speed, start=start,
                                                      cutoff_hz=cutoff_hz, only_leg=only_leg, name=name,
                                                      hip_in_pelvis=typical_hip_in_pelvis(model.height),
                                                      check_hip_centre=False)
