@@ -367,6 +367,10 @@ def test_cli_interrupted_save_leaves_no_folder(tmp_path, capsys, lab, monkeypatc
     (["--from-data", "{kin}"], ["--from-data needs --moments"]),
     (["--source", "normative"], ["Missing option '--speed'"]),
     (["--from-data", "{kin}", "--moments", "{id}", "--cutoff-hz", "-1"], ["--cutoff-hz", "-1"]),
+    (["--from-data", "{kin}", "--from-data", "{kin}", "--moments", "{id}"], ["--moments given 1 times for 2"]),
+    (["--from-c3d", "{kin}", "--moments", "{id}"], ["--moments cannot be used with --from-c3d"]),
+    (["--from-c3d", "{kin}", "--from-data", "{kin}"], ["--from-data and --from-c3d exclude each other"]),
+    (["--from-data", "{kin}", "--moments", "{id}", "--markers", "{kin}"], ["--markers needs --from-c3d"]),
 ])
 def test_cli_option_combinations_that_make_no_sense(tmp_path, capsys, lab, args, needles):
     args = [a.format(kin=lab["kinematics.mot"], id=lab["id.sto"]) for a in args]

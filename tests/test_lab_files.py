@@ -152,3 +152,32 @@ def test_a_foot_on_no_plate_at_all_is_found_by_the_other_foots_forces():
 def test_a_negative_reduction_is_said_as_an_increase(value, digits, words, label):
     assert reduction_words(value, digits) == words
     assert change_label(value) == label
+
+
+# ------------------------------------------------------------------ coordinate names
+def test_a_rajagopal_knee_positive_in_flexion_reads_as_gait2392s(tmp_path):
+    """Rajagopal and Lai-Arnold models' knee_angle is positive in flexion; their files carry a
+    knee_angle_r_beta column. Such a file gives the gait of the gait2392-convention file (knee
+    negated), and says so; a file naming the knee otherwise is refused naming what it has."""
+    from test_data import NAMES, TRANSLATIONS, recording, write_lab_files
+
+    from walkassist import HumanModel
+    from walkassist.gait import from_data
+
+    time, q, loads, moments = recording()
+    usual = write_lab_files(tmp_path / "gait2392", time, q, loads, moments)
+    angles = {n: q[:, k] if n in TRANSLATIONS else np.degrees(q[:, k]) for k, n in enumerate(NAMES)}
+    for side in ("r", "l"):
+        angles[f"knee_angle_{side}"] = -angles[f"knee_angle_{side}"]
+        angles[f"knee_angle_{side}_beta"] = angles[f"knee_angle_{side}"]
+    write_mot(tmp_path / "rajagopal.mot", time, angles, in_degrees=True)
+    model = HumanModel()
+    a = from_data(model, usual["kinematics.mot"], external_loads=usual["loads.xml"])
+    b = from_data(model, tmp_path / "rajagopal.mot", external_loads=usual["loads.xml"])
+    np.testing.assert_allclose(b.q, a.q, atol=1e-12)
+    assert any("positive in flexion" in line for line in b.solver["read"])
+    renamed = {("knee_flexion_r" if n == "knee_angle_r" else n): v for n, v in angles.items() if "beta" not in n}
+    write_mot(tmp_path / "renamed.mot", time, renamed, in_degrees=True)
+    with pytest.raises(InputError) as err:
+        from_data(model, tmp_path / "renamed.mot", external_loads=usual["loads.xml"])
+    assert "knee_angle_r missing; found knee_flexion_r" in str(err.value) and "Rajagopal" in str(err.value)

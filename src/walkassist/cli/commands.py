@@ -347,7 +347,7 @@ def gait_command(ctx, speed: float | None, height: float, mass: float, source: s
 
 #: Options of ``walkassist gait`` that only data gaits take, and those only predicted gaits take; and
 #: those of the OpenSim-files route that a C3D trial does not take.
-_DATA_ONLY = ("moments", "grf", "external_loads", "start", "osim", "only_leg", "cutoff_hz", "marker_file")
+_DATA_ONLY = ("moments", "grf", "external_loads", "start", "osim", "only_leg", "cutoff_hz")
 _PREDICTED_ONLY = ("restarts", "nodes", "second_order", "device_file")
 _OPENSIM_FILES_ONLY = ("moments", "grf", "external_loads", "osim")
 
@@ -383,7 +383,7 @@ def _check_gait_options(ctx, speed, source, kinematics, c3d, grf, external_loads
         raise click.UsageError(f"{route} and --source exclude each other (a data gait is its own source)", ctx)
     lacking = [flag[n] for n in _DATA_ONLY if n in given] if not data else []
     if lacking:
-        raise click.UsageError(f"{', '.join(lacking)} needs --from-data KINEMATICS", ctx)
+        raise click.UsageError(f"{', '.join(lacking)} needs --from-data KINEMATICS (or --from-c3d TRIAL.c3d)", ctx)
     wrong = [flag[n] for n in _PREDICTED_ONLY if n in given] if data or source != "predicted" else []
     if wrong:
         raise click.UsageError(f"{', '.join(wrong)} cannot be used with {route} (predicted gaits only)", ctx)
