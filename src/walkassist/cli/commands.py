@@ -30,6 +30,8 @@ from pathlib import Path
 
 import click
 
+from ..core.labels import reduction_words
+
 #: Exit statuses of the error policy.
 EXIT_SOLVER = 1
 EXIT_INPUT = 2
@@ -201,15 +203,24 @@ def config_command(show: bool, check: str | None, population: bool) -> None:
 @click.option("--source", type=click.Choice(["predicted", "normative"]), default="predicted", show_default=True,
               help="predicted: solve for the gait of least positive joint power; normative: the average adult "
                    "(Bovi et al. 2011 mean angles and moments scaled to the body), no solve.")
-@click.option("--from-data", "kinematics", type=click.Path(exists=True, dir_okay=False, path_type=Path), default=None,
+@click.option("--from-data", "kinematics", type=click.Path(exists=True, dir_okay=False, path_type=Path), multiple=True,
               metavar="KINEMATICS", help="A lab's gait instead: joint angles (OpenSim IK .mot/.sto, CSV, or a "
-                                         "walkassist states.csv) with --moments or --grf and --external-loads.")
-@click.option("--moments", type=click.Path(exists=True, dir_okay=False, path_type=Path), default=None,
+                                         "walkassist states.csv) with --moments or --grf and --external-loads. "
+                                         "Repeat for several trials of one subject (each with its own --moments or "
+                                         "--external-loads, in the same order): OUT holds their mean gait.")
+@click.option("--from-c3d", "c3d", type=click.Path(exists=True, path_type=Path), multiple=True, metavar="TRIAL.c3d",
+              help="A lab's gait from a C3D trial: its markers (--markers) by planar inverse kinematics, its force "
+                   "platforms as the ground reactions. Repeat, or give a folder of .c3d files, for several trials "
+                   "of one subject: OUT holds their mean gait.")
+@click.option("--markers", "marker_file", type=click.Path(exists=True, dir_okay=False, path_type=Path), default=None,
+              metavar="MARKERS.toml", help="With --from-c3d: the marker set (default: Plug-in Gait, "
+                                           "walkassist/data/markers/plug_in_gait_sagittal.toml).")
+@click.option("--moments", type=click.Path(exists=True, dir_okay=False, path_type=Path), multiple=True,
               metavar="ID.sto", help="With --from-data: OpenSim inverse-dynamics moments, used as given.")
-@click.option("--grf", type=click.Path(exists=True, dir_okay=False, path_type=Path), default=None, metavar="GRF.mot",
+@click.option("--grf", type=click.Path(exists=True, dir_okay=False, path_type=Path), multiple=True, metavar="GRF.mot",
               help="With --from-data and --external-loads: ground reaction forces (default: the datafile the "
                    "ExternalLoads names); without --moments the joint moments are our inverse dynamics with them.")
-@click.option("--external-loads", type=click.Path(exists=True, dir_okay=False, path_type=Path), default=None,
+@click.option("--external-loads", type=click.Path(exists=True, dir_okay=False, path_type=Path), multiple=True,
               metavar="LOADS.xml", help="With --from-data: the OpenSim ExternalLoads file of the GRF.")
 @click.option("--start", type=float, default=None, metavar="SECONDS",
               help="With --from-data: a right-foot initial contact to start the cycle at when the GRF give none "
@@ -218,6 +229,10 @@ def config_command(show: bool, check: str | None, population: bool) -> None:
               metavar="SUBJECT.osim", help="With --from-data: the OpenSim model the kinematics were computed on; "
                                            "its hip_r location in the pelvis frame moves pelvis_tx/ty to the hip "
                                            "centres, our pelvis origin (needed with GRF for OpenSim's gait models).")
+@click.option("--only-leg", type=click.Choice(["r", "l"]), default=None,
+              help="With --from-data and GRF: analyse only this leg, whose stances the plates hold (its moments "
+                   "from its own loads); the other leg is it half a cycle later. Default: both legs, a stance off "
+                   "the plates completed from the same foot's stance a stride away.")
 @click.option("--cutoff-hz", type=click.FloatRange(min=0.0), default=6.0, show_default=True, metavar="HZ",
               help="With --from-data: low-pass cut-off of kinematics and GRF (periodic zero-phase Butterworth); "
                    "0: no filter (periodic cubic spline through the samples).")
@@ -238,10 +253,10 @@ def config_command(show: bool, check: str | None, population: bool) -> None:
                    "started from the unassisted prediction; Eq. 2 counts the human's net joint moments.")
 @_out("Directory for the gait files (gait.json, kinematics.mot, moments.csv, ..., validation.txt).")
 @click.pass_context
-def gait_command(ctx, speed: float | None, height: float, mass: float, source: str, kinematics: Path | None,
-                 moments: Path | None, grf: Path | None, external_loads: Path | None, start: float | None,
-                 osim: Path | None, cutoff_hz: float, restarts: int, nodes: int | None, second_order: bool,
-                 device_file: Path | None,
+def gait_command(ctx, speed: float | None, height: float, mass: float, source: str, kinematics: tuple[Path, ...],
+                 c3d: tuple[Path, ...], marker_file: Path | None, moments: tuple[Path, ...], grf: tuple[Path, ...],
+                 external_loads: tuple[Path, ...], start: float | None, osim: Path | None, only_leg: str | None,
+                 cutoff_hz: float, restarts: int, nodes: int | None, second_order: bool, device_file: Path | None,
                  out: Path) -> None:
     """Make a gait (predicted, normative or from a lab's files), save it and validate it.
 
@@ -253,10 +268,16 @@ def gait_command(ctx, speed: float | None, height: float, mass: float, source: s
 
     --source normative: the average adult of Bovi et al. (2011) at SPEED, scaled to the body.
 
-    --from-data KINEMATICS: the first full cycle of the recording (from the GRF's right-foot initial
-    contacts, else from the kinematics), filtered at --cutoff-hz, with the moments of --moments or
-    our inverse dynamics with --grf/--external-loads; the pelvis residuals and what was assumed
-    are printed.
+    --from-data KINEMATICS: the first full cycle of the recording (from a right-foot heel strike on
+    the plates, else from the kinematics), filtered at --cutoff-hz, with the moments of --moments or
+    our inverse dynamics with --grf/--external-loads (a foot's stance off the plates completed from
+    its stance on a plate a stride away, or --only-leg); the pelvis residuals, what was assumed and
+    the plausibility warnings are printed.
+
+    --from-c3d TRIAL.c3d: the same from a C3D file, its markers by planar inverse kinematics.
+    Several trials (--from-data or --from-c3d repeated, or a folder of .c3d): each is read as one,
+    OUT holds the mean gait (validated), OUT/trials/<name>/ each trial and OUT/trials.json the
+    between-trial SD per point of the cycle.
 
     --device PLACEMENT.json: the predicted gait with the springs worn, started from the unassisted
     one; gait.json's solver record holds the springs, and Eq. 2 without the device, with it on the
@@ -266,15 +287,22 @@ def gait_command(ctx, speed: float | None, height: float, mass: float, source: s
     validation.json (comparison with Bovi 2011, also printed)."""
     from .. import HumanModel
 
-    _check_gait_options(ctx, speed, source, kinematics, grf, external_loads, moments)
+    c3d = _c3d_trials(c3d)
+    _check_gait_options(ctx, speed, source, kinematics, c3d, grf, external_loads, moments)
     _check_out(out, "gait.json", "gait folder")
     body = HumanModel(height, mass)
-    if kinematics is not None:
-        from ..gait.data.lab import from_data, hip_in_pelvis_of_osim
+    data_route = bool(kinematics or c3d)
+    trials = None
+    if data_route:
+        trials = _read_trials(body, kinematics, c3d, marker_file, moments, grf, external_loads, speed, start,
+                              cutoff_hz or None, only_leg, osim)
+        if len(trials) == 1:
+            gait = trials[0][1]
+        else:
+            from ..gait.data.trials import mean_gait
 
-        gait = from_data(body, kinematics, moments=moments, grf=grf, external_loads=external_loads, speed=speed,
-                         start=start, cutoff_hz=cutoff_hz or None,
-                         hip_in_pelvis=None if osim is None else hip_in_pelvis_of_osim(osim))
+            trial_set = mean_gait([g for _, g in trials], [n for n, _ in trials])
+            gait = trial_set.mean
     elif source == "normative":
         from ..gait import normative
 
@@ -287,7 +315,7 @@ def gait_command(ctx, speed: float | None, height: float, mass: float, source: s
     device_lines = []
     if device_file is not None:
         gait, device_lines = _predict_with_device(gait, device_file, second_order, settings)
-    validation = _save_validated_gait(gait, out)
+    validation = _save_validated_gait(gait, out, None if trials is None or len(trials) == 1 else trial_set)
     click.echo(_gait_line(gait, out))
     for line in device_lines:
         click.echo(line)
@@ -296,39 +324,115 @@ def gait_command(ctx, speed: float | None, height: float, mass: float, source: s
         verdict = "strict local minimum" if check["passed"] else "NOT a strict local minimum"
         click.echo(f"second-order check: {verdict} (reduced Hessian on {check['null_space_dimension']} free "
                    f"directions, smallest eigenvalue {check['min_eigenvalue']:.3g})")
-    if kinematics is not None:
+    if data_route and len(trials) == 1:
         click.echo("\n".join(_data_lines(gait)))
+    elif data_route:
+        for name, trial in trials:
+            cycle = trial.solver["cycle"]
+            click.echo(f"trial {name}: cycle {cycle['start_s']:.4f}-{cycle['end_s']:.4f} s, {trial.speed:.2f} m/s, "
+                       f"stride {trial.stride_time:.3f} s, objective {trial.objective:.1f} W")
+        click.echo(f"mean of {len(trials)} trials -> {out} (each in {out / 'trials'}, the SD per point in "
+                   f"{out / 'trials.json'})")
     click.echo(validation.table())
+    if data_route:
+        several = len(trials) > 1
+        for name, trial in trials:
+            prefix = f"{name}: " if several else ""
+            for line in trial.solver.get("read", []):
+                click.echo(f"note: {prefix}{line}", err=True)
+            for line in trial.solver.get("warnings", []):
+                click.echo(f"warning: {prefix}{line}", err=True)
+        if validation.failures:
+            click.echo("warning: the cycle fails validation against Bovi et al. (2011): "
+                       f"{'; '.join(validation.failures)} -- check the cycle (its start and end above), --speed and "
+                       "--height, and that both feet's loads are complete", err=True)
 
 
-#: Options of ``walkassist gait`` that only data gaits take, and those only predicted gaits take.
-_DATA_ONLY = ("moments", "grf", "external_loads", "start", "osim", "cutoff_hz")
+#: Options of ``walkassist gait`` that only data gaits take, and those only predicted gaits take; and
+#: those of the OpenSim-files route that a C3D trial does not take.
+_DATA_ONLY = ("moments", "grf", "external_loads", "start", "osim", "only_leg", "cutoff_hz")
 _PREDICTED_ONLY = ("restarts", "nodes", "second_order", "device_file")
+_OPENSIM_FILES_ONLY = ("moments", "grf", "external_loads", "osim")
 
 
-def _check_gait_options(ctx, speed, source, kinematics, grf, external_loads, moments) -> None:
+def _c3d_trials(paths: tuple[Path, ...]) -> tuple[Path, ...]:
+    """The C3D files of ``--from-c3d``: files as given, folders as their ``*.c3d`` files in name order."""
+    from ..errors import InputError
+
+    out = []
+    for path in paths:
+        if path.is_dir():
+            found = sorted(p for p in path.iterdir() if p.suffix.lower() == ".c3d" and p.is_file())
+            if not found:
+                raise InputError(f"--from-c3d {path}", "a folder without .c3d files", "C3D files or a folder of them")
+            out += found
+        else:
+            out.append(path)
+    return tuple(out)
+
+
+def _check_gait_options(ctx, speed, source, kinematics, c3d, grf, external_loads, moments) -> None:
     """Usage errors of ``walkassist gait``: options that make no sense together (one line, exit 2)."""
     from click.core import ParameterSource
 
     given = {p.name for p in ctx.command.params
              if ctx.get_parameter_source(p.name) not in (ParameterSource.DEFAULT, ParameterSource.DEFAULT_MAP, None)}
     flag = {p.name: p.opts[0] for p in ctx.command.params}
-    route = "--from-data" if kinematics is not None else f"--source {source}"
-    if kinematics is not None and "source" in given:
-        raise click.UsageError("--from-data and --source exclude each other (a data gait is its own source)", ctx)
-    lacking = [flag[n] for n in _DATA_ONLY if n in given] if kinematics is None else []
+    data = bool(kinematics or c3d)
+    route = "--from-data" if kinematics else "--from-c3d" if c3d else f"--source {source}"
+    if kinematics and c3d:
+        raise click.UsageError("--from-data and --from-c3d exclude each other (one kind of trial at a time)", ctx)
+    if data and "source" in given:
+        raise click.UsageError(f"{route} and --source exclude each other (a data gait is its own source)", ctx)
+    lacking = [flag[n] for n in _DATA_ONLY if n in given] if not data else []
     if lacking:
-        raise click.UsageError(f"{', '.join(lacking)} needs --from-data KINEMATICS", ctx)
-    wrong = [flag[n] for n in _PREDICTED_ONLY if n in given] if kinematics is not None or source != "predicted" else []
+        raise click.UsageError(f"{', '.join(lacking)} needs --from-data KINEMATICS (or --from-c3d TRIAL.c3d)", ctx)
+    wrong = [flag[n] for n in _PREDICTED_ONLY if n in given] if data or source != "predicted" else []
     if wrong:
         raise click.UsageError(f"{', '.join(wrong)} cannot be used with {route} (predicted gaits only)", ctx)
-    if grf is not None and external_loads is None:
+    if c3d:
+        wrong = [flag[n] for n in _OPENSIM_FILES_ONLY if n in given]
+        if wrong:
+            raise click.UsageError(f"{', '.join(wrong)} cannot be used with --from-c3d (the C3D file holds the "
+                                   "markers and the force platforms)", ctx)
+    elif "marker_file" in given:
+        raise click.UsageError("--markers needs --from-c3d TRIAL.c3d", ctx)
+    if grf and not external_loads:
         raise click.UsageError("--grf needs --external-loads (the ExternalLoads .xml naming its columns and bodies)",
                                ctx)
-    if kinematics is not None and moments is None and external_loads is None:
+    if kinematics and not moments and not external_loads:
         raise click.UsageError("--from-data needs --moments ID.sto or --external-loads LOADS.xml (with --grf)", ctx)
-    if kinematics is None and speed is None:
+    for name, values in (("moments", moments), ("grf", grf), ("external_loads", external_loads)):
+        if values and kinematics and len(values) != len(kinematics):
+            raise click.UsageError(f"{flag[name]} given {len(values)} times for {len(kinematics)} --from-data trials "
+                                   "(one per trial, in the same order)", ctx)
+    if not data and speed is None:
         raise click.UsageError(f"Missing option '--speed' (required with {route})", ctx)
+
+
+def _read_trials(body, kinematics, c3d, marker_file, moments, grf, external_loads, speed, start, cutoff_hz, only_leg,
+                 osim) -> list:
+    """``[(name, Gait)]``: each trial of ``--from-data`` or ``--from-c3d``, read as one."""
+    if c3d:
+        from ..gait.data.c3d import from_c3d
+        from ..gait.data.markers import load_marker_set
+
+        markers = load_marker_set(marker_file, body)
+        return [(path.stem, from_c3d(body, path, marker_set=markers, speed=speed, start=start, cutoff_hz=cutoff_hz,
+                                     only_leg=only_leg)) for path in c3d]
+    from ..gait.data.lab import from_data, hip_in_pelvis_of_osim
+
+    hip = None if osim is None else hip_in_pelvis_of_osim(osim)
+    out = []
+    for k, path in enumerate(kinematics):
+        pick = lambda values: values[k] if values else None  # noqa: E731
+        out.append((path.stem, from_data(body, path, moments=pick(moments), grf=pick(grf),
+                                         external_loads=pick(external_loads), speed=speed, start=start,
+                                         cutoff_hz=cutoff_hz, only_leg=only_leg, hip_in_pelvis=hip)))
+    names = [n for n, _ in out]
+    if len(set(names)) != len(names):
+        out = [(f"{k + 1}_{n}", g) for k, (n, g) in enumerate(out)]
+    return out
 
 
 def _predict_with_device(unassisted, device_file: Path, second_order: bool, settings=None):
@@ -343,15 +447,17 @@ def _predict_with_device(unassisted, device_file: Path, second_order: bool, sett
                    second_order=second_order)
     baseline, with_device = unassisted.objective, gait.solver["objective_with_device_W"]
     lines = [f"Eq. 2 unassisted {baseline:.2f} W; device on the unassisted motion {fixed.assisted.objective:.2f} W "
-             f"({fixed.assisted.reduction_pct:.1f} % less); gait re-predicted with the device {with_device:.2f} W "
-             f"({100.0 * (1.0 - with_device / baseline):.1f} % less)"]
+             f"({reduction_words(fixed.assisted.reduction_pct)}); gait re-predicted with the device "
+             f"{with_device:.2f} W ({reduction_words(100.0 * (1.0 - with_device / baseline))})"]
     return gait, lines
 
 
-def _save_validated_gait(gait, out: Path):
-    """Save ``gait`` to ``out`` with validation.json and validation.txt, and return the validation.
+def _save_validated_gait(gait, out: Path, trial_set=None):
+    """Save ``gait`` to ``out`` with validation.json and validation.txt, and return the validation;
+    with ``trial_set`` (several trials, ``gait`` their mean) also each trial in ``out/trials/<name>/``
+    and the trials and their SD curves in ``out/trials.json``.
 
-    The gait folder and the two files are written into one temporary sibling of ``out`` that is
+    The gait folder and the files are written into one temporary sibling of ``out`` that is
     renamed into place only when all are complete: an interrupted or failed command leaves no
     partial result (``gait.save`` into that temporary folder is itself atomic)."""
     from ..core.atomic import replace_directory
@@ -362,6 +468,8 @@ def _save_validated_gait(gait, out: Path):
     def write(tmp: Path) -> None:
         gait.save(tmp)
         validation.write(tmp)
+        if trial_set is not None:
+            trial_set.write(tmp)
 
     replace_directory(out, "gait.json", write, "gait folder")
     return validation
@@ -383,13 +491,15 @@ def _data_lines(gait) -> list[str]:
         lines.append("pelvis residuals: not known (the moments file has no pelvis_tx_force, pelvis_ty_force, "
                      "pelvis_tilt_moment)")
     assumed = []
-    if cycle["found_from"].startswith("kinematics"):
-        assumed.append(f"a right-foot initial contact at {cycle['start_s']:.4f} s (the cycle's t = 0; "
-                       "give --start or GRF otherwise)")
     if solver.get("held_at_zero"):
         assumed.append("held at 0: " + ", ".join(solver["held_at_zero"]))
-    if solver.get("from_the_right_leg_half_a_cycle_later"):
-        assumed.append("from the right leg half a cycle later: " + ", ".join(solver["from_the_right_leg_half_a_cycle_later"]))
+    for side in ("right", "left"):
+        if solver.get(f"from_the_{side}_leg_half_a_cycle_later"):
+            assumed.append(f"from the {side} leg half a cycle later: "
+                           + ", ".join(solver[f"from_the_{side}_leg_half_a_cycle_later"]))
+    if solver.get("only_leg"):
+        assumed.append(solver["only_leg"])
+
     if solver.get("hip_in_pelvis_m"):
         x, y = solver["hip_in_pelvis_m"]
         assumed.append(f"pelvis_tx/ty moved to the hip centres ({x:+.4f}, {y:+.4f}) m in the pelvis frame")
@@ -488,7 +598,7 @@ def optimize_placement_command(gait_dir: Path, stiffness: float | None, seed: in
     result = optimize_placement(gait, stiffness=defaults.stiffness_N_per_m if stiffness is None else stiffness)
     result.save(out)
     click.echo(f"placement: {result.body1} - {result.body2}, objective {result.objective_baseline:.2f} -> "
-               f"{result.objective_assisted:.2f} W ({result.reduction_pct:.1f} % less) -> {out}")
+               f"{result.objective_assisted:.2f} W ({reduction_words(result.reduction_pct)}) -> {out}")
     _echo_placement_bound_note(result.as_dict()["on_search_bound"])
     _echo_warning(_validation_warning({gait_dir: gait}))
 
