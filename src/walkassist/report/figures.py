@@ -23,10 +23,14 @@ from pathlib import Path
 
 import matplotlib
 import numpy as np
+from matplotlib.animation import FuncAnimation, PillowWriter
 from matplotlib.figure import Figure
 
-from ..core.labels import change_label, reduction_words
+from ..core.labels import change_label, reduction_words, speed_label
+from ..device.design_space import BAND_WIDTH, BANDS
 from ..errors import InputError
+from ..gait import reference_at
+from ..optimize import PlacementLandscape
 from .results import CASE_LABELS, StudyResults, cycle_percent
 
 #: Right-leg joints of the figures: (label, coordinate, angle sign, moment sign) turning our values
@@ -293,8 +297,6 @@ def fig7_force_displacement(results: StudyResults):
 # ---------------------------------------------------------------------------- Bovi 2011 bands
 def fig_bovi(results: StudyResults, speed: float):
     """Our gait at ``speed`` against Bovi 2011 mean +- SD: angles, moments, powers, GRF."""
-    from ..gait import reference_at
-
     gait = results.gaits[speed]
     model = gait.model
     ref = reference_at(speed, model.height)
@@ -366,7 +368,6 @@ def stick_animation(assisted, path: Path, frames: int = 30, fps: int = 15) -> No
     -----
     The pelvis is held at x = 0 (the ground moves under the body).
     """
-    from matplotlib.animation import FuncAnimation, PillowWriter
 
     gait = assisted.gait
     v = gait.speed
@@ -428,8 +429,6 @@ def make_figures(results: StudyResults, directory, formats=("png", "pdf"), anima
     dict of str to list of str
         Figure name -> file names written (relative to ``directory``).
     """
-    from ..core.labels import speed_label
-
     formats = tuple(formats)
     if not formats or any(f not in FORMATS for f in formats):
         raise InputError("formats", formats, f"a non-empty sequence from {FORMATS}")
@@ -476,9 +475,6 @@ def fig_landscape(landscape, ax=None, title: str | None = None):
     left blank. Lines mark the band edges u = 0.2, 0.4, 0.6, 0.8 (heel | ankle, knee, hip, lumbar
     joint), the bands are labelled by body, a star marks the best design.
     """
-    from ..device.design_space import BAND_WIDTH, BANDS
-    from ..optimize import PlacementLandscape
-
     if not isinstance(landscape, PlacementLandscape):
         raise InputError("landscape", type(landscape).__name__, "a walkassist.optimize.PlacementLandscape")
     if ax is None:

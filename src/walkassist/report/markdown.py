@@ -20,13 +20,17 @@ and the "remaining fraction" is ``W_with / W_without``.
 
 from __future__ import annotations
 
+import html
 import json
+import shutil
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+import markdown
 import numpy as np
 
-from ..core.labels import reduction_words, speed_key
+from .. import __version__
+from ..core.labels import reduction_words, speed_key, speed_label
 from ..device.design_space import JOINTS_BETWEEN_BANDS, band_of
 from .figures import joint_moment, joint_power, make_figures
 from .results import StudyResults, cycle_percent, window_integral
@@ -82,7 +86,6 @@ class Finding:
     values : dict
         The numbers behind ``ours`` (JSON-ready, SI units or % in the key names).
     """
-
     id: str
     section: str
     paper: str
@@ -443,8 +446,6 @@ def normative_section(results: StudyResults, findings: list[Finding], files: dic
 
 def render_report(results: StudyResults, findings: list[Finding], files: dict, version: str) -> str:
     """The text of ``report.md`` (figures referenced by the file names in ``files``)."""
-    from ..core.labels import speed_label
-
     model = results.model
     speeds = results.speeds
     p = results.placement
@@ -590,16 +591,13 @@ img { max-width: 100%; }
 code { background: #f6f6f6; padding: 0 0.2rem; }
 """
 
-
 def render_html(markdown_text: str, title: str) -> str:
     """A standalone HTML page of ``report.md`` (Python-Markdown with its ``tables`` extension).
 
     Figures stay separate files referenced by the same relative paths as in the Markdown, so
     the page is read from the report folder.
     """
-    import html
 
-    import markdown
 
     body = markdown.markdown(markdown_text, extensions=["tables"], output_format="html")
     return (f'<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n'
@@ -630,10 +628,10 @@ def write_report(results: StudyResults, directory, formats=("png", "pdf"), anima
     -------
     list of Finding
     """
-    import shutil
 
     if version is None:
-        from .. import __version__ as version
+
+        version = __version__
     directory = Path(directory)
     files = make_figures(results, directory, formats, animation=animation is True)
     if not isinstance(animation, bool):

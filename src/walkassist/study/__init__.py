@@ -15,33 +15,11 @@ import os
 from pathlib import Path
 from typing import Callable
 
-from .config import (
-    ConfigError,
-    StudyConfig,
-    config_hash,
-    default_config,
-    default_config_text,
-    load_config,
-    parse_config,
-    to_toml,
-    validate_config,
-)
+from .. import __version__
+from .config import (ConfigError, StudyConfig, config_hash, default_config, default_config_text, load_config, parse_config, to_toml, validate_config)
 from .lock import OutputLocked, output_lock
-from .pipeline import (
-    PIPELINE_BUILDERS,
-    continuation_plan,
-    gait_stage_name,
-    predict_settings,
-    speed_key,
-)
-from .stages import (
-    Stage,
-    StageContext,
-    StageRecord,
-    atomic_output,
-    atomic_write_text,
-    run_stages,
-)
+from .pipeline import PIPELINE_BUILDERS, continuation_plan, gait_stage_name, predict_settings, speed_key
+from .stages import Stage, StageContext, StageRecord, atomic_output, atomic_write_text, run_stages
 
 __all__ = [
     "ConfigError", "OutputLocked", "PIPELINE_BUILDERS", "Stage", "StageContext", "StageRecord", "StudyConfig", "atomic_output",
@@ -122,8 +100,6 @@ def run(config: StudyConfig | str | Path | None = None, out: str | Path = "walka
     KeyboardInterrupt
         Ctrl-C or SIGTERM (:class:`.stages.Terminated`); finished stages are kept.
     """
-    from .. import __version__
-
     if config is None:
         config = default_config()
     elif not isinstance(config, StudyConfig):

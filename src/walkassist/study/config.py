@@ -17,6 +17,7 @@ import json
 import math
 import tomllib
 import typing
+from dataclasses import replace
 from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -31,6 +32,8 @@ from pydantic import (
 )
 
 from ..errors import InputError
+from ..model import ContactParameters, HumanModel
+from ..model.human import TOE_MODEL_CONTACT_POINTS
 
 #: Name of the shipped default configuration inside this package.
 DEFAULT_CONFIG_NAME = "default.toml"
@@ -52,7 +55,6 @@ class ConfigError(InputError):
     message : str, optional
         Full message after ``"source: "`` when the standard form does not fit (TOML syntax errors).
     """
-
     def __init__(self, source: str, field: str, value: object, allowed: str, message: str | None = None):
         super().__init__(field, value, allowed)
         self.source = source
@@ -61,7 +63,6 @@ class ConfigError(InputError):
 
 class _Missing:
     """Marker for a key absent from the file (prints as ``<missing>``)."""
-
     def __repr__(self) -> str:
         return "<missing>"
 
@@ -81,7 +82,6 @@ def _pair_increasing(allowed: str, value: list[float]) -> list[float]:
 
 class ContactConfig(ConfigSection):
     """Optional overrides of :class:`walkassist.model.ContactParameters` (absent = model default)."""
-
     stiffness_N_per_m_pow_e: float | None = Field(None, gt=0, le=1e9, description="a number in (0, 1e9] N/m^e")
     exponent: float | None = Field(None, ge=1.0, le=3.0, description="a number in 1-3")
     damping_N_s_per_m: float | None = Field(None, ge=0, le=1e5, description="a number in 0-1e5 N s/m")
@@ -93,8 +93,6 @@ class ContactConfig(ConfigSection):
 
     def parameters(self):
         """The :class:`~walkassist.model.ContactParameters` with these overrides applied."""
-        from ..model import ContactParameters
-
         names = {"stiffness_N_per_m_pow_e": "stiffness", "exponent": "exponent",
                  "damping_N_s_per_m": "damping", "damping_depth_m": "damping_depth", "friction": "friction",
                  "slip_velocity_m_per_s": "slip_velocity", "penetration_smoothing_m": "penetration_smoothing",
@@ -113,7 +111,6 @@ TrunkComAngle = Annotated[float, Field(ge=-30.0, le=30.0,
 class BodyOptions(ConfigSection):
     """The model's options other than the body size: pelvis and trunk geometry, the toe segment, and
     contact-law overrides (shared by a study's ``[model]`` and a population's)."""
-
     lumbar_angle_deg: LumbarAngle
     trunk_com_angle_deg: TrunkComAngle
     toes: bool = Field(description="true (a toe segment with a passive joint on each foot) or false (9 bodies)")
@@ -125,10 +122,7 @@ class BodyOptions(ConfigSection):
     def model_of(self, height_m: float, mass_kg: float):
         """The :class:`~walkassist.model.HumanModel` of a body of ``height_m`` (m) and ``mass_kg`` (kg)
         with these options (the toe model's contact points when ``toes``)."""
-        from dataclasses import replace
 
-        from ..model import HumanModel
-        from ..model.human import TOE_MODEL_CONTACT_POINTS
 
         contact = self.contact.parameters()
         if self.toes:
@@ -141,7 +135,6 @@ class BodyOptions(ConfigSection):
 
 class ModelConfig(BodyOptions):
     """The body: standing height and mass (de Leva 1996 segments scaled to them) and its options."""
-
     height_m: float = Field(ge=1.40, le=2.10, description="a number in 1.40-2.10 m")
     mass_kg: float = Field(ge=35.0, le=150.0, description="a number in 35-150 kg")
 
@@ -155,7 +148,6 @@ Speed = Annotated[float, Field(ge=0.7, le=1.8)]
 
 class GaitConfig(ConfigSection):
     """The gaits: their source, speeds and the collocation/IPOPT settings of :func:`walkassist.gait.predict`."""
-
     source: Literal["predicted", "normative"] = Field(
         description='"predicted" (gaits optimized on the model) or "normative" (Bovi 2011 adult means)')
     speeds_m_s: list[Speed] = Field(min_length=1, max_length=12,
@@ -186,7 +178,6 @@ class GaitConfig(ConfigSection):
 class PlacementConfig(ConfigSection):
     """Step 1 (paper Eq. 3-4): spring placement at one speed and a fixed stiffness (a deterministic
     search, :func:`walkassist.optimize.optimize_placement`, at its default settings)."""
-
     speed_m_s: float = Field(ge=0.7, le=1.8, description="one of gait.speeds_m_s, m/s")
     stiffness_N_per_m: float = Field(gt=0.0, le=1e5, description="a number in (0, 1e5] N/m")
     landscape_resolution: int = Field(ge=0, le=200, multiple_of=5,
@@ -205,7 +196,6 @@ class PlacementConfig(ConfigSection):
 
 class StiffnessConfig(ConfigSection):
     """Step 2: search range of the stiffness optimization (paper Eq. 5; free length within Eq. 4's d_s range)."""
-
     bounds_N_per_m: list[Annotated[float, Field(ge=0.0, le=1e6)]] = Field(
         min_length=2, max_length=2, description="[lower, upper] with 0 <= lower < upper <= 1e6 N/m")
 
@@ -218,7 +208,6 @@ class StiffnessConfig(ConfigSection):
 class TransferConfig(ConfigSection):
     """The designs on human kinetics: steps 1 and 2 also on the normative adult's gaits, and each
     source's designs worn on the other's gaits (used with ``gait.source = "predicted"``)."""
-
     enabled: bool = Field(description="true or false (also design on the normative gaits and compare)")
 
 
@@ -226,7 +215,6 @@ class CodesignConfig(ConfigSection):
     """The device in the loop: per speed the step-1/2 design with the gait re-predicted, and spring
     and gait co-designed in one NLP (:func:`walkassist.codesign`); off by default (it costs about a
     minute of two cores at 50 nodes beyond the study, measured 2026-12-17)."""
-
     enabled: bool = Field(description="true or false (also re-predict the gaits with the device and co-design)")
     prior_weights: list[Annotated[float, Field(ge=0.0, le=1e6)]] = Field(
         max_length=5, description="a list of up to 5 distinct prior weights in 0-1e6 (empty: gait.tracking_weight only)")
@@ -244,7 +232,6 @@ class CodesignConfig(ConfigSection):
 
 class ReportConfig(ConfigSection):
     """Figures of the report."""
-
     formats: list[Literal["png", "pdf", "svg"]] = Field(
         min_length=1, max_length=3, description='a non-empty list of distinct formats from "png", "pdf", "svg"')
 
@@ -265,7 +252,6 @@ class StudyConfig(ConfigSection):
     :func:`default_config`; change it with ``config.model_copy(update=...)`` followed by
     ``StudyConfig.model_validate(config.model_dump())`` to re-check ranges.
     """
-
     model: ModelConfig = Field(description="a [model] table")
     gait: GaitConfig = Field(description="a [gait] table")
     placement: PlacementConfig = Field(description="a [placement] table")

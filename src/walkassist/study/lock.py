@@ -26,6 +26,8 @@ import socket
 from pathlib import Path
 from typing import Iterator
 
+from filelock import FileLock, Timeout
+
 from ..errors import InputError
 from .stages import atomic_write_text
 
@@ -87,7 +89,6 @@ def output_lock(out: str | Path, command: str) -> Iterator[Path]:
     OutputLocked
         At once, when another run (any process, this one included) holds the lock.
     """
-    from filelock import FileLock, Timeout
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

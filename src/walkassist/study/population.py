@@ -45,21 +45,31 @@ import sys
 import tempfile
 import time
 from dataclasses import dataclass
+from importlib.util import find_spec
 from pathlib import Path
 from typing import Iterator
 
 import numpy as np
+from distributed import Client, LocalCluster, as_completed
+from tqdm import tqdm
 
+from .. import __version__
 from ..core.atomic import replace_directory
 from ..core.labels import speed_label
+from ..device.design import D_S_RANGE
+from ..device.design_space import V_RANGE
 from ..errors import InputError, SolverError
-from .config import to_toml
+from ..gait import Gait, normative, predict, validate
+from ..gait.data.reference import speed_range
+from ..optimize.placement import optimize_placement
+from ..optimize.population import LocalShards, optimize_population_design, shard_size, shard_slices
+from ..optimize.population_objective import PopulationObjective
+from ..optimize.stiffness import optimize_stiffness
+from ..report.population import write_population_report
+from .config import GaitConfig, to_toml
 from .lock import output_lock
-from .population_config import (
-    PopulationModelConfig,
-    PopulationStudyConfig,
-    load_population_config,
-)
+from .pipeline import predict_settings
+from .population_config import PopulationModelConfig, PopulationStudyConfig, load_population_config
 from .stages import atomic_write_text
 
 #: The configuration tables a task depends on (with its body and speed).
@@ -102,7 +112,6 @@ class Body:
     group : str
         The sample's group it was drawn from (``[[population.sample.groups]]``); ``""`` on a grid.
     """
-
     id: str
     height_m: float
     mass_kg: float
@@ -179,7 +188,6 @@ def _sample(sample, seed: int) -> list[tuple[float, float, str]]:
 
 
 def _check_speeds(config: PopulationStudyConfig, bodies: list[Body]) -> None:
-    from ..gait.data.reference import speed_range
 
     for body in bodies:
         low, high = speed_range(body.height_m)
@@ -237,13 +245,6 @@ def solve_task(spec: dict) -> dict:
     ``own.json["joint"]``, and a person's loss is taken against the better of the two. Both run
     after a save/load round trip, on exactly the gait the population designs are later worn on.
     """
-    from ..gait import Gait, normative, predict, validate
-    from ..optimize.placement import optimize_placement
-    from ..optimize.population import optimize_population_design
-    from ..optimize.stiffness import optimize_stiffness
-    from .config import GaitConfig
-    from .pipeline import predict_settings
-
     worker = f"{socket.gethostname()}:{os.getpid()}"
     model = PopulationModelConfig.model_validate(spec["model"]).human_model(spec["height_m"], spec["mass_kg"])
     gait_config = GaitConfig.model_validate(spec["gait"])
@@ -316,7 +317,6 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Ite
         No scheduler answers at ``scheduler`` within :data:`CONNECT_TIMEOUT_S`; ``workers`` given
         with ``scheduler`` or not a positive integer.
     """
-    from distributed import Client, LocalCluster
 
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise InputError("workers", workers, "an integer >= 1 (worker processes of the local cluster)")
@@ -343,7 +343,6 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Ite
 
 def _has_dashboard() -> bool:
     """Dask's dashboard needs bokeh, which walkassist does not require."""
-    from importlib.util import find_spec
 
     return find_spec("bokeh") is not None
 
@@ -380,8 +379,6 @@ def run_population(config: PopulationStudyConfig | str | Path, out: str | Path, 
     KeyboardInterrupt
         Ctrl-C or SIGTERM: the finished tasks are kept, a rerun resumes.
     """
-    from .. import __version__
-
     if not isinstance(config, PopulationStudyConfig):
         config = load_population_config(config)
     stream = sys.stderr if stream is None else stream
@@ -414,8 +411,6 @@ def _solve_all(client, config, out: Path, tasks, quiet: bool, stream) -> dict:
     after Dask's retries (its workers kept dying: ``KilledWorker``, or it raised on every attempt)
     is not written, so a rerun tries it again; the study goes on without it.
     """
-    from distributed import as_completed
-    from tqdm import tqdm
 
     todo = [t for t in tasks if _finished(out, t[2], t[3]) is None]
     if not quiet:
@@ -480,10 +475,7 @@ class DaskShards:
         population (it depends on the number of gaits only, so the designs do not depend on the
         number of workers).
     """
-
     def __init__(self, client, gaits, shard_gaits: int | None = None):
-        from ..optimize.population import shard_size, shard_slices
-        from ..optimize.population_objective import PopulationObjective
 
         gaits = list(gaits)
         self.client = client
@@ -514,11 +506,6 @@ class DaskShards:
 def _finish(config, out: Path, bodies, speeds, tasks, solved: dict, solve_wall: float, version: str,
             client) -> dict:
     """Population designs from the saved tasks, every design on every gait, and the files."""
-    from ..device.design import D_S_RANGE
-    from ..device.design_space import V_RANGE
-    from ..gait import Gait
-    from ..optimize.population import LocalShards, optimize_population_design
-
     rows, gaits, keys = [], [], []
     for body, speed, name, fp in tasks:
         record = _finished(out, name, fp)
@@ -584,7 +571,6 @@ def _finish(config, out: Path, bodies, speeds, tasks, solved: dict, solve_wall: 
     atomic_write_text(out / "population.csv", _csv(rows))
     atomic_write_text(out / "designs.json", json.dumps(designs, indent=2, allow_nan=False) + "\n")
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=2, allow_nan=False) + "\n")
-    from ..report.population import write_population_report
 
     replace_directory(out / "report", "report.md",
                       lambda tmp: write_population_report(rows, summary, tmp, formats=tuple(config.report.formats)),

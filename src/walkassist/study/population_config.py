@@ -44,11 +44,21 @@ from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import Field, ValidationError, field_validator, model_validator
+from scipy.stats import norm
 
 from ..errors import InputError
 from ..model.human import HEIGHT_RANGE_M, MASS_RANGE_KG
-from .config import (MISSING, BodyOptions, ConfigSection, GaitConfig, ReportConfig, StiffnessConfig, config_error,
-                     parse_toml, read_config_text)
+from .config import (
+    MISSING,
+    BodyOptions,
+    ConfigSection,
+    GaitConfig,
+    ReportConfig,
+    StiffnessConfig,
+    config_error,
+    parse_toml,
+    read_config_text,
+)
 
 #: Name of the shipped default population configuration inside this package.
 DEFAULT_POPULATION_CONFIG_NAME = "population.toml"
@@ -125,7 +135,6 @@ class MarginalConfig(ConfigSection):
                 return float(self.mean), float(self.sd)
             var = math.log1p((self.sd / self.mean) ** 2)
             return math.log(self.mean) - 0.5 * var, math.sqrt(var)
-        from scipy.stats import norm
 
         ranks = sorted(self.percentiles())
         z = norm.ppf(np.array(ranks) / 100.0)

@@ -20,6 +20,7 @@ import datetime as _dt
 import hashlib
 import json
 import os
+import queue
 import re
 import shutil
 import signal
@@ -31,6 +32,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterator, Literal, Mapping, Sequence, TextIO
 
+from tqdm import tqdm
+
+from .. import __version__
 from ..core.guards import check_output_files
 from ..core.workers import fork_pool, worker_context
 from ..errors import InputError
@@ -49,7 +53,6 @@ class Terminated(KeyboardInterrupt):
     A subclass of KeyboardInterrupt so that every ``finally`` and cleanup path treats SIGTERM
     exactly like Ctrl-C.
     """
-
     def __init__(self, signum: int = signal.SIGTERM):
         super().__init__(f"terminated by signal {signum}")
         self.signum = signum
@@ -98,7 +101,6 @@ class StageContext:
         The gait NLPs built by the stages run before in this process (one cache per process of
         :func:`run_stages`): a stage's solves reuse them.
     """
-
     name: str
     out: Path
     config: Any
@@ -129,7 +131,6 @@ class Stage:
     summarize : callable(Path) -> dict, optional
         Reads the finished stage directory and returns this stage's contribution to a study summary.
     """
-
     name: str
     function: Callable[[StageContext], None]
     sections: tuple[str, ...] = ()
@@ -160,7 +161,6 @@ class StageRecord:
     path : Path
         The finished output directory.
     """
-
     name: str
     title: str
     status: Literal["ran", "skipped"]
@@ -213,7 +213,7 @@ def run_stages(stages: Sequence[Stage], config: Any, out: str | Path, *, force: 
     the workers at once and removes their temporary directories.
     """
     if version is None:
-        from .. import __version__ as version
+        version = __version__
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise InputError("jobs", jobs, "an integer >= 1 (stages run at once)")
     stream = sys.stdout if stream is None else stream
@@ -391,7 +391,6 @@ def _remove_leftovers(out: Path, names: Sequence[str]) -> None:
 
 class _Run:
     """The state of one :func:`run_stages` call: which stages are finished, and their records."""
-
     def __init__(self, stages, config, out, fingerprints, version, force, reporter):
         self.stages, self.config, self.out = list(stages), config, out
         self.fingerprints, self.version, self.force, self.reporter = fingerprints, version, force, reporter
@@ -425,7 +424,6 @@ class _Run:
                                          self.version, self.cache), "ran")
 
     def parallel(self, jobs: int) -> None:
-        import queue
 
         pending = list(self.stages)
         running: set[str] = set()
@@ -469,7 +467,6 @@ class _Run:
 
 class _Progress:
     """Progress output: a tqdm bar on a terminal, plain lines otherwise, nothing when quiet."""
-
     def __init__(self, mode: ProgressMode, total: int, stream: TextIO):
         if mode == "auto":
             mode = "bar" if _isatty(stream) else "log"
@@ -478,7 +475,6 @@ class _Progress:
         self.mode, self.total, self.stream = mode, total, stream
         self.bar = None
         if mode == "bar":
-            from tqdm import tqdm
 
             self.bar = tqdm(total=total, file=stream, unit="stage", dynamic_ncols=True,
                             bar_format="{desc} {bar} {n_fmt}/{total_fmt} stages [{elapsed}]")

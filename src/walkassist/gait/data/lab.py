@@ -76,12 +76,11 @@ from ...errors import InputError
 from ...formats import Table, read_external_loads, read_mot, read_motion, read_xml_root, resolve_datafile
 from ...formats.tables import TRANSLATIONS
 from ...model import HumanModel, PointForce
-from .events import (NO_FLIGHT_FRACTION, FootEvents, Uncovered, complete_uncovered, foot_events, in_stance,
-                     uncovered_intervals, unsupported_intervals)
-from .plausibility import (RESIDUAL_MOMENT_FRACTION, hip_centre_warning, mass_warning, residual_warnings,
-                           typical_hip_in_pelvis)
+from .events import (FootEvents, NO_FLIGHT_FRACTION, Uncovered, complete_uncovered, foot_events, in_stance, uncovered_intervals, unsupported_intervals)
+from .plausibility import (RESIDUAL_MOMENT_FRACTION, hip_centre_warning, mass_warning, residual_warnings, typical_hip_in_pelvis)
 from .reference import MOMENT_SIGNS, bovi_coordinates, reference_at
 from .result import CONTACT_THRESHOLD_N, Gait
+from .speeds import SPEED_RANGE_M_S
 
 #: Default low-pass cut-off of measured kinematics and ground reactions, Hz.
 CUTOFF_HZ = 6.0
@@ -142,7 +141,6 @@ class PeriodicFit:
     spline : scipy.interpolate.CubicSpline or None
         Without a cut-off: the periodic cubic spline through the samples.
     """
-
     start: float
     period: float
     drift: np.ndarray
@@ -220,7 +218,6 @@ class GroundLoads:
     notes : tuple of str
         What was done to read them (a datafile found by its name, a sign turned ...).
     """
-
     time: np.ndarray
     force: dict
     moment: dict
@@ -440,7 +437,6 @@ def _overground(time: np.ndarray, coordinates: dict, loads: GroundLoads | None, 
 
 
 def _check_speed(speed, field: str) -> float:
-    from .speeds import SPEED_RANGE_M_S
 
     low, high = SPEED_RANGE_M_S
     if isinstance(speed, bool) or not isinstance(speed, (int, float)) or not math.isfinite(speed) \

@@ -28,6 +28,7 @@ discards such trials).
 from __future__ import annotations
 
 import os
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -37,6 +38,7 @@ from scipy.interpolate import CubicSpline
 from ...errors import InputError
 from ...formats import write_mot
 from ...formats.tables import TRANSLATIONS
+from .markers import load_marker_set
 from .result import CONTACT_THRESHOLD_N, Gait
 from .storage import foot_loads, resultant_loads
 
@@ -63,7 +65,6 @@ class Plate:
     moment : ndarray (samples,)
         Its moment about the ground origin, N m.
     """
-
     x_range_m: tuple[float, float]
     side: str
     force: np.ndarray
@@ -88,7 +89,6 @@ class OvergroundTrial:
     first_phase : float
         Phase of the gait at ``t = 0`` (cycles; 0 is a right heel strike).
     """
-
     gait: Gait
     time: np.ndarray
     q: np.ndarray
@@ -299,7 +299,6 @@ def _other(side: str) -> str:
 
 def _write_external_loads(path: Path, plates, datafile: str) -> None:
     """ExternalLoads with one ExternalForce per plate on its foot's calcn, as OpenSim's examples."""
-    import xml.etree.ElementTree as ET
 
     doc = ET.Element("OpenSimDocument", Version="40000")
     loads = ET.SubElement(doc, "ExternalLoads", name="externalloads")
@@ -352,7 +351,6 @@ def write_c3d_trial(trial: OvergroundTrial, path, marker_set=None) -> Path:
     """
     import ezc3d  # heavy compiled dependency: imported only where C3D files are read or written
 
-    from .markers import load_marker_set
 
     marker_set = marker_set or load_marker_set()
     model = trial.gait.model

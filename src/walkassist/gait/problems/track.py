@@ -32,21 +32,15 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import InputError
+from ...formats import Table, read_motion
 from ...model import COORDINATE_NAMES, HumanModel
 from ..data.lab import check_joint_angles
+from ..data.reference import bovi_coordinates, reference_at
 from ..data.result import Gait
 from ..data.speeds import SPEED_RANGE_M_S, check_speed
 from ..nlp.cache import NLPCache, body_key
 from ..nlp.collocation import CollocationSettings, HalfCycleProblem, Trajectory
-from ..nlp.terms import (
-    Acceleration,
-    Effort,
-    LoadRate,
-    MidpointResiduals,
-    check_weight,
-    regularization,
-    upright_posture,
-)
+from ..nlp.terms import (Acceleration, Effort, LoadRate, MidpointResiduals, check_weight, regularization, upright_posture)
 
 LEG_JOINTS = ("hip_flexion", "knee_angle", "ankle_angle")
 #: Coordinates a data file may provide for tracking.
@@ -74,7 +68,6 @@ class TrackSettings:
     test gait's own angles, 2026-12-13): w_m 0 / 1 / 10 / 100 gave the largest tracking error
     2.48 / 2.12 / 2.28 / 4.48 deg RMS and midpoint pelvis force residuals of median 174 / 2.9 /
     1.9 / 2.5 N, max 460 / 86 / 24 / 8 N: at 100 the term outweighs the tracking itself."""
-
     collocation: CollocationSettings = field(default_factory=CollocationSettings)
     effort_weight: float = 0.01
     acceleration_weight: float = 1e-3
@@ -112,7 +105,6 @@ class AngleData:
         m/s, if the data say (from ``pelvis_tx``).
     source : str
     """
-
     phase: np.ndarray
     angles: dict
     stride_time: float
@@ -133,8 +125,6 @@ def read_angle_data(data) -> AngleData:
     Angles declared in degrees that look like radians, and angles beyond +-180 deg (degrees
     declared as radians), are input errors.
     """
-    from ...formats import Table, read_motion
-
     table = data if isinstance(data, Table) else read_motion(Path(data), min_frames=MIN_DATA_FRAMES,
                                                              angle_columns=TRACKABLE)
     name = table.path or "data"
@@ -175,8 +165,6 @@ def reference_angles(model: HumanModel, speed: float, *, pelvis_tilt: bool = Tru
     forward freely (the lumbar joint keeps the trunk upright), which rotates the legs backwards
     and lands the foot flat instead of on the heel.
     """
-    from ..data.reference import bovi_coordinates, reference_at
-
     ref = reference_at(speed, model.height)
     angles = bovi_coordinates(ref)
     if not pelvis_tilt:
