@@ -764,7 +764,6 @@ class HalfCycleProblem(CollocationNLP):
         return Gait.from_motion(self.model, self.speed, time, q, qd, qdd, solver)
 
 
-_IPOPT_LOADED = False
 _THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS")
 
 
@@ -775,12 +774,11 @@ def load_ipopt_single_threaded() -> None:
     floating-point summation order enough to end in a different one (measured: 62.0 W against
     109.9 W at 1.3 m/s). One thread makes a solve the same on every machine. OpenBLAS and OpenMP
     read their thread count once, when the plugin is first loaded, so the variables are set for
-    that moment only and restored afterwards (the user's other libraries are unaffected). If
-    CasADi's IPOPT was already loaded before walkassist's first solve, this has no effect.
+    that moment only and restored afterwards (the user's other libraries are unaffected). It runs
+    before every solver is built (a one-variable problem, about 2 ms; the plugin stays
+    loaded after the first); if CasADi's IPOPT was already loaded before walkassist's first
+    solve, it has no effect.
     """
-    global _IPOPT_LOADED
-    if _IPOPT_LOADED:
-        return
     saved = {name: os.environ.get(name) for name in _THREAD_VARIABLES}
     try:
         for name in _THREAD_VARIABLES:
@@ -794,7 +792,6 @@ def load_ipopt_single_threaded() -> None:
                 os.environ.pop(name, None)
             else:
                 os.environ[name] = value
-    _IPOPT_LOADED = True
 
 
 def _hint(status: str) -> str:
