@@ -20,7 +20,7 @@ from walkassist.formats import (
     write_table,
 )
 from walkassist.gait import Gait
-from walkassist.gait.data.lab import storage
+from walkassist.gait.data import storage
 from walkassist.gait.data.storage import FILES, foot_loads, save_gait
 
 
