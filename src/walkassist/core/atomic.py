@@ -1,7 +1,11 @@
-"""Atomic writes of result directories, shared by every result that is saved as a folder."""
+"""Atomic writes of files and result folders: a reader sees the old version or the complete new
+one, never a partial one, and what is written gets the user's usual modes (``0o666`` for files and
+``0o777`` for folders, less the process's umask), as an ordinary ``open`` or ``mkdir`` would give.
+"""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import tempfile
@@ -9,6 +13,49 @@ import uuid
 from pathlib import Path
 
 from ..errors import InputError
+
+
+def _umask() -> int:
+    """The process's umask (read by setting it and restoring it at once)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def temporary_directory(parent: Path, prefix: str) -> Path:
+    """A new hidden directory in ``parent`` with the user's folder mode (``mkdtemp`` alone gives 0o700)."""
+    path = Path(tempfile.mkdtemp(prefix=prefix, dir=parent))
+    os.chmod(path, 0o777 & ~_umask())
+    return path
+
+
+def move_into_place(new: Path, final: Path) -> None:
+    """Rename the directory ``new`` to ``final``; a previous ``final`` is moved aside first (a rename
+    cannot replace a non-empty directory) and deleted afterwards."""
+    if final.exists():
+        old = final.parent / f".{final.name}.old-{uuid.uuid4().hex}"
+        os.replace(final, old)
+        os.replace(new, final)
+        shutil.rmtree(old, ignore_errors=True)
+    else:
+        os.replace(new, final)
+
+
+def atomic_write_text(path: str | Path, text: str) -> None:
+    """Write a text file so that it is either absent, the old version, or complete (never partial)."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.tmp-", dir=path.parent)
+    try:
+        os.fchmod(fd, 0o666 & ~_umask())
+        with os.fdopen(fd, "w", encoding="utf-8") as handle:
+            handle.write(text)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
 
 
 def replace_directory(target, marker: str, write, kind: str | None = None) -> Path:
@@ -25,17 +72,10 @@ def replace_directory(target, marker: str, write, kind: str | None = None) -> Pa
         if any(target.iterdir()) and not (target / marker).is_file():
             raise InputError("directory", str(target), f"a new or empty directory, or a {kind or f'folder with {marker}'} to replace")
     target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.partial-", dir=target.parent))
+    tmp = temporary_directory(target.parent, f".{target.name}.partial-")
     try:
-        os.chmod(tmp, 0o755)
         write(tmp)
-        if target.exists():
-            old = target.parent / f".{target.name}.old-{uuid.uuid4().hex}"
-            os.replace(target, old)
-            os.replace(tmp, target)
-            shutil.rmtree(old)
-        else:
-            os.replace(tmp, target)
+        move_into_place(tmp, target)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise

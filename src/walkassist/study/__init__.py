@@ -16,10 +16,21 @@ from pathlib import Path
 from typing import Callable
 
 from .. import __version__
-from .config import (ConfigError, StudyConfig, config_hash, default_config, default_config_text, load_config, parse_config, to_toml, validate_config)
+from ..core.atomic import atomic_write_text
+from .config import (
+    ConfigError,
+    StudyConfig,
+    config_hash,
+    default_config,
+    default_config_text,
+    load_config,
+    parse_config,
+    to_toml,
+    validate_config,
+)
 from .lock import OutputLocked, output_lock
 from .pipeline import PIPELINE_BUILDERS, continuation_plan, gait_stage_name, predict_settings, speed_key
-from .stages import Stage, StageContext, StageRecord, atomic_output, atomic_write_text, run_stages
+from .stages import Stage, StageContext, StageRecord, atomic_output, run_stages
 
 __all__ = [
     "ConfigError", "OutputLocked", "PIPELINE_BUILDERS", "Stage", "StageContext", "StageRecord", "StudyConfig", "atomic_output",

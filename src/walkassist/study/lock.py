@@ -28,8 +28,8 @@ from typing import Iterator
 
 from filelock import FileLock, Timeout
 
+from ..core.atomic import atomic_write_text
 from ..errors import InputError
-from .stages import atomic_write_text
 
 #: The lock file and the holder record inside OUT.
 LOCK_NAME = ".walkassist.lock"

@@ -54,7 +54,7 @@ from distributed import Client, LocalCluster, as_completed
 from tqdm import tqdm
 
 from .. import __version__
-from ..core.atomic import replace_directory
+from ..core.atomic import atomic_write_text, replace_directory
 from ..core.labels import speed_label
 from ..device.design import D_S_RANGE
 from ..device.design_space import V_RANGE
@@ -70,7 +70,6 @@ from .config import GaitConfig, to_toml
 from .lock import output_lock
 from .pipeline import predict_settings
 from .population_config import PopulationModelConfig, PopulationStudyConfig, load_population_config
-from .stages import atomic_write_text
 
 #: The configuration tables a task depends on (with its body and speed).
 TASK_TABLES = ("model", "gait", "design", "stiffness")

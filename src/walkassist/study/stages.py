@@ -25,7 +25,6 @@ import re
 import shutil
 import signal
 import sys
-import tempfile
 import threading
 import time
 from dataclasses import dataclass, field
@@ -35,6 +34,7 @@ from typing import Any, Callable, Iterator, Literal, Mapping, Sequence, TextIO
 from tqdm import tqdm
 
 from .. import __version__
+from ..core.atomic import move_into_place, temporary_directory
 from ..core.guards import check_output_files
 from ..core.workers import fork_pool, worker_context
 from ..errors import InputError
@@ -261,22 +261,6 @@ def read_marker(directory: str | Path) -> dict | None:
 
 
 # ------------------------------------------------------------------------------ atomic file output
-def atomic_write_text(path: str | Path, text: str) -> None:
-    """Write a text file so that it is either absent, the old version, or complete (never partial)."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.tmp-", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(text)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
-
-
 @contextlib.contextmanager
 def atomic_output(directory: str | Path) -> Iterator[Path]:
     """Collect files in a temporary directory and move them into ``directory`` only on success.
@@ -291,7 +275,7 @@ def atomic_output(directory: str | Path) -> Iterator[Path]:
     """
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=".walkassist.tmp-", dir=directory))
+    tmp = temporary_directory(directory, ".walkassist.tmp-")
     try:
         yield tmp
         for entry in sorted(tmp.iterdir()):
@@ -348,7 +332,7 @@ def _execute(stage: Stage, config: Any, out: Path, fp: str, version: str, cache:
     """Run one stage into a temporary folder and move it to ``OUT/<name>`` with its marker; the
     stage's NLPs come from ``cache`` (in a pool's worker: the worker's, :func:`worker_context`)."""
     cache = worker_context() if cache is None else cache
-    tmp = Path(tempfile.mkdtemp(prefix=f".{stage.name}.tmp-", dir=out))
+    tmp = temporary_directory(out, f".{stage.name}.tmp-")
     try:
         start = time.perf_counter()
         stage.function(StageContext(stage.name, tmp, config, {u: out / u for u in stage.upstream},
@@ -363,22 +347,10 @@ def _execute(stage: Stage, config: Any, out: Path, fp: str, version: str, cache:
             json.dump(marker, handle, indent=1)
             handle.flush()
             os.fsync(handle.fileno())
-        _replace_directory(tmp, out / stage.name, out)
+        move_into_place(tmp, out / stage.name)
         return marker
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-
-
-def _replace_directory(new: Path, final: Path, out: Path) -> None:
-    """Move ``new`` to ``final``; a stale ``final`` is moved aside first (rename cannot overwrite a
-    non-empty directory) and deleted afterwards."""
-    if final.exists():
-        old = Path(tempfile.mkdtemp(prefix=f".{final.name}.old-", dir=out))
-        os.replace(final, old / final.name)
-        os.replace(new, final)
-        shutil.rmtree(old, ignore_errors=True)
-    else:
-        os.replace(new, final)
 
 
 def _remove_leftovers(out: Path, names: Sequence[str]) -> None:
