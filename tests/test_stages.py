@@ -12,14 +12,8 @@ from pathlib import Path
 import pytest
 
 from walkassist.errors import InputError
-from walkassist.study.stages import (
-    MARKER,
-    Stage,
-    atomic_output,
-    atomic_write_text,
-    read_marker,
-    run_stages,
-)
+from walkassist.core.atomic import atomic_write_text
+from walkassist.study.stages import MARKER, Stage, atomic_output, read_marker, run_stages
 
 CONFIG = {"a": {"n": 5}, "b": {"scale": 3.0, "offset": 1.0}}
 
