@@ -35,6 +35,8 @@ from ..core.labels import reduction_words
 #: Exit statuses of the error policy.
 EXIT_SOLVER = 1
 EXIT_INPUT = 2
+#: A gait written but failing the motion validation against Bovi et al. (2011) (``--allow-invalid``: 0).
+EXIT_INVALID = 3
 EXIT_SIGINT = 128 + signal.SIGINT
 #: Click >= 8.2 signals "group called without a command" by this exception (its message is the help).
 _NO_ARGS_HELP = getattr(click.exceptions, "NoArgsIsHelpError", ())
@@ -153,7 +155,8 @@ def _check_out(out: Path, marker: str, kind: str) -> None:
 def cli() -> None:
     """walkassist: place and size passive walking-assistance springs on a predictive 2D gait model.
 
-    Exit status: 0 success, 1 solver failure or NaN/inf in results, 2 invalid input or usage, 130 interrupted.
+    Exit status: 0 success, 1 solver failure or NaN/inf in results, 2 invalid input or usage, 3 a gait
+    written that fails the motion validation (unless --allow-invalid), 130 interrupted.
     """
 
 
@@ -179,18 +182,27 @@ def model_command(height: float, mass: float, out: Path) -> None:
               help="The population-study configuration (`walkassist population`) instead of the study's.")
 def config_command(show: bool, check: str | None, population: bool) -> None:
     """Print the default study configuration, or validate a configuration file."""
+    from ..errors import InputError
     from ..study import config_hash, default_config_text, load_config
-    from ..study.population_config import (
-        default_population_config_text,
-        load_population_config,
-    )
+    from ..study.population_config import default_population_config_text, load_population_config
 
     if show == (check is not None):
         raise click.UsageError("give exactly one of --show or --check FILE")
     if show:
         click.echo(default_population_config_text() if population else default_config_text(), nl=False)
         return
-    config = load_population_config(check) if population else load_config(check)
+    try:
+        config = load_population_config(check) if population else load_config(check)
+    except InputError as error:
+        other = load_config if population else load_population_config
+        try:
+            other(check)
+        except InputError:
+            raise error from None
+        kind = "a study" if population else "a population"
+        error.args = (f"{error.args[0]} -- this is {kind} configuration: check it "
+                      f"{'without' if population else 'with'} --population",)
+        raise error from None
     click.echo(f"{check}: valid (sha256 {config_hash(config)[:12]})")
 
 
@@ -251,13 +263,16 @@ def config_command(show: bool, check: str | None, population: bool) -> None:
               help="Predicted only: predict the gait with this device worn (placement.json or its folder from "
                    "`walkassist optimize-placement`; free length by its d_s on the unassisted gait, paper Eq. 4), "
                    "started from the unassisted prediction; Eq. 2 counts the human's net joint moments.")
+@click.option("--allow-invalid", is_flag=True,
+              help="Exit with status 0 when the gait fails the motion validation against Bovi et al. (2011) "
+                   "(it is written either way; without this flag the status is 3).")
 @_out("Directory for the gait files (gait.json, kinematics.mot, moments.csv, ..., validation.txt).")
 @click.pass_context
 def gait_command(ctx, speed: float | None, height: float, mass: float, source: str, kinematics: tuple[Path, ...],
                  c3d: tuple[Path, ...], marker_file: Path | None, moments: tuple[Path, ...], grf: tuple[Path, ...],
                  external_loads: tuple[Path, ...], start: float | None, osim: Path | None, only_leg: str | None,
                  cutoff_hz: float, restarts: int, nodes: int | None, second_order: bool, device_file: Path | None,
-                 out: Path) -> None:
+                 allow_invalid: bool, out: Path) -> int:
     """Make a gait (predicted, normative or from a lab's files), save it and validate it.
 
     Predicted (default): minimize total positive joint power (paper Eq. 2), as
@@ -346,6 +361,17 @@ def gait_command(ctx, speed: float | None, height: float, mass: float, source: s
             click.echo("warning: the cycle fails validation against Bovi et al. (2011): "
                        f"{'; '.join(validation.failures)} -- check the cycle (its start and end above), --speed and "
                        "--height, and that both feet's loads are complete", err=True)
+    return _validation_status(validation, out, allow_invalid)
+
+
+def _validation_status(validation, out: Path, allow_invalid: bool) -> int:
+    """The exit status of a command that wrote a gait: :data:`EXIT_INVALID` (with one line on stderr)
+    when its motion fails validation, unless ``allow_invalid``; else 0."""
+    if validation.passed or allow_invalid:
+        return 0
+    click.echo(f"error: the gait written to {out} fails the motion validation against Bovi et al. (2011): "
+               f"{'; '.join(validation.failures)} (--allow-invalid exits 0)", err=True)
+    return EXIT_INVALID
 
 
 #: Options of ``walkassist gait`` that only data gaits take, and those only predicted gaits take; and
@@ -521,8 +547,11 @@ def _data_lines(gait) -> list[str]:
 @click.option("--speed", type=float, default=None, help="Average walking speed, m/s (default: from DATA).")
 @_HEIGHT
 @_MASS
+@click.option("--allow-invalid", is_flag=True,
+              help="Exit with status 0 when the gait fails the motion validation against Bovi et al. (2011) "
+                   "(it is written either way; without this flag the status is 3).")
 @_out("Directory for the gait files.")
-def track_command(data: Path, speed: float | None, height: float, mass: float, out: Path) -> None:
+def track_command(data: Path, speed: float | None, height: float, mass: float, allow_invalid: bool, out: Path) -> int:
     """Find the dynamically consistent gait closest to joint angles in DATA (CSV or OpenSim .mot).
 
     Saves the gait folder with validation.txt and validation.json (comparison with Bovi 2011, also
@@ -540,6 +569,7 @@ def track_command(data: Path, speed: float | None, height: float, mass: float, o
     click.echo(f"tracking error: largest RMS {worst[0]} {worst[1]:.2f} deg")
     click.echo(validation.table())
     click.echo(f"note: kinetics {gait.solver['kinetics']}", err=True)
+    return _validation_status(validation, out, allow_invalid)
 
 
 def _validation_warning(gaits: dict) -> str | None:

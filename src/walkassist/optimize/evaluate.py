@@ -152,9 +152,13 @@ class DesignEvaluation:
     def table(self) -> str:
         """A readable summary: the design as worn, then Eq. 2 per joint without and with it."""
         model = self.gait.model
-        source = ", ".join(str(x) for x in (self.gait_source, self.gait_method) if x) or "unknown source"
+        source = f"gait source {self.gait_source or 'unknown'}"
+        if self.gait_method and self.gait_method != self.gait_source:
+            source += f", made by {self.gait_method}"
+        body = {"same": "the design was made for this body", "different": "the design was made for another body",
+                "unknown": "the design does not say which body it was made for"}[self.design_body]
         lines = [f"{self.design_kind} design on a {model.height:.2f} m, {model.mass:.1f} kg body at "
-                 f"{self.gait.speed:.2f} m/s ({source}); design body: {self.design_body}",
+                 f"{self.gait.speed:.2f} m/s ({source}); {body}",
                  f"free length: {FREE_LENGTH_RULES[self.free_length_rule]}"]
         if self.uv is not None:
             lines.append(f"u1 {self.uv.u1:.3f}, v1 {100 * self.uv.v1:+.2f} cm; "

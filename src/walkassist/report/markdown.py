@@ -194,11 +194,13 @@ def compare_findings(results: StudyResults) -> list[Finding]:
     power_before = p.per_joint_baseline["lumbar_extension"]
     power_after = p.per_joint_assisted["lumbar_extension"]
     reduced = [moment_after < moment_before, power_after < power_before]
+    # a gait without a lumbar moment (the normative adult's data have none: it is held at 0) has no verdict
+    measured = bool(np.any(gait0.moments[:, k] != 0.0))
     made["lumbar_reduced"] = (
         f"mean |lumbar moment| {moment_before:.2f} -> {moment_after:.2f} N m; lumbar positive power "
-        f"{power_before:.3f} -> {power_after:.3f} W",
-        "agree" if all(reduced) else "partly" if any(reduced) else "differ",
-        "agree: both reduced; partly: one of them", {"mean_abs_moment_N_m": [moment_before, moment_after],
+        f"{power_before:.3f} -> {power_after:.3f} W" + ("" if measured else " (the gait has no lumbar moment)"),
+        ("agree" if all(reduced) else "partly" if any(reduced) else "differ") if measured else "n/a",
+        "agree: both reduced; partly: one of them; n/a: the gait has no lumbar moment", {"mean_abs_moment_N_m": [moment_before, moment_after],
                                                      "positive_power_W": [power_before, power_after]})
 
     changes = {}

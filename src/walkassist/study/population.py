@@ -51,11 +51,11 @@ from typing import Iterator
 
 import numpy as np
 from distributed import Client, LocalCluster, as_completed
-from tqdm import tqdm
 
 from .. import __version__
 from ..core.atomic import atomic_write_text, replace_directory
 from ..core.labels import speed_label
+from ..core.progress import Progress
 from ..device.design import D_S_RANGE
 from ..device.design_space import V_RANGE
 from ..errors import InputError, SolverError
@@ -424,8 +424,8 @@ def _solve_all(client, config, out: Path, tasks, quiet: bool, stream) -> dict:
         future = client.submit(solve_task, spec, key=f"walkassist-task-{name}-{fp[:16]}", retries=TASK_RETRIES,
                                pure=False)
         futures[future] = (body, speed, name, fp)
-    bar = tqdm(total=len(tasks), initial=len(tasks) - len(todo), unit="task", file=stream, disable=quiet,
-               dynamic_ncols=True, mininterval=1.0, desc="gaits")
+    bar = Progress("quiet" if quiet else "auto", len(tasks), stream, "task", done=len(tasks) - len(todo))
+    bar.describe("gaits")
     failed = {}
     try:
         for future in as_completed(list(futures)):
@@ -434,16 +434,14 @@ def _solve_all(client, config, out: Path, tasks, quiet: bool, stream) -> dict:
                 result = future.result()
             except Exception as exc:  # noqa: BLE001 - whatever ended the task on the cluster, it is that task's
                 failed[name] = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
-                if not quiet:
-                    bar.write(f"task {name} failed, not written (a rerun tries it again): {failed[name]}", file=stream)
-                bar.update(1)
+                bar.advance(f"task {name} failed, not written (a rerun tries it again): {failed[name]}")
                 continue
             finally:
                 future.release()  # the cluster forgets the result once it is on disk
             record = {"fingerprint": fp, "body": body.id, "height_m": body.height_m, "mass_kg": body.mass_kg,
                       "speed_m_s": speed, **{k: v for k, v in result.items() if k != "files"}}
             _write_task(out, name, result, record)
-            bar.update(1)
+            bar.advance()
     finally:
         bar.close()
         for future in futures:

@@ -31,11 +31,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterator, Literal, Mapping, Sequence, TextIO
 
-from tqdm import tqdm
-
 from .. import __version__
 from ..core.atomic import move_into_place, temporary_directory
 from ..core.guards import check_output_files
+from ..core.progress import Progress, ProgressMode
 from ..core.workers import fork_pool, worker_context
 from ..errors import InputError
 from ..gait.nlp.cache import NLPCache
@@ -44,7 +43,6 @@ from ..gait.nlp.cache import NLPCache
 MARKER = ".done"
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
-ProgressMode = Literal["auto", "bar", "log", "quiet"]
 
 
 class Terminated(KeyboardInterrupt):
@@ -226,7 +224,7 @@ def run_stages(stages: Sequence[Stage], config: Any, out: str | Path, *, force: 
     fingerprints: dict[str, str] = {}
     for stage in stages:
         fingerprints[stage.name] = fingerprint(stage, data, {u: fingerprints[u] for u in stage.upstream}, version)
-    run = _Run(stages, config, out, fingerprints, version, force, _Progress(progress, len(stages), stream))
+    run = _Run(stages, config, out, fingerprints, version, force, _StageProgress(progress, len(stages), stream))
     try:
         with terminate_as_exception():
             if jobs == 1:
@@ -437,45 +435,16 @@ class _Run:
             raise failure
 
 
-class _Progress:
-    """Progress output: a tqdm bar on a terminal, plain lines otherwise, nothing when quiet."""
-    def __init__(self, mode: ProgressMode, total: int, stream: TextIO):
-        if mode == "auto":
-            mode = "bar" if _isatty(stream) else "log"
-        if mode not in ("bar", "log", "quiet"):
-            raise InputError("progress", mode, '"auto", "bar", "log" or "quiet"')
-        self.mode, self.total, self.stream = mode, total, stream
-        self.bar = None
-        if mode == "bar":
+class _StageProgress(Progress):
+    """:class:`~walkassist.core.progress.Progress` over a pipeline's stages: a line (or the bar's
+    description) when a stage starts, one when it ends."""
 
-            self.bar = tqdm(total=total, file=stream, unit="stage", dynamic_ncols=True,
-                            bar_format="{desc} {bar} {n_fmt}/{total_fmt} stages [{elapsed}]")
+    def __init__(self, mode: ProgressMode, total: int, stream: TextIO):
+        super().__init__(mode, total, stream, "stage")
 
     def start(self, index: int, title: str) -> None:
-        if self.bar is not None:
-            self.bar.set_description_str(f"[stage {index}/{self.total}] {title}")
-        elif self.mode == "log":
-            self._line(f"[stage {index}/{self.total}] {title} ...")
+        self.describe(f"[stage {index}/{self.total}] {title} ...")
 
     def finish(self, index: int, title: str, status: str, elapsed: float) -> None:
-        text = f"[stage {index}/{self.total}] {title} ... " + (
-            f"done in {elapsed:.1f} s" if status == "ran" else "up to date, skipped")
-        if self.bar is not None:
-            self.bar.write(text, file=self.stream)
-            self.bar.update(1)
-        elif self.mode == "log":
-            self._line(text)
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
-
-    def _line(self, text: str) -> None:
-        print(text, file=self.stream, flush=True)
-
-
-def _isatty(stream: TextIO) -> bool:
-    try:
-        return stream.isatty()
-    except (AttributeError, ValueError):
-        return False
+        self.advance(f"[stage {index}/{self.total}] {title} ... "
+                     + (f"done in {elapsed:.1f} s" if status == "ran" else "up to date, skipped"))
