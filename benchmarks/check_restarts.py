@@ -16,7 +16,7 @@ change of paper Eq. 2 (the objective the issue asks to be reproduced within 1 %)
 with ``--second-order`` also whether the kept gait and every restart's optimum satisfy the
 second-order sufficient conditions of a strict local minimum (:mod:`walkassist.gait.nlp.optimality`),
 with the smallest eigenvalue of the reduced Hessian.
-The test suite runs the same check on a 30-interval mesh (``tests/test_gait.py``); this script is
+The test suite runs the same check on a 30-interval mesh (``tests/gait/test_gait.py``); this script is
 the full-resolution figure. The restarts of a speed run in ``--processes`` workers forked after
 the solver was built, so none builds it again.
 """

@@ -32,7 +32,7 @@ never worse than any point of the coarse grid (``v`` every 2.5 cm, ``d_s`` every
 corners and centre of every cell) nor than any cell's compass minimum. It finds the global
 optimum when that optimum's basin holds a point of the coarse grid, i.e. when the objective has
 no narrower well than the grid spacing; nothing in a sampled search can promise more. Checked
-against brute force in ``tests/test_step1_global.py`` (the whole space on a grid finer than the
+against brute force in ``tests/optimize/test_step1_global.py`` (the whole space on a grid finer than the
 coarse one in ``v`` and ``d_s``, and a slice on a finer grid, each followed by Nelder-Mead from
 its best points) and by ``benchmarks/bench_band_pairs.py --brute`` (per band pair ``u`` every
 0.025, ``v`` every 1.25 cm, ``d_s`` every 1/16, then Nelder-Mead); figures in ``docs/device.md``.

@@ -46,7 +46,7 @@ OPENSIM_HIP_IN_PELVIS_M = (-0.0707, -0.0661)
 OPENSIM_MODEL_HEIGHT_M = 1.80
 #: The hip-centre check warns when the gait2392 hip centre cuts the RMS residual moment to below this
 #: share: on a real trial read without its model's hip centre, 51.8 N m RMS against 9.5 with it
-#: (docs/lab_data.md), a share of 0.18; the normative adult's synthetic recording of tests/test_data.py,
+#: (docs/lab_data.md), a share of 0.18; the normative adult's synthetic recording of tests/gait/test_data.py,
 #: whose constructed centre of pressure the motion does not quite fit, 0.31.
 HIP_CENTRE_GAIN = 0.25
 

@@ -43,7 +43,7 @@ from ...errors import InputError
 #: gait NLPs are scaled to variables and objective of order one; measured at 1.5 m/s, 50 nodes:
 #: the active multipliers are 1e-3-1e-2 and the active set is the same for ``tau`` from 1e-6 to
 #: 1e-3. An interior-point solution leaves a degenerate constraint (active, zero multiplier) at
-#: multiplier and distance ``~ sqrt(mu)`` (above 1e-6 in tests/test_optimality.py's solve at tol
+#: multiplier and distance ``~ sqrt(mu)`` (above 1e-6 in tests/gait/test_optimality.py's solve at tol
 #: 1e-10); counted as active it would weaken the check, hence ``tau`` well above that.
 MULTIPLIER_TOLERANCE = 1e-4
 #: Relative threshold of the singular values that span the active Jacobian's row space.

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_cli import assert_one_line_error, invoke
+from tests.cli.test_cli import assert_one_line_error, invoke
 
 from walkassist import HumanModel
 from walkassist.cli.explore import Explorer, PageDesign, build_catalogue

@@ -354,7 +354,7 @@ def test_the_tutorials_python_path_and_the_cli_give_the_same_gait_and_step_1_des
     from walkassist.gait import CollocationSettings, PredictSettings, predict
     from walkassist.optimize import optimize_placement
 
-    text = (Path(__file__).parents[1] / "docs" / "tutorial.md").read_text(encoding="utf-8")
+    text = (Path(__file__).parents[2] / "docs" / "tutorial.md").read_text(encoding="utf-8")
     section = text[text.index("## 3. Step by step in Python"):text.index("## 4.")]
     assert all(line in section for line in TUTORIAL_LINES)
     step1 = default_config().placement

@@ -13,7 +13,7 @@ import casadi as ca
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
-from test_gait import NODES, SPEED, assert_simulation_follows, solved
+from tests.gait.test_gait import NODES, SPEED, assert_simulation_follows, solved
 
 from walkassist.device import Attachment, Design, assist, springs_for_design
 from walkassist.device.spring import SMOOTH_WIDTH_M
@@ -412,7 +412,7 @@ def test_codesign_options_are_checked(field, value):
     (["gait", "--speed", "1.3", "--source", "normative", "--device", "pyproject.toml", "--out", "x"], "--device"),
 ])
 def test_codesign_and_device_usage_errors_exit_2_with_one_line(args, needle, tmp_path, monkeypatch):
-    from test_cli import assert_one_line_error, invoke
+    from tests.cli.test_cli import assert_one_line_error, invoke
 
     monkeypatch.chdir(tmp_path)
     (tmp_path / "pyproject.toml").write_text("")

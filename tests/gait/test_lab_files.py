@@ -158,7 +158,7 @@ def test_a_rajagopal_knee_positive_in_flexion_reads_as_gait2392s(tmp_path):
     """Rajagopal and Lai-Arnold models' knee_angle is positive in flexion; their files carry a
     knee_angle_r_beta column. Such a file gives the gait of the gait2392-convention file (knee
     negated), and says so; a file naming the knee otherwise is refused naming what it has."""
-    from test_data import NAMES, TRANSLATIONS, recording, write_lab_files
+    from tests.gait.test_data import NAMES, TRANSLATIONS, recording, write_lab_files
 
     from walkassist import HumanModel
     from walkassist.gait import from_data

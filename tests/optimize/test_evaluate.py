@@ -5,7 +5,7 @@ import json
 
 import numpy as np
 import pytest
-from test_cli import assert_one_line_error, invoke
+from tests.cli.test_cli import assert_one_line_error, invoke
 
 from walkassist import HumanModel
 from walkassist.device import Design, DesignSpace, Spring, assist, springs_for_design

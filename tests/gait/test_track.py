@@ -3,7 +3,7 @@ consistent gait; bad data files are input errors naming what is wrong."""
 
 import numpy as np
 import pytest
-from test_gait import NODES, SPEED, assert_small_between_the_nodes, solved
+from tests.gait.test_gait import NODES, SPEED, assert_small_between_the_nodes, solved
 
 from walkassist import HumanModel
 from walkassist.errors import InputError

@@ -43,7 +43,7 @@ SUBJECT_OSIM = """<?xml version="1.0" encoding="UTF-8"?>
 
 
 def coarse() -> Gait:
-    from test_gait import solved
+    from tests.gait.test_gait import solved
 
     return solved()[2]
 
@@ -54,7 +54,7 @@ def two_plate(gait_key: str = "coarse") -> OvergroundTrial:
 
 
 def default_mesh() -> Gait:
-    from test_gait import full_resolution
+    from tests.gait.test_gait import full_resolution
 
     return full_resolution()
 

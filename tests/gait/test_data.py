@@ -114,7 +114,7 @@ def relative_rms_of_range(actual, expected):
 @pytest.fixture(scope="module")
 def predicted_folder(tmp_path_factory):
     """The 30-node predicted gait of test_gait, saved, with an OpenSim-format ID .sto of its moments."""
-    from test_gait import solved
+    from tests.gait.test_gait import solved
 
     gait = solved()[2]
     folder = tmp_path_factory.mktemp("predicted")
@@ -573,7 +573,7 @@ def test_the_tutorials_sample_angle_file_is_its_generators_output_and_reads_as_o
 
     from walkassist.gait.problems.track import read_angle_data
 
-    examples = Path(__file__).parents[1] / "examples"
+    examples = Path(__file__).parents[2] / "examples"
     generator = runpy.run_path(str(examples / "make_sample_angles.py"))
     assert (examples / "sample_angles.csv").read_text(encoding="utf-8") == generator["sample_angles_text"]()
     data = read_angle_data(examples / "sample_angles.csv")

@@ -21,7 +21,7 @@ import pytest
 from walkassist import HumanModel
 from walkassist.gait import from_data, hip_in_pelvis_of_osim
 
-EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "lab_data_device.py"
+EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "lab_data_device.py"
 DATA = os.environ.get("WALKASSIST_GAIT10DOF18MUSC")
 
 
