@@ -16,7 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from .design_space import SIDES, DesignSpace, check_uv, validate_scalar
+from .design_space import SIDES, DesignSpace, check_uv
+from ..core.checks import validate_scalar
 from .spring import Spring
 
 #: Free length range of the paper's Eq. 4: l_s = l_initial (1 + FREE_LENGTH_SCALE d_s), d_s in [-1, 1].

@@ -39,7 +39,6 @@ points ride on the rear foot (``foot_r``): a spring end in front of the metatars
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
@@ -198,13 +197,3 @@ class DesignSpace:
         span = self.end[band] - self.start[band]
         s = float(p @ span / (span @ span))
         return band * BAND_WIDTH + BAND_WIDTH * s, float(p @ self.normal[band])
-
-
-def validate_scalar(field: str, value, low: float = -math.inf, high: float = math.inf, unit: str = "") -> float:
-    """A finite real number within [low, high], else :class:`InputError` naming ``field``."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise InputError(field, value, f"a finite number in [{low}, {high}]{unit}")
-    value = float(value)
-    if not (math.isfinite(value) and low <= value <= high):
-        raise InputError(field, value, f"a finite number in [{low}, {high}]{unit}")
-    return value

@@ -19,13 +19,13 @@ evaluate the same equations.
 
 from __future__ import annotations
 
-import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..core import backend as B
+from ..core.checks import finite_number
 from ..errors import InputError
 from ..model import multibody as mb
 from ..model.opensim import fmt, vec
@@ -35,16 +35,6 @@ SMOOTH_WIDTH_M = 1e-3
 #: The numbers that describe one spring given its two bodies, in this order (units m, m, m, m,
 #: N/m, m): :func:`spring_parameters`.
 SPRING_PARAMETERS = ("point1_x", "point1_y", "point2_x", "point2_y", "stiffness", "free_length")
-
-
-def _finite(field: str, value, low: float, unit: str) -> float:
-    """A finite real number >= ``low``, else :class:`InputError` naming ``field``."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise InputError(field, value, f"a finite number >= {low:g}{unit}")
-    value = float(value)
-    if not (math.isfinite(value) and value >= low):
-        raise InputError(field, value, f"a finite number >= {low:g}{unit}")
-    return value
 
 
 @dataclass(frozen=True)
@@ -73,8 +63,8 @@ class Spring:
     resting_length: float
 
     def __post_init__(self):
-        _finite(f"{self.name}.stiffness", self.stiffness, 0.0, " N/m")
-        _finite(f"{self.name}.resting_length", self.resting_length, 0.0, " m")
+        finite_number(f"{self.name}.stiffness", self.stiffness, 0.0, allowed="a finite number >= 0 N/m")
+        finite_number(f"{self.name}.resting_length", self.resting_length, 0.0, allowed="a finite number >= 0 m")
         for field in ("point1", "point2"):
             p = np.asarray(getattr(self, field), dtype=float)
             if p.shape != (2,) or not np.all(np.isfinite(p)):

@@ -10,6 +10,7 @@ from typing import Mapping, Sequence
 import casadi as ca
 import numpy as np
 
+from ..core.checks import finite_number
 from ..errors import InputError
 from . import multibody as mb
 from .anthropometry import Anthropometry, de_leva_1996
@@ -151,18 +152,18 @@ class HumanModel:
                  contact: ContactParameters | None = None, gravity: float = 9.81, lumbar_angle_deg: float = 11.5,
                  trunk_com_angle_deg: float = 5.4, toes: bool = False, mtp_stiffness: float = MTP_STIFFNESS,
                  mtp_damping: float = MTP_DAMPING, actuation: str = "torques"):
-        _check_scalar("height", height, *HEIGHT_RANGE_M, "m")
-        _check_scalar("mass", mass, *MASS_RANGE_KG, "kg")
-        _check_scalar("gravity", gravity, 0.0, 20.0, "m/s^2")
-        _check_scalar("lumbar_angle_deg", lumbar_angle_deg, -30.0, 30.0, "deg")
+        finite_number("height", height, *HEIGHT_RANGE_M, f"a number in {HEIGHT_RANGE_M[0]}-{HEIGHT_RANGE_M[1]} m")
+        finite_number("mass", mass, *MASS_RANGE_KG, f"a number in {MASS_RANGE_KG[0]}-{MASS_RANGE_KG[1]} kg")
+        finite_number("gravity", gravity, 0.0, 20.0, "a number in 0.0-20.0 m/s^2")
+        finite_number("lumbar_angle_deg", lumbar_angle_deg, -30.0, 30.0, "a number in -30.0-30.0 deg")
         self.lumbar_angle_deg = float(lumbar_angle_deg)
-        _check_scalar("trunk_com_angle_deg", trunk_com_angle_deg, -30.0, 30.0, "deg")
+        finite_number("trunk_com_angle_deg", trunk_com_angle_deg, -30.0, 30.0, "a number in -30.0-30.0 deg")
         self.trunk_com_angle_deg = float(trunk_com_angle_deg)
         if not isinstance(toes, (bool, np.bool_)):
             raise InputError("toes", toes, "true or false")
         self.toes = bool(toes)
-        _check_scalar("mtp_stiffness", mtp_stiffness, 0.0, 200.0, "N m/rad")
-        _check_scalar("mtp_damping", mtp_damping, 0.0, 20.0, "N m s/rad")
+        finite_number("mtp_stiffness", mtp_stiffness, 0.0, 200.0, "a number in 0.0-200.0 N m/rad")
+        finite_number("mtp_damping", mtp_damping, 0.0, 20.0, "a number in 0.0-20.0 N m s/rad")
         self.mtp_stiffness = float(mtp_stiffness)
         self.mtp_damping = float(mtp_damping)
         if not isinstance(actuation, str) or actuation not in ACTUATIONS:
@@ -691,10 +692,3 @@ def _column(name: str, value, frames: int) -> np.ndarray:
     if not np.all(np.isfinite(array)):
         raise InputError(name, value, "finite numbers")
     return np.broadcast_to(array, (frames,))
-
-
-def _check_scalar(name: str, value, low: float, high: float, unit: str) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise InputError(name, value, f"a number in {low}-{high} {unit}")
-    if not (math.isfinite(value) and low <= value <= high):
-        raise InputError(name, value, f"a number in {low}-{high} {unit}")

@@ -37,15 +37,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..device.design import D_S_RANGE, FREE_LENGTH_SCALE, initial_contact_time
-from ..device.design_space import (
-    BANDS,
-    JOINTS_BETWEEN_BANDS,
-    DesignSpace,
-    body_name,
-    check_uv,
-    joint_name,
-    validate_scalar,
-)
+from ..device.design_space import BANDS, JOINTS_BETWEEN_BANDS, DesignSpace, body_name, check_uv, joint_name
+from ..core.checks import validate_scalar
 from ..device.spring import SMOOTH_WIDTH_M
 from ..errors import InputError
 from ..model import JOINT_NAMES

@@ -52,6 +52,7 @@ from ..core.atomic import replace_directory
 from ..device.assist import assist
 from ..device.design import D_S_RANGE
 from ..device.design_space import U_RANGE, V_RANGE
+from ..core.checks import finite_number
 from ..errors import InputError
 from ..formats import write_table
 from ..formats.tables import TRANSLATIONS
@@ -184,12 +185,10 @@ def _save_record(directory, filename: str, format_name: str, content: dict, fiel
 
 
 def check_number(field: str, value, low: float, high: float, unit: str = "", open_low: bool = False) -> float:
-    ok = not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value) \
-        and (low < value if open_low else low <= value) and value <= high
-    if not ok:
-        interval = f"({low}, {high}]" if open_low else f"[{low}, {high}]"
-        raise InputError(field, value, f"a finite number in {interval}{unit}")
-    return float(value)
+    """A finite number of a file in ``[low, high]`` (``(low, high]`` with ``open_low``), else
+    :class:`InputError` naming ``field``."""
+    interval = f"({low}, {high}]" if open_low else f"[{low}, {high}]"
+    return finite_number(field, value, low, high, f"a finite number in {interval}{unit}", open_low=open_low)
 
 
 def read_record(path, field: str, filename: str, command: str, keys, format_name: str) -> tuple[Path, dict]:

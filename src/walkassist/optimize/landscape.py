@@ -38,7 +38,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..device.design_space import BANDS, validate_scalar
+from ..device.design_space import BANDS
+from ..core.checks import validate_scalar
 from ..errors import InputError
 from ..gait import Gait
 from .batch import BatchObjective

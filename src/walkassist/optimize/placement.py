@@ -76,7 +76,8 @@ from scipy.optimize import minimize
 from ..core.workers import fork_pool
 from ..device.assist import assist_design
 from ..device.design import D_S_RANGE, Attachment, Design
-from ..device.design_space import BAND_WIDTH, BANDS, V_RANGE, DesignSpace, band_of, validate_scalar
+from ..device.design_space import BAND_WIDTH, BANDS, V_RANGE, DesignSpace, band_of
+from ..core.checks import validate_scalar
 from ..device.spring import Spring
 from ..errors import InputError
 from ..model import HumanModel

@@ -39,7 +39,8 @@ import numpy as np
 from scipy.optimize import differential_evolution
 
 from ..device.design import D_S_RANGE, Design
-from ..device.design_space import V_RANGE, validate_scalar
+from ..device.design_space import V_RANGE
+from ..core.checks import validate_scalar
 from ..errors import InputError
 from .batch import BatchObjective
 from .population_objective import PopulationObjective, _nelder_mead

@@ -24,7 +24,8 @@ import numpy as np
 from scipy.optimize import minimize
 
 from ..device.design import D_S_RANGE, FREE_LENGTH_SCALE, Attachment, initial_length
-from ..device.design_space import SIDES, DesignSpace, validate_scalar
+from ..device.design_space import SIDES, DesignSpace
+from ..core.checks import validate_scalar
 from ..device.spring import Spring
 from ..errors import InputError
 from ..gait.data.result import Gait

@@ -30,7 +30,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ...device import Attachment, Design
-from ...device.design_space import BAND_WIDTH, BANDS, SIDES, V_RANGE, DesignSpace, body_name, validate_scalar
+from ...device.design_space import BAND_WIDTH, BANDS, SIDES, V_RANGE, DesignSpace, body_name
+from ...core.checks import validate_scalar
 from ...device.design import D_S_RANGE
 from ...errors import InputError
 from ...gait.data.storage import foot_loads, resultant_loads

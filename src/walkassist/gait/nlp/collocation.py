@@ -55,6 +55,7 @@ import numpy as np
 
 from ...device.spring import SMOOTH_WIDTH_M, SPRING_PARAMETERS, spring_share
 from ...device.variables import SpringDesignVariables
+from ...core.checks import check_flag, check_integer, finite_number
 from ...errors import InputError, SolverError
 from ...model import COORDINATE_NAMES, JOINT_NAMES, HumanModel
 from ..data.result import CONTACT_THRESHOLD_N, Gait
@@ -161,9 +162,10 @@ class CollocationSettings:
         check_integer("settings.max_iterations", self.max_iterations, 1, 100000)
         check_integer("settings.print_level", self.print_level, 0, 12)
         check_flag("settings.lifted_hessian", self.lifted_hessian)
-        _check_float("min_support", self.min_support, 0.0, 1.0)
-        _check_float("tolerance", self.tolerance, 1e-12, 1e-2)
-        _check_float("constraint_tolerance", self.constraint_tolerance, 1e-14, 1e-4)
+        finite_number("settings.min_support", self.min_support, 0.0, 1.0, "a number in 0-1")
+        finite_number("settings.tolerance", self.tolerance, 1e-12, 1e-2, "a number in 1e-12-0.01")
+        finite_number("settings.constraint_tolerance", self.constraint_tolerance, 1e-14, 1e-4,
+                      "a number in 1e-14-0.0001")
         bounds = self.stride_time_bounds
         if (not isinstance(bounds, (tuple, list)) or len(bounds) != 2
                 or not all(isinstance(b, (int, float)) and not isinstance(b, bool) for b in bounds)
@@ -177,20 +179,6 @@ class CollocationSettings:
         object.__setattr__(self, "stride_time_bounds", (float(bounds[0]), float(bounds[1])))
         # Immutable and picklable (settings travel to worker processes in multi-start solves).
         object.__setattr__(self, "extra_ipopt", tuple(sorted(extra.items())))
-
-
-def check_integer(field: str, value, low: int, high: int | None = None) -> None:
-    """Raise :class:`InputError` naming ``field`` unless ``value`` is an integer (not a bool) in
-    ``low``-``high`` (``high`` None: no upper bound)."""
-    if (isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low
-            or (high is not None and value > high)):
-        raise InputError(field, value, f"an integer >= {low}" if high is None else f"an integer in {low}-{high}")
-
-
-def check_flag(field: str, value) -> None:
-    """Raise :class:`InputError` naming ``field`` unless ``value`` is True or False."""
-    if not isinstance(value, bool):
-        raise InputError(field, value, "True or False")
 
 
 def _stacked_dynamics(model: HumanModel, spring_bodies=()) -> ca.Function:
@@ -208,12 +196,6 @@ def _stacked_dynamics(model: HumanModel, spring_bodies=()) -> ca.Function:
                              [z[i] for i in range(n_q)], SMOOTH_WIDTH_M)
         tau = tau + ca.vertcat(*share)
     return ca.Function("dynamics", [z], [ca.vertcat(tau, grf)], ["z"], ["tau_grf"])
-
-
-def _check_float(name, value, low, high):
-    if (isinstance(value, bool) or not isinstance(value, (int, float, np.floating))
-            or not np.isfinite(value) or not (low <= value <= high)):
-        raise InputError(f"settings.{name}", value, f"a number in {low:g}-{high:g}")
 
 
 @dataclass

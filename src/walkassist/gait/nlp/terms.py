@@ -38,16 +38,14 @@ from abc import ABC, abstractmethod
 from typing import ClassVar
 
 import casadi as ca
-import numpy as np
 
-from ...errors import InputError
+from ...core.checks import finite_number
 from ...model import COORDINATE_NAMES
 
 
 def check_weight(name: str, value) -> None:
     """Validate an objective weight (a finite number >= 0) named ``settings.<name>`` in errors."""
-    if isinstance(value, bool) or not (isinstance(value, (int, float)) and np.isfinite(value) and value >= 0):
-        raise InputError(f"settings.{name}", value, "a finite number >= 0")
+    finite_number(f"settings.{name}", value, 0.0, allowed="a finite number >= 0")
 
 
 class CostTerm(ABC):

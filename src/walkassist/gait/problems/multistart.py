@@ -21,7 +21,7 @@ from ..data.result import Gait
 from ..data.speeds import check_speed
 from ..data.validation import validate
 from ..nlp.cache import NLPCache
-from ..nlp.collocation import check_flag, check_integer
+from ...core.checks import check_flag, check_integer
 from .predict import check_prediction, prepare_solver, solve_prediction
 from .settings import PredictSettings
 from .starts import (

@@ -61,7 +61,8 @@ from ...model import HumanModel
 from ..data.result import Gait
 from ..data.speeds import check_speed
 from ..nlp.cache import NLPCache, body_key
-from ..nlp.collocation import HalfCycleProblem, check_flag
+from ..nlp.collocation import HalfCycleProblem
+from ...core.checks import check_flag
 from ..nlp.terms import PositivePower, regularization, weights_record
 from .settings import FOOT_FLAT_PHASE, PRIOR_OPTION_DEFAULTS, PredictSettings
 from .starts import NORMATIVE_STARTS, normative_start, resample, start_label

@@ -15,7 +15,8 @@ from ...errors import InputError, SolverError
 from ...model import COORDINATE_NAMES, JOINT_NAMES, HumanModel
 from ..data.result import Gait
 from ..nlp.cache import NLPCache, body_key
-from ..nlp.collocation import CollocationSettings, Trajectory, check_integer
+from ..nlp.collocation import CollocationSettings, Trajectory
+from ...core.checks import check_integer
 from .track import track_reference
 
 #: Named initializations of :func:`~walkassist.gait.predict` and their labels in ``Gait.solver["starts"]``: the
