@@ -170,6 +170,7 @@ def _json(path: Path):
     return json.loads(path.read_text(encoding="utf-8"))
 
 
+@pytest.mark.slow  # runs a whole (coarse) study
 def test_folder_layout_and_config_copy(study):
     out, config, summary = study
     for name in ("model", "gait_1.30", "gait_1.50", "placement", "stiffness", "animation", "report"):
@@ -189,6 +190,7 @@ def test_folder_layout_and_config_copy(study):
     assert _json(out / "summary.json") == summary
 
 
+@pytest.mark.slow  # runs a whole (coarse) study
 def test_summary_agrees_with_the_stage_files(study):
     out, config, summary = study
     model = _json(out / "model" / "model.json")
@@ -239,6 +241,7 @@ def test_summary_agrees_with_the_stage_files(study):
     assert list(summary["findings"]) == [f[0] for f in PAPER_FINDINGS]
 
 
+@pytest.mark.slow  # runs a whole (coarse) study
 def test_step2_files_reproduce_the_optimizer_objective(study):
     """Eq. 2 recomputed from the written assisted powers equals the optimizer's recorded value.
 
@@ -255,6 +258,7 @@ def test_step2_files_reproduce_the_optimizer_objective(study):
             assert positive_power(table.time, joints).sum() == pytest.approx(expected, rel=1e-9)
 
 
+@pytest.mark.slow  # runs a whole (coarse) study
 def test_rerun_skips_every_stage_and_gives_the_same_summary(study, capsys):
     out, config, summary = study
     before = {name: read_marker(out / name)["finished_utc"] for name in summary["timing_s"]}
@@ -268,6 +272,7 @@ def test_rerun_skips_every_stage_and_gives_the_same_summary(study, capsys):
     assert {name: read_marker(out / name)["finished_utc"] for name in summary["timing_s"]} == before
 
 
+@pytest.mark.slow  # runs a whole (coarse) study
 def test_force_recomputes_every_stage(study, monkeypatch):
     """--force runs every stage again; the gait solver is replaced by the stored solutions (the solve
     itself is covered by the fixture), which also checks the starts of each speed: the two
@@ -301,6 +306,7 @@ def test_force_recomputes_every_stage(study, monkeypatch):
     assert {k: v for k, v in again.items() if k != "timing_s"} == {k: v for k, v in summary.items() if k != "timing_s"}
 
 
+@pytest.mark.slow  # runs a whole (coarse) study
 def test_same_config_gives_the_same_summary_in_a_fresh_process(study, tmp_path):
     """Determinism: the whole coarse study recomputed by the CLI in another process (where the
     BLAS thread count could differ), with one job instead of the fixture's one per CPU,
@@ -322,6 +328,7 @@ def test_same_config_gives_the_same_summary_in_a_fresh_process(study, tmp_path):
     assert {k: v for k, v in again.items() if k != "timing_s"} == {k: v for k, v in summary.items() if k != "timing_s"}
 
 
+@pytest.mark.slow  # runs a whole (coarse) study
 @pytest.mark.parametrize("signum,code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["SIGINT", "SIGTERM"])
 def test_interrupted_study_resumes_to_the_same_summary(study, tmp_path, interruptible, signum, code):
     """Ctrl-C (SIGINT) or SIGTERM while the second gait stage runs in a real run (two jobs): the CLI exits with 130 / 143 and keeps the finished stages; rerunning completes the
