@@ -122,10 +122,6 @@ def test_config_check_valid_and_missing_file(tmp_path):
     assert_one_line_error(invoke("config", "--check", str(tmp_path / "absent.toml")), 2, "absent.toml", "cannot read")
 
 
-def no_tracking(*args):
-    """Stand-in for the normative tracking of a start (module level: it is sent to a worker)."""
-    return None
-
 
 def test_solver_failure_is_one_line_exit_1_and_writes_nothing(tmp_path, monkeypatch):
     """Every start fails (the single solve is replaced inside the module, so the workers of
@@ -137,8 +133,7 @@ def test_solver_failure_is_one_line_exit_1_and_writes_nothing(tmp_path, monkeypa
 
     module = importlib.import_module("walkassist.gait.problems.multistart")
     monkeypatch.setattr(module, "solve_prediction", failing_predict)
-    monkeypatch.setattr(module, "prepare_solver", lambda *args: None)  # nothing to build or track ahead
-    monkeypatch.setattr(module, "_tracked_or_error", no_tracking)
+    monkeypatch.setattr(module, "prepare_starts", lambda *args: None)  # nothing to build
     result = invoke("gait", "--speed", "1.3", "--out", str(tmp_path / "g"))
     assert_one_line_error(result, 1, "Maximum_Iterations_Exceeded", "raise gait.max_iterations")
     assert not (tmp_path / "g").exists() or not any((tmp_path / "g").iterdir())

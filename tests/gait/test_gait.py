@@ -387,10 +387,6 @@ def test_predict_best_keeps_the_lowest_objective_of_parallel_starts(gait):
         predict_best(gait.model, SPEED, [None, "standing"], settings=settings)
 
 
-def no_tracking(*args):
-    """Stand-in for the normative tracking of a start (module level: it is sent to a worker)."""
-    return None
-
 
 def test_predict_speeds_keeps_the_best_start_of_every_speed(monkeypatch):
     """The bookkeeping of predict_speeds without solving: a stand-in for predict returns a
@@ -417,8 +413,8 @@ def test_predict_speeds_keeps_the_best_start_of_every_speed(monkeypatch):
     monkeypatch.setattr(module, "solve_prediction", stand_in)
     monkeypatch.setattr(module, "validate", lambda gait: SimpleNamespace(passed=True))  # no fallback
     warmed = []  # nothing to build or track ahead for the stand-in
-    monkeypatch.setattr(module, "prepare_solver", lambda model, speed, settings, cache, device=None: warmed.append(speed))
-    monkeypatch.setattr(module, "_tracked_or_error", no_tracking)
+    monkeypatch.setattr(module, "prepare_starts",
+                        lambda model, speed, settings, starts, cache, device=None: warmed.append(speed))
     gaits = predict_speeds(model, [1.1, 1.3], processes=1)
     assert list(gaits) == [1.1, 1.3]
     assert gaits[1.1].solver["start"] == "normative tracking, free trunk"

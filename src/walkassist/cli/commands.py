@@ -264,8 +264,9 @@ def config_command(show: bool, check: str | None, population: bool) -> None:
                    "`walkassist optimize-placement`; free length by its d_s on the unassisted gait, paper Eq. 4), "
                    "started from the unassisted prediction; Eq. 2 counts the human's net joint moments.")
 @click.option("--allow-invalid", is_flag=True,
-              help="Exit with status 0 when the gait fails the motion validation against Bovi et al. (2011) "
-                   "(it is written either way; without this flag the status is 3).")
+              help="Predicted only: exit with status 0 when the gait fails the motion validation against Bovi et al. "
+                   "(2011) (it is written either way; without this flag the status is 3; a measured gait that "
+                   "fails it is a warning).")
 @_out("Directory for the gait files (gait.json, kinematics.mot, moments.csv, ..., validation.txt).")
 @click.pass_context
 def gait_command(ctx, speed: float | None, height: float, mass: float, source: str, kinematics: tuple[Path, ...],
@@ -361,6 +362,7 @@ def gait_command(ctx, speed: float | None, height: float, mass: float, source: s
             click.echo("warning: the cycle fails validation against Bovi et al. (2011): "
                        f"{'; '.join(validation.failures)} -- check the cycle (its start and end above), --speed and "
                        "--height, and that both feet's loads are complete", err=True)
+        return 0  # a measured cycle is what it is: its validation is a warning, not a failed prediction
     return _validation_status(validation, out, allow_invalid)
 
 
@@ -548,8 +550,9 @@ def _data_lines(gait) -> list[str]:
 @_HEIGHT
 @_MASS
 @click.option("--allow-invalid", is_flag=True,
-              help="Exit with status 0 when the gait fails the motion validation against Bovi et al. (2011) "
-                   "(it is written either way; without this flag the status is 3).")
+              help="Predicted only: exit with status 0 when the gait fails the motion validation against Bovi et al. "
+                   "(2011) (it is written either way; without this flag the status is 3; a measured gait that "
+                   "fails it is a warning).")
 @_out("Directory for the gait files.")
 def track_command(data: Path, speed: float | None, height: float, mass: float, allow_invalid: bool, out: Path) -> int:
     """Find the dynamically consistent gait closest to joint angles in DATA (CSV or OpenSim .mot).

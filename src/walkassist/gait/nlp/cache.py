@@ -26,17 +26,10 @@ class NLPCache:
 
     Only the last NLP of a kind is kept: the previous one is freed before the next is built (one
     large NLP of a kind in memory at a time).
-
-    Attributes
-    ----------
-    tracked : dict
-        Normative starts tracked in another process, by (body key, speed, collocation settings,
-        start name): the tracking's outcome (a Gait or the SolverError), for a solving worker.
     """
 
     def __init__(self):
         self._built: dict[str, tuple] = {}
-        self.tracked: dict = {}
 
     def get(self, kind: str, key, build: Callable[[], object]):
         """The NLP of ``kind`` for ``key``, from ``build()`` unless the last one built had that key."""

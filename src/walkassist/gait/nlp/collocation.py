@@ -32,9 +32,12 @@ objective, slacks ``s_k`` (one per joint). With ``h = T / (2 N)``:
 * bounds on every variable (human joint ranges of motion) passed as variable bounds.
 
 The dynamics enter the expressions as symbols, one column per node (and per interval midpoint
-where an objective asks for it), replaced by the inverse dynamics of their arguments when IPOPT's
-functions are built; IPOPT's Hessian of the Lagrangian is assembled from the first and second
-derivatives of that one small function at each evaluation (:mod:`.lifted`).
+where an objective asks for it); IPOPT's functions (objective, constraints, their derivatives,
+the Hessian of the Lagrangian) are assembled from the value and the first and second derivatives
+of that one small function at each evaluation (:mod:`.lifted`), compiled to machine code
+(:mod:`.compiled`). IPOPT runs without its own scaling, the objective scaled by the number of
+nodes, and least-squares objectives start with a Gauss-Newton stage (:meth:`CollocationNLP.solve_packed`;
+the measurements are in docs/solver.md).
 
 The positive part of the power is posed exactly with slacks: ``s_kj >= 0``,
 ``s_kj >= tau_kj v_kj``; at the optimum ``s_kj = max(0, P_kj)``, so no smoothing error enters
@@ -60,7 +63,8 @@ from ...errors import InputError, SolverError
 from ...model import COORDINATE_NAMES, JOINT_NAMES, HumanModel
 from ..data.result import CONTACT_THRESHOLD_N, Gait
 from .actuation import Actuation, JointTorques
-from .lifted import lifted_hessian
+from .compiled import FunctionCompiler
+from .lifted import lifted_functions
 from .optimality import second_order_check
 
 #: Joint ranges of motion, rad (OpenSim sign conventions; knee_angle negative in flexion).
@@ -141,10 +145,19 @@ class CollocationSettings:
     extra_ipopt : mapping or tuple of (str, value) pairs
         Further IPOPT options (stored as sorted pairs).
     lifted_hessian : bool
-        Give IPOPT the Hessian of the Lagrangian assembled from the derivatives of the dynamics
-        at each node and midpoint (:func:`.lifted.lifted_hessian`; the default). False: CasADi's
-        symbolic Hessian of the whole expression graph, the same matrix up to rounding, about 9 s
-        more to build and twice the time per evaluation at 50 nodes (for checks).
+        Give IPOPT the objective, constraints, their derivatives and the Hessian of the
+        Lagrangian assembled from the derivatives of the dynamics at each node and midpoint
+        (:func:`.lifted.lifted_functions`; the default). False: CasADi's symbolic derivatives of
+        the whole expression graph, the same numbers up to rounding, about 15 s more to build at
+        50 nodes (for checks).
+    compiled : bool
+        With ``lifted_hessian``, run the dynamics and their derivatives as machine code compiled
+        by the system's C compiler, cached on disk (:class:`.compiled.FunctionCompiler`; the
+        default). False, or no compiler: CasADi's virtual machine (the same numbers, slower).
+    gauss_newton_start : bool
+        With ``lifted_hessian``, solve least-squares objectives in two stages, the Gauss-Newton
+        Hessian of their squares first, then the exact Hessian (:meth:`CollocationNLP.solve_packed`;
+        the default). False: the exact Hessian throughout.
     """
 
     nodes: int = 50
@@ -156,12 +169,16 @@ class CollocationSettings:
     print_level: int = 0
     extra_ipopt: Mapping | tuple = ()
     lifted_hessian: bool = True
+    compiled: bool = True
+    gauss_newton_start: bool = True
 
     def __post_init__(self):
         check_integer("settings.nodes", self.nodes, 10, 400)
         check_integer("settings.max_iterations", self.max_iterations, 1, 100000)
         check_integer("settings.print_level", self.print_level, 0, 12)
         check_flag("settings.lifted_hessian", self.lifted_hessian)
+        check_flag("settings.compiled", self.compiled)
+        check_flag("settings.gauss_newton_start", self.gauss_newton_start)
         finite_number("settings.min_support", self.min_support, 0.0, 1.0, "a number in 0-1")
         finite_number("settings.tolerance", self.tolerance, 1e-12, 1e-2, "a number in 1e-12-0.01")
         finite_number("settings.constraint_tolerance", self.constraint_tolerance, 1e-14, 1e-4,
@@ -249,7 +266,8 @@ class CollocationNLP(ABC):
     def __init__(self, settings: CollocationSettings, dynamics: ca.Function):
         self.settings = settings
         self._dynamics = dynamics
-        self._solver = None  # (objective, constraint count, nlpsol) of the last prepare()
+        self._solver: _Solvers | None = None  # the solvers of the last prepare()
+        self._least_squares: list = []  # (objective, exact part, residuals) of least_squares_objective
         self._lifted: list[tuple[ca.SX, ca.SX]] = []
         self._g: list = []
         self._lbg: list = []
@@ -274,18 +292,39 @@ class CollocationNLP(ABC):
         values = ca.vertcat(*[ca.vec(self._dynamics.map(z.shape[1])(z)) for _, z in self._lifted])
         return ca.substitute(list(expressions), [symbols], [values])
 
+    def least_squares_objective(self, exact, residuals):
+        """The objective ``exact + residuals' residuals`` (an expression), remembered with its two
+        parts: with ``settings.gauss_newton_start`` its solves begin with the Gauss-Newton
+        Hessian of the squares (:meth:`solve_packed`).
+
+        Parameters
+        ----------
+        exact : casadi.SX
+            The part whose Hessian is always exact (e.g. the slacks of Eq. 2, quadratic terms).
+        residuals : casadi.SX
+            A column of residuals ``r``; the objective adds ``r' r``.
+        """
+        objective = exact + ca.sumsqr(residuals)
+        self._least_squares.append((objective, exact, residuals))
+        return objective
+
+    def _split(self, objective):
+        """``(exact, residuals)`` of an objective made by :meth:`least_squares_objective`, or None."""
+        return next(((exact, r) for o, exact, r in self._least_squares if o is objective), None)
+
     def prepared(self, objective) -> bool:
         """Whether IPOPT's solver of ``min objective`` is built (:meth:`prepare`)."""
-        return self._solver is not None and self._solver[0] is objective and self._solver[1] == len(self._g)
+        return self._solver is not None and self._solver.objective is objective and self._solver.constraints == len(self._g)
 
     def prepare(self, objective) -> ca.Function:
-        """IPOPT's solver of ``min objective`` subject to the constraints, built once and kept.
+        """IPOPT's solver of ``min objective`` subject to the constraints, built once and kept
+        (with the solver of the Gauss-Newton stage, :meth:`solve_packed`); returns the solver of
+        the exact stage.
 
-        Building it (IPOPT's derivative functions: about 6 s at 50 nodes with the assembled
-        Hessian of ``settings.lifted_hessian``, 14 s with CasADi's symbolic one) costs a large
-        part of a solve: every later :meth:`solve` of the same objective, from another guess or at
-        other parameter values (speed, reference curves), reuses it, also in processes forked
-        after it was built.
+        Building them (about 1 s at 50 nodes with the assembled derivatives of
+        ``settings.lifted_hessian``, 16 s with CasADi's symbolic ones) is paid once: every later
+        :meth:`solve` of the same objective, from another guess or at other parameter values
+        (speed, reference curves), reuses them, also in processes forked after they were built.
         """
         if not self.prepared(objective):
             st = self.settings
@@ -294,6 +333,15 @@ class CollocationNLP(ABC):
                 "ipopt.tol": st.tolerance,
                 "ipopt.constr_viol_tol": st.constraint_tolerance,
                 "ipopt.mu_strategy": "monotone",
+                # The variables and constraints are scaled by hand (O(1) near a gait); IPOPT's
+                # gradient-based scaling would scale the objective by 100 / max|grad f| at the
+                # start (1/38 at the 1.3 m/s normative start), making the barrier term dominate
+                # the objective for a start-dependent stretch of the path.
+                "ipopt.nlp_scaling_method": "none",
+                # The objective is a mean over the mesh (each node's terms ~1/N): as a sum over
+                # the nodes, a joint's positive-power slack costs ~1 per unit, so the barrier at
+                # mu ~ 0.1 moves it by ~0.1 (7 W), not by 5 (350 W) (docs/solver.md).
+                "ipopt.obj_scaling_factor": float(st.nodes),
                 "ipopt.print_level": st.print_level,
                 "ipopt.linear_solver": "mumps",
                 "ipopt.sb": "yes",  # no banner on stdout
@@ -301,35 +349,89 @@ class CollocationNLP(ABC):
             }
             options.update({f"ipopt.{k}": v for k, v in st.extra_ipopt})
             load_ipopt_single_threaded()
-            x, p, g = self.variables(), self._parameter_vector(), ca.vertcat(*self._g)
-            if st.lifted_hessian:
-                options["hess_lag"] = lifted_hessian(x, p, objective, g, self._lifted, self._dynamics)
+            split = self._split(objective) if st.gauss_newton_start and st.lifted_hessian else None
+            if split is None:
+                self._solver = _Solvers(objective, len(self._g), self._nlpsol(objective, options), None)
+            else:
+                mu = float(options.get("ipopt.mu_init", IPOPT_MU_INIT))
+                first = {**options, **gauss_newton_stage_options(mu, st.max_iterations)}
+                warm = {**options, "ipopt.warm_start_init_point": "yes", "ipopt.mu_init": mu,
+                        **{f"ipopt.warm_start_{k}": WARM_START_PUSH for k in
+                           ("bound_push", "bound_frac", "mult_bound_push", "slack_bound_push", "slack_bound_frac")}}
+                self._solver = _Solvers(objective, len(self._g), self._nlpsol(objective, warm),
+                                        self._nlpsol(split[0], first, residuals=split[1]))
+        return self._solver.exact
+
+    def _nlpsol(self, objective, options: dict, residuals=None) -> ca.Function:
+        """IPOPT's solver of ``min objective`` (with ``residuals``: ``objective + r' r``, its
+        Hessian in Gauss-Newton form) with ``options``."""
+        st = self.settings
+        x, p, g = self.variables(), self._parameter_vector(), ca.vertcat(*self._g)
+        if not st.lifted_hessian:
             f_expanded, g_expanded = self._expand(objective, g)
-            nlp = {"x": x, "f": f_expanded, "g": g_expanded, "p": p}
-            self._solver = (objective, len(self._g), ca.nlpsol("gait", "ipopt", nlp, options))
-        return self._solver[2]
+            return ca.nlpsol("gait", "ipopt", {"x": x, "f": f_expanded, "g": g_expanded, "p": p}, options)
+        compiler = FunctionCompiler() if st.compiled else None
+        functions = lifted_functions(x, p, objective, g, self._lifted, self._dynamics,
+                                     compile=None if compiler is None else compiler.compile, residuals=residuals)
+        x_in, p_in = ca.MX.sym("x", x.shape[0]), ca.MX.sym("p", p.shape[0])
+        f_in, g_in = functions.objective_constraints(x_in, p_in)
+        # No nlp_grad (the Lagrangian's gradient for lam_p): it would need derivatives of the
+        # compiled dynamics, which CasADi cannot make; nothing uses lam_p.
+        options = {**options, "grad_f": functions.grad_f, "jac_g": functions.jac_g, "hess_lag": functions.hess_lag,
+                   "calc_lam_p": False, "no_nlp_grad": True}
+        return ca.nlpsol("gait", "ipopt", {"x": x_in, "f": f_in, "g": g_in, "p": p_in}, options)
 
     def solve_packed(self, objective, x0: np.ndarray, p: np.ndarray, what: str, *,
                      second_order: bool = False) -> tuple[np.ndarray, dict]:
         """Solve ``min objective`` from the packed point ``x0`` (clipped to the bounds) at the
         parameter vector ``p``; returns (packed solution, info dict).
 
+        An objective made by :meth:`least_squares_objective` is solved in two stages when
+        ``settings.gauss_newton_start`` (the default): IPOPT with the Gauss-Newton Hessian of the
+        squares on the barrier problem of its first barrier parameter, until the objective stalls
+        (:func:`gauss_newton_stage_options`), then with the exact Hessian from that primal-dual
+        point. ``info["stages"]`` gives each stage's status and iterations; ``info["iterations"]``
+        is their sum.
+
+        Notes
+        -----
+        Measured 2026-12-23 (docs/solver.md): with the exact Hessian from the start, 50-80 % of
+        the iterations needed an inertia correction, all of them in the first barrier problem,
+        far from the optimum, where the squares' own curvature (``r d2r/dx2``, large where the
+        contact law bends) is indefinite; the Gauss-Newton Hessian needs almost none there but
+        converges linearly; from the end of that stage the exact Hessian converged in 20-30
+        iterations with few or no corrections.
+
         Raises
         ------
         SolverError
             If IPOPT does not report ``Solve_Succeeded``.
         """
-        solver = self.prepare(objective)
+        self.prepare(objective)
+        solvers = self._solver
         lbx, ubx = self.bounds()
         x0 = np.clip(x0, lbx, ubx)
         start = _time.perf_counter()
         lbg, ubg = np.concatenate(self._lbg), np.concatenate(self._ubg)
-        sol = solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        stages, warm = {}, {}
+        if solvers.gauss_newton is not None:
+            first = solvers.gauss_newton(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+            stats = solvers.gauss_newton.stats()
+            stages["gauss_newton"] = {"status": stats.get("return_status", "unknown"),
+                                      "iterations": int(stats.get("iter_count", -1))}
+            if stages["gauss_newton"]["status"] not in GAUSS_NEWTON_USABLE:
+                raise SolverError(what, stages["gauss_newton"]["status"], _hint(stages["gauss_newton"]["status"]))
+            x0, warm = first["x"], {"lam_x0": first["lam_x"], "lam_g0": first["lam_g"]}
+        solver = solvers.exact
+        sol = solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, **warm)
         elapsed = _time.perf_counter() - start
         stats = solver.stats()
         status = stats.get("return_status", "unknown")
-        info = {"status": status, "iterations": int(stats.get("iter_count", -1)), "time_s": elapsed,
-                "objective_nlp": float(sol["f"])}
+        stages["exact"] = {"status": status, "iterations": int(stats.get("iter_count", -1))}
+        info = {"status": status, "iterations": sum(stage["iterations"] for stage in stages.values()),
+                "time_s": elapsed, "objective_nlp": float(sol["f"])}
+        if solvers.gauss_newton is not None:
+            info["stages"] = stages
         if status != "Solve_Succeeded":
             raise SolverError(what, status, _hint(status))
         if second_order:
@@ -567,11 +669,15 @@ class HalfCycleProblem(CollocationNLP):
         _, vel = points(q[:, 0], v[:, 0])
         right = [i for i, (side, _, _) in enumerate(model.contact_points) if side == "r"]
         right_vertical = sum(self.grf[2 * i + 1, :] for i in right)
-        self.add_constraint(right_vertical[0] / CONTACT_THRESHOLD_N, 1.0, 1.0)
+        # In body weights, like every force row: divided by the 20 N threshold itself, a 1 mm
+        # change of the heel's height moved these rows by ~5 (Jacobian entries of 2000-6000) and a
+        # start carrying 218 N at t = 0 began 9.9 away from feasibility (measured 2026-12-23).
+        threshold = CONTACT_THRESHOLD_N / self.weight
+        self.add_constraint(right_vertical[0] / self.weight, threshold, threshold)
         self.add_constraint(vel[1], -np.inf, 0.0)
         # The foot stays on the ground through loading response (no touch-and-go at t = 0).
         loading = right_vertical[1:round(0.2 * st.nodes) + 1]
-        self.add_constraint(loading / CONTACT_THRESHOLD_N, 1.0, np.inf)
+        self.add_constraint(loading / self.weight, threshold, np.inf)
         # No flight phase.
         vertical = sum(self.grf[2 * i + 1, :-1] for i in range(self.grf.shape[0] // 2))
         self.add_constraint(vertical / self.weight, st.min_support, np.inf)
@@ -744,6 +850,47 @@ class HalfCycleProblem(CollocationNLP):
         qdd = np.vstack([traj.qdd, traj.qdd[1:, perm]])
         time = np.arange(2 * n + 1) * h
         return Gait.from_motion(self.model, self.speed, time, q, qd, qdd, solver)
+
+
+#: IPOPT's default initial barrier parameter (the Gauss-Newton stage's barrier problem unless
+#: ``extra_ipopt`` sets ``mu_init``).
+IPOPT_MU_INIT = 0.1
+#: Relative change of the objective over :data:`GAUSS_NEWTON_STALL_ITERATIONS` iterations below
+#: which the Gauss-Newton stage stops (measured 2026-12-23 at 1.3 m/s, docs/solver.md: 1e-3,
+#: 1e-4, 1e-5 took the free-trunk start 18-23 Gauss-Newton and 21 exact iterations to the same
+#: optimum, the normative start 17-26 and 24-33 to three neighbouring optima within 1 % of J).
+GAUSS_NEWTON_STALL_CHANGE = 1e-4
+GAUSS_NEWTON_STALL_ITERATIONS = 3
+#: IPOPT statuses of the Gauss-Newton stage after which the exact stage continues from its point.
+GAUSS_NEWTON_USABLE = ("Solve_Succeeded", "Solved_To_Acceptable_Level", "Maximum_Iterations_Exceeded")
+#: Push of the warm-started exact stage from the bounds (IPOPT's ``warm_start_*_push``): small,
+#: so that the point of the first stage is kept.
+WARM_START_PUSH = 1e-9
+
+
+def gauss_newton_stage_options(mu: float, max_iterations: int) -> dict:
+    """IPOPT options of the Gauss-Newton stage: the barrier problem of ``mu`` (``mu_target``)
+    solved to IPOPT's own tolerance for leaving it (10 mu), or until the objective changes by
+    less than :data:`GAUSS_NEWTON_STALL_CHANGE` over :data:`GAUSS_NEWTON_STALL_ITERATIONS`
+    iterations with the constraints met to 1e-3 (``Solved_To_Acceptable_Level``; the linear
+    convergence of Gauss-Newton would otherwise take hundreds of iterations for the last digits,
+    which the exact stage gets in a few)."""
+    return {"ipopt.mu_init": mu, "ipopt.mu_target": mu, "ipopt.tol": 10.0 * mu, "ipopt.constr_viol_tol": 1e-4,
+            "ipopt.max_iter": max_iterations,
+            "ipopt.acceptable_tol": 1e20, "ipopt.acceptable_dual_inf_tol": 1e20, "ipopt.acceptable_compl_inf_tol": 1e20,
+            "ipopt.acceptable_constr_viol_tol": 1e-3, "ipopt.acceptable_obj_change_tol": GAUSS_NEWTON_STALL_CHANGE,
+            "ipopt.acceptable_iter": GAUSS_NEWTON_STALL_ITERATIONS}
+
+
+@dataclass(frozen=True, eq=False)
+class _Solvers:
+    """The IPOPT solvers of one objective: the exact stage and, for a least-squares objective
+    with ``gauss_newton_start``, the Gauss-Newton stage before it."""
+
+    objective: object
+    constraints: int
+    exact: ca.Function
+    gauss_newton: ca.Function | None
 
 
 _THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS")

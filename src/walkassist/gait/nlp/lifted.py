@@ -1,35 +1,43 @@
-"""Hessian of the Lagrangian of an NLP whose expensive part is one small function evaluated many times.
+"""Derivatives of an NLP whose expensive part is one small function evaluated many times.
 
 The collocation NLP evaluates the inverse dynamics with contact (a function of 33 inputs and 19
-outputs) at 51 nodes and 50 interval midpoints; everything else in it is cheap. CasADi's
-symbolic Hessian of the whole expression graph (5.5 million instructions at 50 nodes) costs
-about 9 s to build and 42 ms per IPOPT iteration. Here the same Hessian is assembled by the chain
-rule from the first and second derivatives of the small function at each of its evaluations
-(computed on its own small graph) and the derivatives of the cheap remainder.
+outputs) at 51 nodes and 50 interval midpoints; everything else in it is cheap. Differentiating
+the whole expression graph symbolically (the dynamics substituted at every column) is what made
+the NLP slow to build: CasADi's symbolic Hessian of the Lagrangian has 5.5 million instructions
+at 50 nodes, and even the chain-rule assembly of it written out symbolically has 3 million (about
+6 s to build). Here the objective, the constraints, their first derivatives and the Hessian of
+the Lagrangian are all assembled at run time from the value, first and second derivatives of the
+small function at each of its evaluations (computed on its own small graph, mapped over the
+columns) and the derivatives of the cheap remainder, with the chain-rule products done as sparse
+matrix products on the numbers.
 
 Notes
 -----
 Let the NLP functions be written with the outputs of the small function as symbols ``Y``:
 ``f(x, Y)``, ``g(x, Y)``, where column ``c`` of ``Y`` is ``y_c = D(z_c(x))`` (``z_c`` a cheap
-expression of the variables). The Lagrangian is ``L(x) = Phi(x, Y(x))`` with
-``Phi = lam_f f + lam_g' g``. With ``mu_c = dPhi/dy_c``, ``J_c = dD/dz (z_c)`` (ny x nz),
-``Z_c = dz_c/dx`` and ``H_c = d2/dz2 (mu_c' D)(z_c)`` (nz x nz):
+expression of the variables). With ``J_c = dD/dz (z_c)`` (ny x nz), ``Z = d vec(z)/dx`` and
+``C = blockdiag(J_c) Z = d vec(Y)/dx``:
 
-    d2L/dx2 = E' [d2/dw2 Phi~(w)] E + sum_c Z_c' H_c Z_c,       w = (x, Y),  E = [I; J Z]
+    df/dx = f_x + C' f_Y,        dg/dx = g_x + g_Y C
 
-    Phi~(x, Y) = Phi(x, Y) + sum_c nu_c' z_c(x),                 nu_c = J_c' mu_c (held fixed)
+For the Lagrangian ``L(x) = Phi(x, Y(x))``, ``Phi = lam_f f + lam_g' g``, with
+``mu_c = dPhi/dy_c`` and ``H_c = d2/dz2 (mu_c' D)(z_c)`` (nz x nz):
+
+    d2L/dx2 = E' [d2/dw2 Phi~(w)] E + Z' blockdiag(H_c) Z,     w = (x, Y),  E = [I; C]
+
+    Phi~(x, Y) = Phi(x, Y) + sum_c nu_c' z_c(x),               nu_c = J_c' mu_c (held fixed)
 
 The first term carries the second derivatives of the cheap part and its couplings with ``Y``
-(``d2Phi/dx dY J``, ``J' d2Phi/dY2 J``), plus through ``nu`` the curvature of the
-``z_c(x)`` themselves (the midpoint states are nonlinear in the half period); the second the
-curvature of the small function. ``J Z`` is the block-diagonal of the ``J_c`` times the stacked
-``Z_c``. The result equals the Hessian of ``L`` with ``Y`` substituted (up to rounding; tested
-against CasADi's symbolic Hessian).
+(``d2Phi/dx dY C``, ``C' d2Phi/dY2 C``), plus through ``nu`` the curvature of the ``z_c(x)``
+themselves (the midpoint states are nonlinear in the half period); the second the curvature of
+the small function. The results equal the derivatives of the NLP with ``Y`` substituted (up to
+rounding; tested against CasADi's symbolic derivatives of the substituted graph).
 """
 
 from __future__ import annotations
 
-from typing import Sequence
+from dataclasses import dataclass
+from typing import Callable, Sequence
 
 import casadi as ca
 
@@ -42,23 +50,47 @@ def element_derivatives(element: ca.Function) -> tuple[ca.Function, ca.Function,
     first : casadi.Function
         ``z -> (y, vec(dy/dz))`` (the Jacobian dense, column-major).
     second : casadi.Function
-        ``(z, mu) -> nonzeros of triu(d2/dz2 (mu' y))``.
-    triangle : casadi.Sparsity
-        The pattern of that upper triangle (nz x nz).
+        ``(z, mu) -> nonzeros of d2/dz2 (mu' y)`` (both triangles).
+    pattern : casadi.Sparsity
+        The pattern of that Hessian (nz x nz, symmetric).
     """
     z = ca.SX.sym("z", element.size1_in(0))
     y = element(z)
     mu = ca.SX.sym("mu", y.shape[0])
     jacobian = ca.densify(ca.jacobian(y, z))
-    hessian = ca.triu(ca.hessian(ca.dot(mu, y), z)[0])
+    hessian = ca.hessian(ca.dot(mu, y), z)[0]
     first = ca.Function("element_first", [z], [y, ca.vec(jacobian)])
     second = ca.Function("element_second", [z, mu], [hessian.nz[:]])
     return first, second, hessian.sparsity()
 
 
-def lifted_hessian(x: ca.SX, p: ca.SX, f: ca.SX, g: ca.SX, lifted: Sequence[tuple[ca.SX, ca.SX]],
-                   element: ca.Function) -> ca.Function:
-    """``(x, p, lam_f, lam_g) -> triu(d2/dx2 (lam_f f + lam_g' g))`` assembled by the chain rule.
+@dataclass(frozen=True)
+class LiftedFunctions:
+    """The NLP's functions in the form IPOPT's interface in CasADi takes them (MX, assembled).
+
+    Attributes
+    ----------
+    objective_constraints : casadi.Function
+        ``(x, p) -> (f, g)``.
+    grad_f : casadi.Function
+        ``(x, p) -> (f, grad_f_x)``.
+    jac_g : casadi.Function
+        ``(x, p) -> (g, jac_g_x)``.
+    hess_lag : casadi.Function
+        ``(x, p, lam_f, lam_g) -> triu_hess_gamma_x_x``.
+    """
+
+    objective_constraints: ca.Function
+    grad_f: ca.Function
+    jac_g: ca.Function
+    hess_lag: ca.Function
+
+
+def lifted_functions(x: ca.SX, p: ca.SX, f: ca.SX, g: ca.SX, lifted: Sequence[tuple[ca.SX, ca.SX]],
+                     element: ca.Function, compile: Callable | None = None,
+                     residuals: ca.SX | None = None) -> LiftedFunctions:
+    """The objective, constraints, gradient, constraint Jacobian and Hessian of the Lagrangian of
+    ``min f s.t. g`` assembled by the chain rule (module Notes).
 
     Parameters
     ----------
@@ -73,61 +105,96 @@ def lifted_hessian(x: ca.SX, p: ca.SX, f: ca.SX, g: ca.SX, lifted: Sequence[tupl
         ``element(Z[:, c])``.
     element : casadi.Function
         The small function ``z (nz) -> y (ny)``, SX.
+    compile : callable, optional
+        Maps a list of functions to functions with the same names, inputs and outputs (e.g.
+        :meth:`.compiled.FunctionCompiler.compile`), applied to ``element`` and its derivative
+        functions (:func:`element_derivatives`), where the evaluation time goes; default: as they are.
+    residuals : casadi.SX, optional
+        A column ``r`` of expressions of ``x``, ``p`` and the symbols of ``lifted``: the objective
+        is then ``f + r' r``, and its Hessian is taken in Gauss-Newton form, ``2 lam_f R' R``
+        with ``R = dr/dx = r_x + r_Y C`` for ``r' r`` (``f``'s exactly): positive semidefinite,
+        without the residuals' own curvature ``2 lam_f sum_i r_i d2r_i/dx2``.
 
     Returns
     -------
-    casadi.Function
-        The Hessian's upper triangle, with the inputs and outputs IPOPT's interface expects of
-        ``hess_lag`` (``x``, ``p``, ``lam_f``, ``lam_g`` -> ``triu_hess_gamma_x_x``).
+    LiftedFunctions
 
     Notes
     -----
-    The assembly of the module Notes; its symbolic part (``d2 Phi~ / dw2`` and the sparse
-    products) is built once here on the cheap expression graph.
+    Only the cheap part is differentiated symbolically (``f``, ``g`` in ``(x, Y)``, the
+    arguments in ``x``) and the small function on its own graph; the products with
+    ``blockdiag(J_c)`` and ``blockdiag(H_c)`` are sparse matrix products of numbers at each
+    evaluation (CasADi MX), so building takes a fraction of a second beyond the symbolic
+    Hessian of the cheap part.
     """
     symbols = ca.horzcat(*[y for y, _ in lifted])
     arguments = ca.horzcat(*[z for _, z in lifted])
     n_y, n_columns = symbols.shape
-    n_z = arguments.shape[0]
-    first, second, triangle_pattern = element_derivatives(element)
-    lam_f = ca.SX.sym("lam_f")
-    lam_g = ca.SX.sym("lam_g", g.shape[0])
+    n_z, n_x = arguments.shape[0], x.shape[0]
+    first, second, pattern = element_derivatives(element)
+    if compile is not None:
+        element, first, second = compile([element, first, second])
     y_flat = ca.vec(symbols)
+    squares = ca.sumsqr(residuals) if residuals is not None else 0
+    lam_f, lam_g = ca.SX.sym("lam_f"), ca.SX.sym("lam_g", g.shape[0])
+    nu = ca.SX.sym("nu", n_z, n_columns)
     lagrangian = lam_f * f + ca.dot(lam_g, g)
-    multiplier = ca.reshape(ca.gradient(lagrangian, y_flat), n_y, n_columns)
-    multipliers = ca.Function("lifted_multipliers", [x, p, y_flat, lam_f, lam_g], [multiplier])
-    argument_function = ca.Function("lifted_arguments", [x, p], [arguments])
 
-    # Symbolic assembly, with the element derivatives as inputs.
-    jacobians = ca.SX.sym("element_jacobians", n_y * n_z, n_columns)
-    hessians = ca.SX.sym("element_hessians", triangle_pattern.nnz(), n_columns)
-    mu = ca.SX.sym("mu", n_y, n_columns)
-    blocks_j, blocks_h, nu = [], [], []
-    for c in range(n_columns):
-        jacobian_c = ca.reshape(jacobians[:, c], n_y, n_z)
-        blocks_j.append(jacobian_c)
-        upper = ca.SX(triangle_pattern, hessians[:, c])
-        blocks_h.append(upper + upper.T - ca.diag(ca.diag(upper)))
-        nu.append(ca.mtimes(jacobian_c.T, mu[:, c]))
-    lifted_lagrangian = lagrangian + ca.dot(ca.vec(ca.horzcat(*nu)), ca.vec(arguments))
-    w = ca.vertcat(x, y_flat)
-    hessian_w = ca.hessian(lifted_lagrangian, w)[0]
-    argument_jacobian = ca.jacobian(ca.vec(arguments), x)
-    chain = ca.mtimes(ca.diagcat(*blocks_j), argument_jacobian)
-    embedding = ca.vertcat(ca.SX.eye(x.shape[0]), chain)
-    total = (ca.mtimes([embedding.T, hessian_w, embedding])
-             + ca.mtimes([argument_jacobian.T, ca.diagcat(*blocks_h), argument_jacobian]))
-    assembly = ca.Function("lifted_assembly", [x, p, y_flat, jacobians, hessians, mu, lam_f, lam_g],
-                           [ca.triu(total)])
+    # Symbolic functions of the cheap part.
+    argument_values = ca.Function("lifted_arguments", [x, p], [arguments])
+    argument_jacobian = ca.Function("lifted_argument_jacobian", [x, p], [ca.jacobian(ca.vec(arguments), x)])
+    objective = f + squares
+    cheap = ca.Function("lifted_cheap", [x, p, y_flat], [objective, g])
+    cheap_first = ca.Function("lifted_cheap_first", [x, p, y_flat],
+                              [ca.gradient(objective, x), ca.gradient(objective, y_flat), ca.jacobian(g, x),
+                               ca.jacobian(g, y_flat)])
+    multipliers = ca.Function("lifted_multipliers", [x, p, y_flat, lam_f, lam_g],
+                              [ca.reshape(ca.gradient(lagrangian, y_flat), n_y, n_columns)])
+    curvature = ca.hessian(lagrangian + ca.dot(ca.vec(nu), ca.vec(arguments)), ca.vertcat(x, y_flat))[0]
+    cheap_second = ca.Function("lifted_cheap_second", [x, p, y_flat, nu, lam_f, lam_g],
+                               [curvature[:n_x, :n_x], curvature[:n_x, n_x:], curvature[n_x:, n_x:]])
+    jz, muz = ca.SX.sym("J", n_y * n_z), ca.SX.sym("mu", n_y)
+    transposed = ca.Function("lifted_nu", [jz, muz], [ca.mtimes(ca.reshape(jz, n_y, n_z).T, muz)])
+    jacobian_pattern = ca.diagcat(*[ca.Sparsity.dense(n_y, n_z)] * n_columns)
+    hessian_pattern = ca.diagcat(*[pattern] * n_columns)
 
-    # Numeric pipeline: arguments -> element values and Jacobians -> multipliers -> element
-    # Hessians -> assembly.
-    x_in, p_in = ca.MX.sym("x", x.shape[0]), ca.MX.sym("p", p.shape[0])
+    # Numeric pipeline: arguments -> element values and Jacobians -> chain C = d vec(Y)/dx.
+    x_in, p_in = ca.MX.sym("x", n_x), ca.MX.sym("p", p.shape[0])
     lam_f_in, lam_g_in = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g.shape[0])
-    z_values = argument_function(x_in, p_in)
+    z_values = argument_values(x_in, p_in)
     y_values, jacobian_values = first.map(n_columns)(z_values)
-    mu_values = multipliers(x_in, p_in, ca.vec(y_values), lam_f_in, lam_g_in)
-    hessian_values = second.map(n_columns)(z_values, mu_values)
-    result = assembly(x_in, p_in, ca.vec(y_values), jacobian_values, hessian_values, mu_values, lam_f_in, lam_g_in)
-    return ca.Function("nlp_hess_l", [x_in, p_in, lam_f_in, lam_g_in], [result],
-                       ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
+    y_in = ca.vec(y_values)
+    arguments_x = argument_jacobian(x_in, p_in)
+    chain = ca.mtimes(ca.MX(jacobian_pattern, ca.vec(jacobian_values)), arguments_x)
+
+    f_x, f_y, g_x, g_y = cheap_first(x_in, p_in, y_in)
+    mu_values = multipliers(x_in, p_in, y_in, lam_f_in, lam_g_in)
+    nu_values = transposed.map(n_columns)(jacobian_values, mu_values)
+    h_xx, h_xy, h_yy = cheap_second(x_in, p_in, y_in, nu_values, lam_f_in, lam_g_in)
+    element_curvature = ca.MX(hessian_pattern, ca.vec(second.map(n_columns)(z_values, mu_values)))
+    cross = ca.mtimes(h_xy, chain)
+    hessian = (h_xx + cross + cross.T + ca.mtimes(chain.T, ca.mtimes(h_yy, chain))
+               + ca.mtimes(arguments_x.T, ca.mtimes(element_curvature, arguments_x)))
+    if residuals is not None:
+        residual_jacobian = ca.Function("lifted_residual_jacobian", [x, p, y_flat],
+                                        [ca.jacobian(residuals, x), ca.jacobian(residuals, y_flat)])
+        r_x, r_y = residual_jacobian(x_in, p_in, y_in)
+        r_total = r_x + ca.mtimes(r_y, chain)
+        hessian = hessian + 2.0 * lam_f_in * ca.mtimes(r_total.T, r_total)
+    f_value, g_value = cheap(x_in, p_in, y_in)
+    f_only, g_only = cheap(x_in, p_in, ca.vec(element.map(n_columns)(z_values)))
+    return LiftedFunctions(
+        ca.Function("nlp_fg", [x_in, p_in], [f_only, g_only], ["x", "p"], ["f", "g"]),
+        ca.Function("nlp_grad_f", [x_in, p_in], [f_value, f_x + ca.mtimes(chain.T, f_y)], ["x", "p"],
+                    ["f", "grad_f_x"]),
+        ca.Function("nlp_jac_g", [x_in, p_in], [g_value, g_x + ca.mtimes(g_y, chain)], ["x", "p"],
+                    ["g", "jac_g_x"]),
+        ca.Function("nlp_hess_l", [x_in, p_in, lam_f_in, lam_g_in], [ca.triu(hessian)],
+                    ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"]))
+
+
+def lifted_hessian(x: ca.SX, p: ca.SX, f: ca.SX, g: ca.SX, lifted: Sequence[tuple[ca.SX, ca.SX]],
+                   element: ca.Function) -> ca.Function:
+    """``(x, p, lam_f, lam_g) -> triu(d2/dx2 (lam_f f + lam_g' g))`` assembled by the chain rule:
+    the ``hess_lag`` of :func:`lifted_functions` (same parameters)."""
+    return lifted_functions(x, p, f, g, lifted, element).hess_lag

@@ -38,6 +38,7 @@ from abc import ABC, abstractmethod
 from typing import ClassVar
 
 import casadi as ca
+import numpy as np
 
 from ...core.checks import finite_number
 from ...model import COORDINATE_NAMES
@@ -80,6 +81,20 @@ class CostTerm(ABC):
     def weighted(self, problem) -> ca.SX:
         """``w c`` on ``problem`` (a :class:`~.collocation.HalfCycleProblem`), a scalar expression."""
 
+    def residuals(self, problem) -> ca.SX | None:
+        """For a sum of squares ``w c = r' r``: the column of weighted residuals ``r`` (the form
+        a Gauss-Newton Hessian takes); None for another term."""
+        return None
+
+
+def _at_nodes(problem, weight: float, values: ca.SX) -> ca.SX:
+    """The weighted residuals of ``weight mean_k sum_j values_kj^2`` (trapezoidal mean over the
+    nodes): ``sqrt(weight w_k / N) values_kj``, one column."""
+    trapezoid = np.ones(problem.n_nodes)
+    trapezoid[0] = trapezoid[-1] = 0.5
+    scale = ca.DM(np.sqrt(weight * trapezoid / problem.settings.nodes)).T
+    return ca.vec(ca.times(values, ca.repmat(scale, values.shape[0], 1)))
+
 
 def _rate_spacing(problem):
     """The node spacing ``h = T / (2 N)`` of ``problem``, s (an expression of the half period)."""
@@ -98,6 +113,11 @@ class Effort(CostTerm):
         effort = problem.trapezoid_mean(ca.sum1((problem.tau[joints, :] / (0.1 * model.mass * model.gravity)) ** 2))
         return self.weight * effort
 
+    def residuals(self, problem):
+        model = problem.model
+        joints = list(model.joint_columns)
+        return _at_nodes(problem, self.weight, problem.tau[joints, :] / (0.1 * model.mass * model.gravity))
+
 
 class Acceleration(CostTerm):
     """Mean squared joint acceleration in units of 50 rad/s^2."""
@@ -107,6 +127,9 @@ class Acceleration(CostTerm):
 
     def weighted(self, problem):
         return self.weight * problem.trapezoid_mean(ca.sum1((problem.a[3:, :] / 50.0) ** 2))
+
+    def residuals(self, problem):
+        return _at_nodes(problem, self.weight, problem.a[3:, :] / 50.0)
 
 
 class TorqueRate(CostTerm):
@@ -121,6 +144,12 @@ class TorqueRate(CostTerm):
         rate = (problem.tau[joints, 1:] - problem.tau[joints, :-1]) / (_rate_spacing(problem) * model.mass * model.gravity)
         return self.weight * ca.sum2(ca.sum1(rate**2)) / problem.settings.nodes
 
+    def residuals(self, problem):
+        model = problem.model
+        joints = list(model.joint_columns)
+        rate = (problem.tau[joints, 1:] - problem.tau[joints, :-1]) / (_rate_spacing(problem) * model.mass * model.gravity)
+        return np.sqrt(self.weight / problem.settings.nodes) * ca.vec(rate)
+
 
 class LoadRate(CostTerm):
     """Mean squared rate of change of each contact point's vertical force, in units of ten body
@@ -133,6 +162,12 @@ class LoadRate(CostTerm):
         vertical = problem.grf[1::2, :]
         rate = (vertical[:, 1:] - vertical[:, :-1]) / (_rate_spacing(problem) * 10.0 * model.mass * model.gravity)
         return self.weight * ca.sum2(ca.sum1(rate**2)) / problem.settings.nodes
+
+    def residuals(self, problem):
+        model = problem.model
+        vertical = problem.grf[1::2, :]
+        rate = (vertical[:, 1:] - vertical[:, :-1]) / (_rate_spacing(problem) * 10.0 * model.mass * model.gravity)
+        return np.sqrt(self.weight / problem.settings.nodes) * ca.vec(rate)
 
 
 class SupportRate(CostTerm):
@@ -147,6 +182,12 @@ class SupportRate(CostTerm):
         rate = (support[:, 1:] - support[:, :-1]) / (_rate_spacing(problem) * 10.0 * model.mass * model.gravity)
         return self.weight * ca.sum2(rate**2) / problem.settings.nodes
 
+    def residuals(self, problem):
+        model = problem.model
+        support = ca.sum1(problem.grf[1::2, :])
+        rate = (support[:, 1:] - support[:, :-1]) / (_rate_spacing(problem) * 10.0 * model.mass * model.gravity)
+        return np.sqrt(self.weight / problem.settings.nodes) * ca.vec(rate)
+
 
 class MidpointResiduals(CostTerm):
     """Mean squared pelvis residuals of the collocated spline at the interval midpoints, in body
@@ -157,6 +198,9 @@ class MidpointResiduals(CostTerm):
     def weighted(self, problem):
         residual = problem.midpoint_pelvis_residuals()
         return self.weight * ca.sum2(ca.sum1(residual**2)) / problem.settings.nodes
+
+    def residuals(self, problem):
+        return np.sqrt(self.weight / problem.settings.nodes) * ca.vec(problem.midpoint_pelvis_residuals())
 
 
 class KinematicPrior(CostTerm):
@@ -198,6 +242,22 @@ def regularization(problem, terms) -> ca.SX:
             value = term.weighted(problem)
             total = value if total is None else total + value
     return ca.SX(0.0) if total is None else total
+
+
+def least_squares_parts(problem, terms) -> tuple[ca.SX, ca.SX]:
+    """``(exact, residuals)`` of the included ``terms``: the sum of the terms that are no sum of
+    squares, and one column of the others' weighted residuals, so that ``regularization = exact +
+    r' r`` (:meth:`~.collocation.CollocationNLP.least_squares_objective`)."""
+    exact, parts = ca.SX(0.0), []
+    for term in terms:
+        if not term.included:
+            continue
+        residuals = term.residuals(problem)
+        if residuals is None:
+            exact = exact + term.weighted(problem)
+        else:
+            parts.append(residuals)
+    return exact, ca.vertcat(*parts) if parts else ca.SX(0, 1)
 
 
 def weights_record(terms) -> dict:

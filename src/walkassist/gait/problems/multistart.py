@@ -11,9 +11,7 @@ forked after that inherit it.
 
 from __future__ import annotations
 
-import contextlib
-
-from ...core.workers import fork_pool, map_in_workers, worker_context
+from ...core.workers import map_in_workers
 from ...device.variables import spring_layout
 from ...errors import InputError, SolverError
 from ...model import HumanModel
@@ -30,8 +28,7 @@ from .starts import (
     NORMATIVE_STARTS,
     perturbed_start,
     start_label,
-    track_start,
-    tracked_key,
+    prepare_normative_starts,
 )
 
 #: Restarts :func:`predict_best` solves, for the CLI, :func:`predict_speeds` and the study, when
@@ -131,22 +128,17 @@ def predict_or_error(model, speed, settings, initial_guess, second_order=False, 
         return error
 
 
-def _tracked_or_error(model, speed, collocation, start):
-    """:func:`.starts.track_start`, returning the :class:`SolverError` of a failed tracking instead
-    of raising it."""
-    try:
-        return track_start(model, speed, collocation, start)
-    except SolverError as error:
-        return error
+def prepare_starts(model: HumanModel, speed: float, settings: PredictSettings, starts, cache: NLPCache,
+                   device=None) -> None:
+    """Build into ``cache`` the prediction's solver (with ``device``) and the coarse tracking
+    solvers of the normative ``starts``, before forking the workers that inherit them."""
+    prepare_solver(model, speed, settings, cache, device)
+    prepare_normative_starts(model, speed, settings.collocation, starts, cache)
 
 
-def _predict_tracked(model, speed, settings, start, tracked, second_order, device=None):
-    """In a solving worker: :func:`predict_or_error` from ``start`` with the worker's cache
-    (:func:`~walkassist.core.workers.worker_context`), its normative tracking ``tracked`` (done in
-    another process) put in the cache first; ``tracked`` None: none."""
-    cache = worker_context()
-    if tracked is not None:
-        cache.tracked[tracked_key(model, speed, settings.collocation, start)] = tracked
+def _solve_start(cache: NLPCache, model, speed, settings, start, second_order, device=None):
+    """In a worker: :func:`predict_or_error` from ``start`` (its tracking, then its prediction) on the
+    solvers of the worker's inherited ``cache``."""
     return predict_or_error(model, speed, settings, start, second_order, device, cache)
 
 
@@ -154,16 +146,15 @@ def _solve_starts(model, speed: float, settings: PredictSettings | None, starts,
                   second_order: bool = False, device=None, cache: NLPCache | None = None) -> list:
     """:func:`predict_or_error` of every start (Gait or SolverError, in start order).
 
-    With one process or one start, one after the other in this process. Otherwise pipelined
-    over the processes: a worker tracks the normative starts while this process builds the
-    prediction's IPOPT solver into ``cache``; the solving workers, forked after that, inherit the
-    cache with the solver, and each start is solved as soon as its tracking is done.
+    With one process or one start, one after the other in this process. Otherwise this process
+    builds into ``cache`` the IPOPT solvers of the prediction and of the normative starts' coarse
+    tracking (about 1.5 s at 50 nodes), and each start (its tracking, then its prediction) is solved
+    in a worker forked after that, which inherits them.
 
     Notes
     -----
-    Building the solver (12-15 s at 50 nodes) and tracking a normative start (4-12 s) no longer
-    follow one another in every solving worker; the results are those of solving each start in
-    its own process (the same computations).
+    The results are those of solving each start in this process (the same computations on the
+    same solvers).
     """
     cache = NLPCache() if cache is None else cache
     if processes <= 1 or len(starts) <= 1:
@@ -171,21 +162,9 @@ def _solve_starts(model, speed: float, settings: PredictSettings | None, starts,
     speed, settings = check_prediction(model, speed, settings)
     # a Gait start as it is, a normative one by its key (None is "normative")
     starts = [g if isinstance(g, Gait) else "normative" if g is None else g for g in starts]
-    names = list(dict.fromkeys(g for g in starts if not isinstance(g, Gait)))
-    with contextlib.ExitStack() as stack:
-        tracked = {}
-        if names:
-            # one tracker while the solver is built here: a third process would only slow the build
-            tracking = stack.enter_context(fork_pool(1))
-            tracked = {n: tracking.apply_async(_tracked_or_error, (model, speed, settings.collocation, n))
-                       for n in names}
-        prepare_solver(model, speed, settings, cache, device)
-        solving = stack.enter_context(fork_pool(min(processes, len(starts)), cache))
-        jobs = [solving.apply_async(_predict_tracked, (model, speed, settings, g,
-                                                       None if isinstance(g, Gait) else tracked[g].get(), second_order,
-                                                       device))
-                for g in starts]
-        return [job.get() for job in jobs]
+    prepare_starts(model, speed, settings, starts, cache, device)
+    return map_in_workers(_solve_start, [(model, speed, settings, g, second_order, device) for g in starts],
+                          min(processes, len(starts)), cache)
 
 
 def predict_best(model: HumanModel, speed: float, starts=DEFAULT_STARTS, *, fallback=FALLBACK_STARTS,

@@ -52,6 +52,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+import casadi as ca
 import numpy as np
 
 from ...device.assist import assist
@@ -63,7 +64,7 @@ from ..data.speeds import check_speed
 from ..nlp.cache import NLPCache, body_key
 from ..nlp.collocation import HalfCycleProblem
 from ...core.checks import check_flag
-from ..nlp.terms import PositivePower, regularization, weights_record
+from ..nlp.terms import PositivePower, least_squares_parts, weights_record
 from .settings import FOOT_FLAT_PHASE, PRIOR_OPTION_DEFAULTS, PredictSettings
 from .starts import NORMATIVE_STARTS, normative_start, resample, start_label
 from .track import reference_angles, tracked_curves
@@ -211,10 +212,13 @@ def prediction_nlp(model: HumanModel, speed: float, settings: PredictSettings, p
 def prediction_objective(problem: HalfCycleProblem, settings: PredictSettings, prior: tuple[str, ...]):
     """``(problem, objective, regularization)``: the objective of the module Notes on ``problem``,
     Eq. 2 (:class:`~..nlp.terms.PositivePower`) plus ``settings``' terms (the prior's curves for the
-    coordinates ``prior`` its parameter ``"prior"``)."""
+    coordinates ``prior`` its parameter ``"prior"``), posed as a least-squares objective
+    (:meth:`~..nlp.collocation.CollocationNLP.least_squares_objective`): Eq. 2 and the prior exact,
+    the other terms as weighted residuals, solved Gauss-Newton first."""
     power = PositivePower().expression(problem)
-    regularization_value = regularization(problem, settings.terms(prior))
-    return problem, power + regularization_value, regularization_value
+    quadratic, residuals = least_squares_parts(problem, settings.terms(prior))
+    objective = problem.least_squares_objective(power + quadratic, residuals)
+    return problem, objective, quadratic + ca.sumsqr(residuals)
 
 
 def prepare_solver(model: HumanModel, speed: float, settings: PredictSettings, cache: NLPCache, device=None) -> None:

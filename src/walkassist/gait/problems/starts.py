@@ -14,10 +14,10 @@ import numpy as np
 from ...errors import InputError, SolverError
 from ...model import COORDINATE_NAMES, JOINT_NAMES, HumanModel
 from ..data.result import Gait
-from ..nlp.cache import NLPCache, body_key
+from ..nlp.cache import NLPCache
 from ..nlp.collocation import CollocationSettings, Trajectory
 from ...core.checks import check_integer
-from .track import track_reference
+from .track import prepare_reference_tracking, track_reference
 
 #: Named initializations of :func:`~walkassist.gait.predict` and their labels in ``Gait.solver["starts"]``: the
 #: dynamically consistent tracking solution (:func:`.track.track_reference`) of the normative
@@ -68,19 +68,13 @@ def resample(gait: Gait, nodes: int, speed: float) -> Trajectory:
     return Trajectory(q, qd, qdd, half)
 
 
-def tracked_key(model: HumanModel, speed: float, collocation: CollocationSettings, start: str) -> tuple:
-    """The key of a normative start tracked ahead in ``NLPCache.tracked``."""
-    return body_key(model), speed, collocation, start
-
-
 def normative_start(model: HumanModel, speed: float, collocation: CollocationSettings, start: str,
                     cache: NLPCache | None = None) -> Gait:
     """The tracking solution that makes the normative start ``start``: on at most
     :data:`TRACKING_START_NODES` intervals, or, if that tracking does not converge, on the
     prediction's own mesh (measured in the coverage benchmark, 2026-12-13: at 0.8 m/s the coarse
     tracking failed for four of the nine bodies, and for three of them the one on the full mesh
-    converged); each limited to :data:`TRACKING_START_MAX_ITERATIONS`. A tracking done in another
-    process (``cache.tracked``) is taken from there.
+    converged); each limited to :data:`TRACKING_START_MAX_ITERATIONS`.
 
     Raises
     ------
@@ -88,22 +82,10 @@ def normative_start(model: HumanModel, speed: float, collocation: CollocationSet
         If the tracking on the prediction's mesh does not converge either.
     """
     cache = NLPCache() if cache is None else cache
-    ahead = cache.tracked.get(tracked_key(model, speed, collocation, start))
-    if isinstance(ahead, SolverError):
-        raise ahead
-    if ahead is not None:
-        return ahead
-    return track_start(model, speed, collocation, start, cache)
-
-
-def track_start(model: HumanModel, speed: float, collocation: CollocationSettings, start: str,
-                cache: NLPCache | None = None) -> Gait:
-    """The tracking of :func:`normative_start`, always computed."""
-    limit = min(collocation.max_iterations, TRACKING_START_MAX_ITERATIONS)
 
     def tracking(nodes: int) -> Gait:
-        return track_reference(model, speed, collocation=replace(collocation, nodes=nodes, max_iterations=limit),
-                               cache=cache, **NORMATIVE_START_OPTIONS[start])
+        return track_reference(model, speed, collocation=tracking_collocation(collocation, nodes), cache=cache,
+                               **NORMATIVE_START_OPTIONS[start])
 
     coarse = min(collocation.nodes, TRACKING_START_NODES)
     try:
@@ -112,6 +94,23 @@ def track_start(model: HumanModel, speed: float, collocation: CollocationSetting
         if coarse == collocation.nodes:
             raise
         return tracking(collocation.nodes)
+
+
+def prepare_normative_starts(model: HumanModel, speed: float, collocation: CollocationSettings, starts,
+                             cache: NLPCache) -> None:
+    """Build into ``cache`` the coarse tracking solvers of the normative starts among ``starts``
+    (keys of :data:`NORMATIVE_STARTS`; Gait starts need none), e.g. before forking workers that
+    track them (:func:`normative_start`)."""
+    coarse = tracking_collocation(collocation, min(collocation.nodes, TRACKING_START_NODES))
+    for pelvis_tilt in dict.fromkeys(NORMATIVE_START_OPTIONS[start]["pelvis_tilt"] for start in starts
+                                     if isinstance(start, str)):
+        prepare_reference_tracking(model, speed, coarse, pelvis_tilt=pelvis_tilt, cache=cache)
+
+
+def tracking_collocation(collocation: CollocationSettings, nodes: int) -> CollocationSettings:
+    """The collocation settings of a normative start's tracking on ``nodes`` intervals."""
+    return replace(collocation, nodes=nodes, max_iterations=min(collocation.max_iterations,
+                                                                TRACKING_START_MAX_ITERATIONS))
 
 
 def perturbed_start(gait: Gait, seed: int, degrees: float = RESTART_DEGREES, harmonics: int = 3) -> Gait:

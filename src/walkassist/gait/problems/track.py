@@ -40,7 +40,8 @@ from ..data.result import Gait
 from ..data.speeds import SPEED_RANGE_M_S, check_speed
 from ..nlp.cache import NLPCache, body_key
 from ..nlp.collocation import CollocationSettings, HalfCycleProblem, Trajectory
-from ..nlp.terms import (Acceleration, Effort, LoadRate, MidpointResiduals, check_weight, regularization, upright_posture)
+from ..nlp.terms import (Acceleration, Effort, LoadRate, MidpointResiduals, check_weight, least_squares_parts,
+                         upright_posture)
 
 LEG_JOINTS = ("hip_flexion", "knee_angle", "ankle_angle")
 #: Coordinates a data file may provide for tracking.
@@ -212,15 +213,20 @@ def tracking_nlp(model: HumanModel, speed: float, settings: TrackSettings, track
     """
     def build():
         problem = HalfCycleProblem(model, speed, settings.collocation)
-        objective = problem.reference_deviation(tracked, "reference")
-        objective = objective + regularization(problem, settings.terms())
+        quadratic = problem.reference_deviation(tracked, "reference")
         if any(upright):
             weight = problem.parameter("upright_weight")
-            objective = objective + weight * upright_posture(problem, trunk=upright[0], head=upright[1])
-        return problem, objective
+            quadratic = quadratic + weight * upright_posture(problem, trunk=upright[0], head=upright[1])
+        exact, residuals = least_squares_parts(problem, settings.terms())
+        return problem, problem.least_squares_objective(quadratic + exact, residuals)
 
     key = (body_key(model), replace(settings, upright_weight=0.0), tracked, upright)
     return cache.get("tracking", key, build)
+
+
+def _free_upper_body(targets) -> dict[str, bool]:
+    """Which of trunk and head the tracked coordinates leave free (their upright terms apply)."""
+    return {"trunk": "lumbar_extension" not in targets, "head": "neck_flexion" not in targets}
 
 
 def _solve_tracking(model: HumanModel, speed: float, data: AngleData, settings: TrackSettings,
@@ -229,7 +235,7 @@ def _solve_tracking(model: HumanModel, speed: float, data: AngleData, settings: 
     targets = tracked_curves(data, nodes)
     rows = [model.coordinate_names.index(n) for n in targets]
     reference = np.array(list(targets.values()))
-    free = {"trunk": "lumbar_extension" not in targets, "head": "neck_flexion" not in targets}
+    free = _free_upper_body(targets)
     problem, objective = tracking_nlp(model, speed, settings, tuple(targets), (free["trunk"], free["head"]),
                                        NLPCache() if cache is None else cache)
     problem.speed, problem.stride_time = speed, data.stride_time
@@ -335,7 +341,24 @@ def track_reference(model: HumanModel, speed: float, *, collocation: Collocation
     Without the between-node term (``TrackSettings.midpoint_weight`` 0): the solution is a
     start, and prediction adds the term.
     """
-    settings = TrackSettings(collocation or CollocationSettings(), upright_weight=1.0 if upright else 0.0,
-                             midpoint_weight=0.0)
     return _solve_tracking(model, check_speed(speed), reference_angles(model, speed, pelvis_tilt=pelvis_tilt),
-                           settings, cache)
+                           _reference_settings(collocation, upright), cache)
+
+
+def _reference_settings(collocation: CollocationSettings | None, upright: bool) -> TrackSettings:
+    """The tracking settings of :func:`track_reference`."""
+    return TrackSettings(collocation or CollocationSettings(), upright_weight=1.0 if upright else 0.0,
+                         midpoint_weight=0.0)
+
+
+def prepare_reference_tracking(model: HumanModel, speed: float, collocation: CollocationSettings | None = None, *,
+                               pelvis_tilt: bool = True, cache: NLPCache) -> None:
+    """Build into ``cache`` the IPOPT solvers that :func:`track_reference` with these arguments
+    uses (the same for ``upright`` True and False: the upright weight is an NLP parameter), e.g.
+    before forking workers that track."""
+    settings = _reference_settings(collocation, upright=True)
+    targets = tracked_curves(reference_angles(model, check_speed(speed), pelvis_tilt=pelvis_tilt),
+                             settings.collocation.nodes)
+    free = _free_upper_body(targets)
+    problem, objective = tracking_nlp(model, speed, settings, tuple(targets), (free["trunk"], free["head"]), cache)
+    problem.prepare(objective)
