@@ -104,6 +104,7 @@ def reference(tmp_path_factory):
     return out, summary
 
 
+@pytest.mark.slow  # a local Dask cluster running the population
 def test_end_to_end_on_a_local_cluster(reference):
     out, summary = reference
     rows, designs = _results(out)
@@ -140,6 +141,7 @@ def test_end_to_end_on_a_local_cluster(reference):
     assert not (out / HOLDER_NAME).exists()
 
 
+@pytest.mark.slow  # a local Dask cluster running the population
 def test_rerun_skips_finished_tasks_and_another_worker_count_gives_the_same_results(reference, tmp_path):
     out, _ = reference
     before = {p.name: p.stat().st_mtime_ns for p in (out / TASKS).iterdir()}
@@ -163,6 +165,7 @@ def _kill_one_busy_worker(client, pids: dict, killed: list) -> None:
         time.sleep(0.02)
 
 
+@pytest.mark.slow  # a local Dask cluster running the population
 def test_a_worker_killed_during_a_task_costs_only_that_task(reference, tmp_path):
     from distributed import Client, LocalCluster
 
@@ -180,6 +183,7 @@ def test_a_worker_killed_during_a_task_costs_only_that_task(reference, tmp_path)
     assert _results(out) == _results(reference[0])
 
 
+@pytest.mark.slow  # a local Dask cluster running the population
 def test_a_task_whose_workers_keep_dying_is_a_failed_row_and_a_rerun_retries_it(reference, tmp_path):
     """With no failures allowed, one killed worker fails its tasks (the one it ran and any queued on it):
     the run ends without raising, each is a row with status task_failed and no folder, and the next
@@ -226,6 +230,7 @@ def test_the_command_names_failed_tasks_in_one_line_and_exits_1(tmp_path, capsys
     assert "all those workers died while running it)" in err[0]
 
 
+@pytest.mark.slow  # a local Dask cluster running the population
 def test_an_interrupted_client_resumes(reference, tmp_path):
     config = _write_config(tmp_path)
     out = tmp_path / "interrupted"
@@ -244,6 +249,7 @@ def test_an_interrupted_client_resumes(reference, tmp_path):
     assert _results(out) == _results(reference[0])
 
 
+@pytest.mark.slow  # a local Dask cluster running the population
 def test_two_runs_on_one_folder_the_second_exits_2_naming_the_holder(reference, tmp_path):
     config = _write_config(tmp_path)
     out = tmp_path / "shared"
@@ -338,6 +344,7 @@ def test_a_large_sample_has_the_groups_percentiles_shares_and_correlation():
     assert np.mean(men) - np.mean(women) == pytest.approx(0.1395, abs=0.01)  # two peaks 14 cm apart
 
 
+@pytest.mark.slow  # a population run on a local cluster
 def test_the_model_table_reaches_every_body_and_the_task_fingerprint(tmp_path):
     """[model] geometry keys: the task's gait is on a body with them, and changing them reruns the task."""
     from walkassist.gait import Gait
@@ -383,6 +390,7 @@ def test_config_population_show_prints_a_valid_commented_default(capsys, tmp_pat
     assert parse_population_config(to_toml(config)) == config
 
 
+@pytest.mark.slow  # solves a gait NLP
 def test_a_gait_that_does_not_converge_is_a_row_with_its_status(tmp_path):
     text = _config_text(**{'source = "normative"': 'source = "predicted"', "nodes = 50": "nodes = 10",
                            "max_iterations = 3000": "max_iterations = 1",
@@ -444,6 +452,7 @@ def test_shard_sizes_depend_on_the_number_of_gaits_only():
     assert shard_slices(5, 2) == [slice(0, 2), slice(2, 4), slice(4, 5)]
 
 
+@pytest.mark.slow  # a local Dask cluster
 def test_designs_on_dask_workers_equal_the_designs_in_process(small_gaits):
     """Shards of 2 gaits: the same sums in the same order, so the same designs, wherever they run."""
     options = {"stiffness_bounds": (0.0, 50000.0), "seed": 5, "restarts": 1, "generations": 4}

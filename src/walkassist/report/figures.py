@@ -469,7 +469,8 @@ def fig_landscape(landscape, ax=None, title: str | None = None):
 
     Notes
     -----
-    ``u1`` on x, ``u2`` on y, colour the reduction ``100 (1 - f*/f_0)`` % of the best design with
+    The lower ``u`` of the two ends (the distal end) on x, the higher on y, whichever is the
+    design's end 1; colour the reduction ``100 (1 - f*/f_0)`` % of the best design with
     its ends in the cell (``u`` within the cell, offsets ``v`` in m and free length ``d_s``
     optimized; ``f`` Eq. 2 in W); the lower triangle is the same springs with the ends swapped and
     left blank. Lines mark the band edges u = 0.2, 0.4, 0.6, 0.8 (heel | ankle, knee, hip, lumbar
@@ -505,8 +506,9 @@ def fig_landscape(landscape, ax=None, title: str | None = None):
     ax.set_xlim(0.0, 1.0)
     ax.set_ylim(0.0, 1.0)
     ax.set_aspect("equal")
-    ax.set_xlabel("u1 (end 1, distal to proximal)")
-    ax.set_ylabel("u2 (end 2)")
+    # by position, not by end number: a design's end 1 may be its proximal end (the report's u1)
+    ax.set_xlabel("u of the distal end (0 heel, 1 head)")
+    ax.set_ylabel("u of the proximal end")
     ax.set_title(title if title is not None else
                  f"best reduction per cell, k = {landscape.stiffness / 1000:g} kN/m, {landscape.speed:g} m/s")
     return fig

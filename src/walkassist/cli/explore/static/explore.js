@@ -430,8 +430,8 @@ function drawLandscape() {
   const ticks = { tickvals: [0.1, 0.3, 0.5, 0.7, 0.9], ticktext: state.catalogue.limits.bands };
   Plotly.react("chart-landscape", traces, {
     margin: { t: 10, r: 10, b: 50, l: 60 }, shapes, showlegend: true, legend: { orientation: "h", y: -0.15 },
-    xaxis: { range: [0, 1], title: { text: "u1 (end 1)" }, ...ticks },
-    yaxis: { range: [0, 1], title: { text: "u2 (end 2)" }, ...ticks },
+    xaxis: { range: [0, 1], title: { text: "u of the distal end" }, ...ticks },
+    yaxis: { range: [0, 1], title: { text: "u of the proximal end" }, ...ticks },
   }, PLOT_CONFIG);
   if (!chart.dataset.clickable) {
     chart.dataset.clickable = "yes";
