@@ -103,6 +103,21 @@ def test_events_are_the_threshold_crossings_of_the_raw_force(rng):
     assert events.toe_offs == pytest.approx([-0.3 + length - delay, 0.9 + length - delay], abs=2e-3)
 
 
+@pytest.mark.parametrize("first_above_n, measured", [(7e-8, True), (-7e-8, True), (5.0, False)])
+def test_a_file_that_starts_on_the_threshold_starts_at_a_heel_strike(first_above_n, measured):
+    """A predicted gait's files start where the right foot's force equals 20 N to the solver's
+    tolerance, on either side: that is a measured heel strike at the first sample; a file that
+    starts 5 N above it was cut inside the stance (no heel strike). The same at the end."""
+    time = np.linspace(0.0, 1.0, 101)
+    force = (20.0 + first_above_n + 600.0 * np.sin(np.pi * time / 0.62)) * (time < 0.62)
+    events = foot_events(time, force)
+    assert events.stances[0].heel_strike_measured == measured
+    if measured:
+        assert events.heel_strikes == pytest.approx([0.0], abs=1e-9)
+    mirrored = foot_events(time, force[::-1])
+    assert mirrored.stances[-1].toe_off_measured == measured
+
+
 def test_a_stance_off_the_plates_is_completed_exactly_from_the_next_stride():
     """A periodic foot whose first stance fell off the plate: the gap is found where the same
     foot's measured stance one stride later says it must be, and completing it gives back the

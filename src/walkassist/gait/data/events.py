@@ -8,7 +8,10 @@ predicted gaits' stance), the crossings interpolated linearly between samples. I
 than :data:`MERGE_GAP_S` are one stance (noise around the threshold), and loaded intervals shorter
 than :data:`MIN_STANCE_S` are not stances (a plate's noise or a touch). A stance's start is a heel
 strike and its end a toe-off only where the force crosses the threshold inside the file; a stance
-cut by the file's first or last sample has no measured event there.
+cut by the file's first or last sample has no measured event there, unless the force there is
+within :data:`ONSET_TOLERANCE_N` of the threshold and rising (falling) into it: the file then starts
+(ends) at the event itself, as a predicted gait's files do (their cycle starts where the right
+foot's force equals the threshold, to the solver's tolerance).
 
 **Coverage.** A trial walked over two force plates measures one stance of each foot; the cycle,
 from a right heel strike to the next, also holds the left foot's push-off of the stance before its
@@ -43,6 +46,8 @@ MERGE_GAP_S = 0.05
 MIN_STANCE_S = 0.1
 #: Uncovered parts of a stance shorter than this fraction of the cycle are ignored.
 MIN_UNCOVERED_FRACTION = 0.01
+#: A file's first (last) sample within this (N) of the threshold, the force rising (falling), is an event.
+ONSET_TOLERANCE_N = 1e-3
 #: Walking has no flight phase: both feet together carry at least this fraction of body weight.
 NO_FLIGHT_FRACTION = 0.25
 
@@ -134,11 +139,15 @@ def foot_events(time: np.ndarray, vertical_force: np.ndarray, threshold: float =
     def crossing(k: int) -> float:
         return float(time[k] + (time[k + 1] - time[k]) * (-above[k]) / (above[k + 1] - above[k]))
 
+    # a file that starts (ends) on the threshold, rising into (falling out of) a stance, starts (ends) at the event
+    onset = len(time) > 1 and above[0] <= ONSET_TOLERANCE_N and above[1] > above[0]
+    offset = len(time) > 1 and above[-1] <= ONSET_TOLERANCE_N and above[-2] > above[-1]
     intervals = []
     for a, b in zip(starts, ends):
-        start = float(time[0]) if a == 0 and loaded[0] else crossing(a)
-        end = float(time[-1]) if b == len(time) - 1 and loaded[-1] else crossing(b)
-        intervals.append([start, end, not (a == 0 and loaded[0]), not (b == len(time) - 1 and loaded[-1])])
+        cut_start, cut_end = a == 0 and loaded[0], b == len(time) - 1 and loaded[-1]
+        start = float(time[0]) if cut_start else crossing(a)
+        end = float(time[-1]) if cut_end else crossing(b)
+        intervals.append([start, end, not cut_start or onset, not cut_end or offset])
     merged = [intervals[0]]
     for item in intervals[1:]:
         if item[0] - merged[-1][1] < MERGE_GAP_S:
