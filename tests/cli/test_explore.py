@@ -26,6 +26,7 @@ from walkassist.cli.explore import Explorer, PageDesign, build_catalogue
 from walkassist.cli.explore.server import is_loopback
 from walkassist.device import Design, DesignSpace
 from walkassist.gait.data.synthetic import synthetic_gait
+from walkassist.core.labels import reduction_words
 from walkassist.errors import InputError
 from walkassist.gait import Gait, normative
 from walkassist.optimize import (BatchObjective, evaluate_design, load_placement, optimize_placement,
@@ -44,7 +45,7 @@ def make_study(root: Path) -> Path:
     for v, gait in gaits.items():
         gait.save(root / f"gait_{v:.2f}")
         normative(model, v).save(root / "normative_gaits" / f"gait_{v:.2f}")
-    placement = optimize_placement(gaits[1.3], restarts=1, popsize=8, maxiter=20, seed=0)
+    placement = optimize_placement(gaits[1.3])
     placement.save(root / "placement")
     optimize_stiffness(list(gaits.values()), placement, grid=11, maxfev=40).save(root / "stiffness")
     landscape = placement_landscape(gaits[1.3], placement.stiffness, resolution=RESOLUTION)
@@ -324,8 +325,8 @@ def test_saved_design_evaluates_to_the_same_number_from_the_cli(explorer, study)
         assert saved["command"] == "walkassist " + " ".join(args)
         result = invoke(*args)
         assert result.exit_code == 0, result.output
-        shown = float(re.search(r"([-\d.]+) % less", result.stdout).group(1))
-        assert shown == round(explorer.evaluate(gid, design)["reduction_pct"], 2)
+        # the CLI words the change with two decimals ("4.12 % less", or "adds 0.31 %")
+        assert reduction_words(explorer.evaluate(gid, design)["reduction_pct"], 2) in result.stdout
         # and it loads back as it was saved
         loaded = explorer.load_design(f"saved:{name}", gid).as_json()
         assert loaded == PageDesign.from_json(design).as_json()

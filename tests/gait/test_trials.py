@@ -62,7 +62,7 @@ def test_a_design_on_the_mean_worn_on_each_trial():
 
     model = HumanModel()
     trials = mean_gait([synthetic_gait(model, frames=101, seed=s, noise=0.03) for s in (1, 2, 3)])
-    result = design_on_mean(trials, seed=2023, restarts=1)
+    result = design_on_mean(trials)
     for trial, worn in zip(trials.trials, result.worn):
         direct = evaluate_design(trial, result.placement)
         assert worn.assisted.objective == pytest.approx(direct.assisted.objective, rel=1e-12)

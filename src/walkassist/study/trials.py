@@ -74,7 +74,7 @@ class TrialsDesign:
         return "\n".join(lines)
 
 
-def design_on_mean(trials: TrialSet, *, stiffness: float = 5000.0, seed: int = 0, restarts: int = 4) -> TrialsDesign:
+def design_on_mean(trials: TrialSet, *, stiffness: float = 5000.0) -> TrialsDesign:
     """Step 1 on the mean gait of ``trials``, worn on each trial (module docstring).
 
     Parameters
@@ -82,9 +82,7 @@ def design_on_mean(trials: TrialSet, *, stiffness: float = 5000.0, seed: int = 0
     trials : TrialSet
         From :func:`walkassist.gait.trials.mean_gait`.
     stiffness : float
-        Step 1's fixed stiffness, N/m.
-    seed, restarts : int
-        Of step 1's global search (:func:`walkassist.optimize.optimize_placement`).
+        Step 1's fixed stiffness, N/m (:func:`walkassist.optimize.optimize_placement`, at its defaults).
 
     Returns
     -------
@@ -92,6 +90,6 @@ def design_on_mean(trials: TrialSet, *, stiffness: float = 5000.0, seed: int = 0
     """
     if not isinstance(trials, TrialSet):
         raise InputError("trials", trials, "a walkassist.gait.trials.TrialSet (mean_gait of the trials)")
-    placement = optimize_placement(trials.mean, stiffness=stiffness, seed=seed, restarts=restarts)
+    placement = optimize_placement(trials.mean, stiffness=stiffness)
     worn = tuple(evaluate_design(g, placement) for g in trials.trials)
     return TrialsDesign(placement, trials.names, worn)
