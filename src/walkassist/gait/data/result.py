@@ -8,11 +8,15 @@ import numpy as np
 
 from ...errors import InputError
 from ...model import JOINT_NAMES, HumanModel
+from ...model.muscles import cost_of_transport
 from ...model.power import positive_power
-from .storage import CONTACT_MODEL_SOURCES, SOURCES, read_gait_fields, save_gait
+from .storage import CONTACT_MODEL_SOURCES, MUSCLE_STATES, SOURCES, read_gait_fields, save_gait
 
 #: Vertical contact force above which a foot counts as on the ground, N.
 CONTACT_THRESHOLD_N = 20.0
+#: The metabolic scalars of :meth:`Gait.scalars` (None for a gait without muscle states).
+METABOLIC_SCALARS = ("cost_of_transport_J_per_kg_m", "net_cost_of_transport_J_per_kg_m", "metabolic_power_W_per_kg",
+                     "net_metabolic_power_W_per_kg")
 
 
 @dataclass
@@ -44,6 +48,12 @@ class Gait:
         For the sources without a contact model: the moment of each foot's ground reaction
         about the ground origin, ``M_O = sum (x F_y - y F_x) + T_z`` (N m), keys ``"r"``, ``"l"``;
         None when the point of application is not known (normative curves, moments-only data).
+    muscle_states : dict of str to ndarray (frames, units), optional
+        For a muscle-driven gait (``model.muscles``), the muscle variables of its solution, by
+        name (:data:`~.storage.MUSCLE_STATES`: activation, normalized tendon force and its rate
+        1/s, excitation, activation rate 1/s), columns in ``model.muscles.muscle_names``; None
+        otherwise. The tendon forces, metabolic power and cost of transport follow from them
+        (:meth:`muscle_outputs`, :attr:`cost_of_transport`).
     """
 
     model: HumanModel
@@ -57,17 +67,27 @@ class Gait:
     solver: dict = field(default_factory=dict)
     source: str = "predicted"
     ground_moments: dict | None = None
+    muscle_states: dict | None = None
 
     def __post_init__(self):
         if self.source not in SOURCES:
             raise InputError("gait.source", self.source, f"one of {', '.join(SOURCES)}")
         if self.ground_moments is not None and sorted(self.ground_moments) != ["l", "r"]:
             raise InputError("gait.ground_moments", sorted(self.ground_moments), "keys 'r' and 'l' (or None)")
+        if self.muscle_states is not None:
+            if self.model.muscles is None:
+                raise InputError("gait.muscle_states", "given", "None for a torque-driven model (no muscles)")
+            shape = (len(self.time), len(self.model.muscles.muscle_names))
+            if sorted(self.muscle_states) != sorted(MUSCLE_STATES) or any(
+                    np.shape(v) != shape for v in self.muscle_states.values()):
+                raise InputError("gait.muscle_states", {k: np.shape(v) for k, v in self.muscle_states.items()},
+                                 f"{', '.join(MUSCLE_STATES)}, each of shape {shape}")
 
     @classmethod
     def from_motion(cls, model: HumanModel, speed: float, time, q, qd, qdd, solver: dict | None = None,
-                    source: str = "predicted") -> "Gait":
-        """Build a gait from a motion by inverse dynamics with the contact model."""
+                    source: str = "predicted", muscle_states: dict | None = None) -> "Gait":
+        """Build a gait from a motion by inverse dynamics with the contact model (and, for a
+        muscle-driven body, the muscle variables of the solution)."""
         time = np.asarray(time, dtype=float)
         if time.ndim != 1 or len(time) < 3 or np.any(np.diff(time) <= 0) or not np.all(np.isfinite(time)):
             raise InputError("time", f"{len(np.atleast_1d(time))} samples", "at least 3 strictly increasing, finite times")
@@ -78,7 +98,9 @@ class Gait:
         if source not in CONTACT_MODEL_SOURCES:
             raise InputError("source", source, f"one of {', '.join(CONTACT_MODEL_SOURCES)} (the contact model's forces)")
         return cls(model, float(speed), time, np.asarray(q, float), np.asarray(qd, float),
-                   np.asarray(qdd, float), moments, contact, dict(solver or {}), source)
+                   np.asarray(qdd, float), moments, contact, dict(solver or {}), source,
+                   muscle_states=None if muscle_states is None else {k: np.asarray(v, float)
+                                                                      for k, v in muscle_states.items()})
 
     @property
     def uses_contact_model(self) -> bool:
@@ -149,6 +171,44 @@ class Gait:
             return float("nan")
         return float(np.max(np.abs(self.moments[:, :3])))
 
+    def muscle_outputs(self):
+        """The muscles' outputs over the cycle (:class:`walkassist.model.muscles.MuscleOutputs`,
+        rows = units or coordinates, columns = frames), None without muscle states."""
+        if self.muscle_states is None:
+            return None
+        states = {k: np.asarray(v, float).T for k, v in self.muscle_states.items()}
+        return self.model.muscles.evaluate(self.q.T, self.qd.T, states["activation"], states["tendon_force"],
+                                           states["tendon_force_rate"], states["excitation"],
+                                           states["activation_rate"])
+
+    @property
+    def metabolic_power(self) -> np.ndarray | None:
+        """The body's metabolic power (basal rate plus every muscle's), (frames,), W; None
+        without muscle states."""
+        outputs = self.muscle_outputs()
+        return None if outputs is None else np.asarray(outputs.metabolic_power_total, float).ravel()
+
+    @property
+    def basal_power(self) -> float | None:
+        """The basal metabolic rate of the muscle model, W; None without muscles."""
+        muscles = self.model.muscles
+        return None if muscles is None else muscles.settings.basal_coefficient * muscles.body_mass
+
+    @property
+    def cost_of_transport(self) -> float | None:
+        """Gross metabolic cost of transport (basal rate included), J/(kg m): the metabolic
+        energy of the cycle per body mass and stride length; None without muscle states."""
+        power = self.metabolic_power
+        return None if power is None else cost_of_transport(self.time, power, self.model.mass, self.stride_length)
+
+    @property
+    def net_cost_of_transport(self) -> float | None:
+        """Net metabolic cost of transport (the muscles' alone, basal rate removed), J/(kg m)."""
+        power = self.metabolic_power
+        if power is None:
+            return None
+        return cost_of_transport(self.time, power - self.basal_power, self.model.mass, self.stride_length)
+
     def foot_force(self, side: str) -> np.ndarray:
         """Total ground reaction force on one foot, (frames, 2), N (zeros if it has no contact points)."""
         return sum((f for k, f in self.contact_forces.items() if k.startswith(f"{side}_")),
@@ -180,8 +240,22 @@ class Gait:
             "objective_W_per_kg": self.objective_per_kg,
             "objective_per_joint_W": self.objective_per_joint,
             "max_pelvis_residual": residual if np.isfinite(residual) else None,
+            "actuation": self.model.actuation,
+            **self.metabolic_scalars(),
             "solver": self.solver,
         }
+
+    def metabolic_scalars(self) -> dict:
+        """Metabolic cost of a muscle-driven gait (None for the others): gross and net cost of
+        transport, J/(kg m), and mean metabolic power, W/kg (gross, net of the basal rate)."""
+        power = self.metabolic_power
+        if power is None:
+            return dict.fromkeys(METABOLIC_SCALARS)
+        mean = float(np.trapezoid(power, self.time) / self.stride_time) / self.model.mass
+        return {"cost_of_transport_J_per_kg_m": self.cost_of_transport,
+                "net_cost_of_transport_J_per_kg_m": self.net_cost_of_transport,
+                "metabolic_power_W_per_kg": mean,
+                "net_metabolic_power_W_per_kg": mean - self.basal_power / self.model.mass}
 
     def save(self, directory) -> None:
         """Write this gait to ``directory`` (layout: :mod:`walkassist.gait.data.storage`)."""

@@ -28,7 +28,14 @@ Directory layout
     Ground reaction per foot for OpenSim (see :func:`foot_loads` and :func:`resultant_loads`);
     absent when the point of application is not known (normative curves, moments-only data).
 ``model.osim``
-    The model, :func:`walkassist.model.opensim.write_osim`.
+    The model, :func:`walkassist.model.opensim.write_osim` (with its muscles when muscle-driven).
+``muscles.csv`` (muscle-driven gaits only)
+    Per unit (``<variable>_<unit>``, e.g. ``activation_soleus_r``): the solution's muscle
+    variables of :data:`MUSCLE_STATES` -- activation, excitation (dimensionless), normalized
+    tendon force (maximal isometric forces), their rates (1/s) -- read back bit for bit; then,
+    derived from them and the motion (written for the reader, not read back): the tendon force
+    ``force_<unit>`` (N), the metabolic power ``metabolic_power_<unit>`` (W) and the body's
+    ``metabolic_power_total`` (W, basal rate included).
 
 Every number is written with ``repr``, so the CSV files read back bit for bit and
 :func:`read_gait_fields` returns the fields of a Gait equal to the saved one. :func:`save_gait` writes into a hidden
@@ -74,6 +81,11 @@ READABLE_VERSIONS = (1, 2)
 LOAD_FILES = ("grf.mot", "external_loads.xml")
 FILES = ("gait.json", "kinematics.mot", "states.csv", "moments.csv", "powers.csv",
          "contact_forces.csv", *LOAD_FILES, "model.osim")
+#: The muscle variables of a muscle-driven gait (``Gait.muscle_states``), with their units.
+MUSCLE_STATES = ("activation", "tendon_force", "tendon_force_rate", "excitation", "activation_rate")
+MUSCLE_STATE_UNITS = {"activation": "-", "tendon_force": "F_max", "tendon_force_rate": "1/s", "excitation": "-",
+                      "activation_rate": "1/s"}
+MUSCLE_FILE = "muscles.csv"
 #: Vertical force (N) above which a foot's resultant is written at its centre of pressure; below
 #: it, at the ground origin with the moment as a free torque (the pair is equivalent either way).
 COP_MIN_FORCE_N = 1.0
@@ -181,12 +193,12 @@ GAIT_ATTRIBUTES = ("model", "speed", "time", "q", "qd", "qdd", "moments", "conta
                    "ground_moments", "scalars")
 
 
-def gait_files(source: str, has_loads: bool) -> tuple[str, ...]:
+def gait_files(source: str, has_loads: bool, has_muscles: bool = False) -> tuple[str, ...]:
     """The files of a gait folder (module docstring): all of :data:`FILES`, less the
-    ground-reaction files when the loads' points are not known."""
-    if source in CONTACT_MODEL_SOURCES or has_loads:
-        return FILES
-    return tuple(f for f in FILES if f not in LOAD_FILES)
+    ground-reaction files when the loads' points are not known, plus :data:`MUSCLE_FILE` for a
+    muscle-driven gait."""
+    files = FILES if source in CONTACT_MODEL_SOURCES or has_loads else tuple(f for f in FILES if f not in LOAD_FILES)
+    return (*files, MUSCLE_FILE) if has_muscles else files
 
 
 def save_gait(gait, directory) -> Path:
@@ -229,7 +241,8 @@ def _write_files(gait, out: Path) -> None:
     has_loads = gait.ground_moments is not None
     if has_loads and gait.source not in CONTACT_MODEL_SOURCES and len(keys) != 2:
         raise InputError("gait.ground_moments", "given", f"both feet's forces r_{gait.source}, l_{gait.source} with them")
-    files = gait_files(gait.source, has_loads)
+    muscle_states = getattr(gait, "muscle_states", None)
+    files = gait_files(gait.source, has_loads, muscle_states is not None)
     meta = {"format": FORMAT, "format_version": FORMAT_VERSION, "source": gait.source, "scalars": gait.scalars(),
             "model": model.to_dict(), "contact_points": keys, "files": list(files)}
     try:
@@ -261,8 +274,38 @@ def _write_files(gait, out: Path) -> None:
     if "grf.mot" in files:
         write_mot(out / "grf.mot", t, loads, in_degrees=False, name="grf")
         write_external_loads(out / "external_loads.xml", "grf.mot")
-    write_osim(model, out / "model.osim")
+    write_osim(model, out / "model.osim", muscles=model.muscles)
+    if muscle_states is not None:
+        _write_muscles(out / MUSCLE_FILE, gait)
     (out / "gait.json").write_text(text + "\n", encoding="utf-8")
+
+
+def _write_muscles(path: Path, gait) -> None:
+    names = gait.model.muscles.muscle_names
+    columns, units = {}, {}
+    for state in MUSCLE_STATES:
+        for k, unit in enumerate(names):
+            columns[f"{state}_{unit}"] = gait.muscle_states[state][:, k]
+            units[f"{state}_{unit}"] = MUSCLE_STATE_UNITS[state]
+    outputs = gait.muscle_outputs()
+    for label, rows, unit in (("force", outputs.tendon_forces, "N"), ("metabolic_power", outputs.metabolic_power, "W")):
+        for k, name in enumerate(names):
+            columns[f"{label}_{name}"] = np.asarray(rows[k], float)
+            units[f"{label}_{name}"] = unit
+    columns["metabolic_power_total"] = np.asarray(outputs.metabolic_power_total, float).ravel()
+    units["metabolic_power_total"] = "W"
+    write_table(path, gait.time, columns, units, "muscle variables (activation ... activation_rate), tendon forces, "
+                "metabolic power")
+
+
+def _read_muscles(path: Path, model: HumanModel, time: np.ndarray) -> dict:
+    if model.muscles is None:
+        raise InputError(str(path), "present", "no muscles.csv for a torque-driven model (gait.json model)")
+    names = model.muscles.muscle_names
+    table = read_table(path, [f"{s}_{n}" for s in MUSCLE_STATES for n in names], 3)
+    if len(table.time) != len(time) or np.any(table.time != time):
+        raise InputError(table.path, "a time column different from states.csv", "the same frames as states.csv")
+    return {s: table.columns([f"{s}_{n}" for n in names]) for s in MUSCLE_STATES}
 
 
 def _read_meta(path: Path) -> dict:
@@ -318,7 +361,7 @@ def read_gait_fields(directory) -> dict:
     -------
     dict
         ``model``, ``speed``, ``time``, ``q``, ``qd``, ``qdd``, ``moments``, ``contact_forces``,
-        ``solver``, ``source``, ``ground_moments``: equal to the saved gait's (the arrays bit for
+        ``solver``, ``source``, ``ground_moments``, ``muscle_states``: equal to the saved gait's (the arrays bit for
         bit from the lossless CSV files, the model rebuilt from ``gait.json``; the ground moments
         of measured data to rounding, from ``grf.mot``).
 
@@ -338,7 +381,7 @@ def read_gait_fields(directory) -> dict:
         raise InputError(str(d), "missing files gait.json", f"a gait directory with {', '.join(FILES)}")
     meta = _read_meta(d / "gait.json")
     source = meta["source"]
-    files = gait_files(source, "grf.mot" in meta.get("files", FILES))
+    files = gait_files(source, "grf.mot" in meta.get("files", FILES), MUSCLE_FILE in meta.get("files", ()))
     missing = [f for f in files if not (d / f).is_file()]
     if missing:
         raise InputError(str(d), f"missing files {', '.join(missing)}", f"a gait directory with {', '.join(files)}")
@@ -394,7 +437,8 @@ def read_gait_fields(directory) -> dict:
     scalars = meta["scalars"]
     return {"model": model, "speed": float(scalars["speed_m_s"]), "time": time, "q": q, "qd": qd, "qdd": qdd,
             "moments": moments, "contact_forces": contact, "solver": dict(scalars.get("solver") or {}),
-            "source": source, "ground_moments": ground_moments}
+            "source": source, "ground_moments": ground_moments,
+            "muscle_states": _read_muscles(d / MUSCLE_FILE, model, time) if MUSCLE_FILE in files else None}
 
 
 def _check_close(path: str, actual: np.ndarray, expected: np.ndarray, rtol: float, what: str) -> None:

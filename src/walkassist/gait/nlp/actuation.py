@@ -47,6 +47,20 @@ class Actuation:
         """What the gait's ``solver["actuation"]`` keeps of a solution (JSON-ready)."""
         return {"name": self.name}
 
+    def full_cycle_states(self, problem, trajectory) -> dict | None:
+        """The actuation's variables over the full cycle for the gait's ``muscle_states`` (frames
+        x rows, by name), or None (nothing to keep)."""
+        return None
+
+    def coordinate_bounds(self) -> dict[str, tuple[float, float]]:
+        """Bounds on coordinates (name -> (lower, upper), rad or m) that the actuation needs on top
+        of the problem's ranges of motion (the intersection is used)."""
+        return {}
+
+    def torque_joints(self, model) -> tuple[str, ...]:
+        """The joints driven by ideal torques (the effort term's joints): all of them by default."""
+        return tuple(model.joint_names)
+
     def key(self) -> tuple:
         """What identifies the actuation in the key of a built NLP (:class:`~.cache.NLPCache`)."""
         return (self.name,)

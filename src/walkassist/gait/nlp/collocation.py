@@ -258,7 +258,7 @@ class CollocationNLP(ABC):
     Subclasses hold the decision variables (:meth:`variables`, :meth:`bounds`), the NLP
     parameters (:meth:`_parameter_vector`), the constraints (``_g``, ``_lbg``, ``_ubg``) and the
     lifted dynamics columns (``_lifted``, each column standing for ``_dynamics`` of its
-    arguments); this class builds the solver with the assembled exact Hessian and solves packed
+    arguments, or for the function named third, :meth:`lift`); this class builds the solver with the assembled exact Hessian and solves packed
     points.
     """
 
@@ -268,7 +268,7 @@ class CollocationNLP(ABC):
         self.settings = settings
         self._dynamics = dynamics
         self._solver = None  # (objective, constraint count, nlpsol) of the last prepare()
-        self._lifted: list[tuple[ca.SX, ca.SX]] = []
+        self._lifted: list[tuple] = []
         self._g: list = []
         self._lbg: list = []
         self._ubg: list = []
@@ -286,11 +286,20 @@ class CollocationNLP(ABC):
         """The NLP parameters, one column of symbols."""
 
     def _expand(self, *expressions) -> list:
-        """``expressions`` with the dynamics symbols replaced by the dynamics of their arguments
-        (one substitution, so the expressions share the dynamics' subexpressions)."""
-        symbols = ca.vertcat(*[ca.vec(y) for y, _ in self._lifted])
-        values = ca.vertcat(*[ca.vec(self._dynamics.map(z.shape[1])(z)) for _, z in self._lifted])
+        """``expressions`` with the lifted symbols replaced by the functions of their arguments
+        (one substitution, so the expressions share the functions' subexpressions)."""
+        symbols = ca.vertcat(*[ca.vec(entry[0]) for entry in self._lifted])
+        values = ca.vertcat(*[ca.vec((entry[2] if len(entry) > 2 else self._dynamics).map(entry[1].shape[1])(entry[1]))
+                              for entry in self._lifted])
         return ca.substitute(list(expressions), [symbols], [values])
+
+    def lift(self, name: str, function: ca.Function, arguments: ca.SX) -> ca.SX:
+        """Symbols standing for ``function`` (a small one-column SX function, e.g. one muscle's)
+        of each column of ``arguments``, replaced like the dynamics' (:mod:`.lifted`: the Hessian
+        is assembled from ``function``'s own derivatives)."""
+        symbols = ca.SX.sym(name, function.size1_out(0), arguments.shape[1])
+        self._lifted.append((symbols, arguments, function))
+        return symbols
 
     def prepared(self, objective) -> bool:
         """Whether IPOPT's solver of ``min objective`` is built (:meth:`prepare`)."""
@@ -630,6 +639,9 @@ class HalfCycleProblem(CollocationNLP):
             key = name[:-2] if name.endswith(("_r", "_l")) else name
             if key in RANGE_OF_MOTION:
                 lo_q[i], hi_q[i] = RANGE_OF_MOTION[key]
+        for name, (low, high) in self.actuation.coordinate_bounds().items():
+            i = self.names.index(name)
+            lo_q[i], hi_q[i] = max(lo_q[i], low), min(hi_q[i], high)
         ty = self.names.index("pelvis_ty")
         lo_q[ty], hi_q[ty] = 0.3 * self.model.standing_hip_height, 1.1 * self.model.standing_hip_height
         n = self.n_nodes
@@ -761,7 +773,8 @@ class HalfCycleProblem(CollocationNLP):
         qd = np.vstack([traj.qd, traj.qd[1:, perm]])
         qdd = np.vstack([traj.qdd, traj.qdd[1:, perm]])
         time = np.arange(2 * n + 1) * h
-        return Gait.from_motion(self.model, self.speed, time, q, qd, qdd, solver)
+        return Gait.from_motion(self.model, self.speed, time, q, qd, qdd, solver,
+                                muscle_states=self.actuation.full_cycle_states(self, traj))
 
 
 _IPOPT_LOADED = False

@@ -24,7 +24,9 @@ The first term carries the second derivatives of the cheap part and its coupling
 ``z_c(x)`` themselves (the midpoint states are nonlinear in the half period); the second the
 curvature of the small function. ``J Z`` is the block-diagonal of the ``J_c`` times the stacked
 ``Z_c``. The result equals the Hessian of ``L`` with ``Y`` substituted (up to rounding; tested
-against CasADi's symbolic Hessian).
+against CasADi's symbolic Hessian). Columns may stand for different small functions (the
+dynamics, each muscle-tendon unit of a muscle-driven body): each column's ``J_c`` and ``H_c`` are
+those of its own function.
 """
 
 from __future__ import annotations
@@ -56,7 +58,7 @@ def element_derivatives(element: ca.Function) -> tuple[ca.Function, ca.Function,
     return first, second, hessian.sparsity()
 
 
-def lifted_hessian(x: ca.SX, p: ca.SX, f: ca.SX, g: ca.SX, lifted: Sequence[tuple[ca.SX, ca.SX]],
+def lifted_hessian(x: ca.SX, p: ca.SX, f: ca.SX, g: ca.SX, lifted: Sequence[tuple],
                    element: ca.Function) -> ca.Function:
     """``(x, p, lam_f, lam_g) -> triu(d2/dx2 (lam_f f + lam_g' g))`` assembled by the chain rule.
 
@@ -67,12 +69,13 @@ def lifted_hessian(x: ca.SX, p: ca.SX, f: ca.SX, g: ca.SX, lifted: Sequence[tupl
     f, g : casadi.SX
         Objective (scalar) and constraints (column), expressions of ``x``, ``p`` and the
         symbols of ``lifted``.
-    lifted : sequence of (Y, Z)
+    lifted : sequence of (Y, Z) or (Y, Z, function)
         ``Y`` a matrix of symbols (``ny`` x ``n``), ``Z`` (``nz`` x ``n``) the expressions of
         ``x`` and ``p`` whose columns are the arguments: column ``c`` of ``Y`` stands for
-        ``element(Z[:, c])``.
+        ``element(Z[:, c])``, or for ``function(Z[:, c])`` when a third entry names another
+        small function (e.g. a muscle's, beside the dynamics).
     element : casadi.Function
-        The small function ``z (nz) -> y (ny)``, SX.
+        The small function ``z (nz) -> y (ny)``, SX, of the pairs.
 
     Returns
     -------
@@ -82,52 +85,73 @@ def lifted_hessian(x: ca.SX, p: ca.SX, f: ca.SX, g: ca.SX, lifted: Sequence[tupl
 
     Notes
     -----
-    The assembly of the module Notes; its symbolic part (``d2 Phi~ / dw2`` and the sparse
-    products) is built once here on the cheap expression graph.
+    The assembly of the module Notes, each column with the derivatives of its own function; its
+    symbolic part (``d2 Phi~ / dw2`` and the sparse products) is built once here on the cheap
+    expression graph. The columns of one function are evaluated together (``Function.map``).
     """
-    symbols = ca.horzcat(*[y for y, _ in lifted])
-    arguments = ca.horzcat(*[z for _, z in lifted])
-    n_y, n_columns = symbols.shape
-    n_z = arguments.shape[0]
-    first, second, triangle_pattern = element_derivatives(element)
+    groups: dict[int, list] = {}  # id(function) -> [function, [Y], [Z]], in order of appearance
+    for entry in lifted:
+        function = entry[2] if len(entry) > 2 else element
+        group = groups.setdefault(id(function), [function, [], []])
+        group[1].append(entry[0])
+        group[2].append(entry[1])
+    kinds = [(function, ca.horzcat(*ys), ca.horzcat(*zs)) for function, ys, zs in groups.values()]
+    derivatives = [element_derivatives(function) for function, _, _ in kinds]
     lam_f = ca.SX.sym("lam_f")
     lam_g = ca.SX.sym("lam_g", g.shape[0])
-    y_flat = ca.vec(symbols)
+    y_flat = ca.vertcat(*[ca.vec(symbols) for _, symbols, _ in kinds])
+    arguments = ca.vertcat(*[ca.vec(z) for _, _, z in kinds])
     lagrangian = lam_f * f + ca.dot(lam_g, g)
-    multiplier = ca.reshape(ca.gradient(lagrangian, y_flat), n_y, n_columns)
-    multipliers = ca.Function("lifted_multipliers", [x, p, y_flat, lam_f, lam_g], [multiplier])
-    argument_function = ca.Function("lifted_arguments", [x, p], [arguments])
+    gradient = ca.gradient(lagrangian, y_flat)
 
-    # Symbolic assembly, with the element derivatives as inputs.
-    jacobians = ca.SX.sym("element_jacobians", n_y * n_z, n_columns)
-    hessians = ca.SX.sym("element_hessians", triangle_pattern.nnz(), n_columns)
-    mu = ca.SX.sym("mu", n_y, n_columns)
-    blocks_j, blocks_h, nu = [], [], []
-    for c in range(n_columns):
-        jacobian_c = ca.reshape(jacobians[:, c], n_y, n_z)
-        blocks_j.append(jacobian_c)
-        upper = ca.SX(triangle_pattern, hessians[:, c])
-        blocks_h.append(upper + upper.T - ca.diag(ca.diag(upper)))
-        nu.append(ca.mtimes(jacobian_c.T, mu[:, c]))
-    lifted_lagrangian = lagrangian + ca.dot(ca.vec(ca.horzcat(*nu)), ca.vec(arguments))
+    # Symbolic assembly, with each function's derivatives as inputs.
+    inputs, multiplier_outputs, blocks_j, blocks_h, nu = [], [], [], [], []
+    offset = 0
+    for (function, symbols, _), (_, _, triangle_pattern) in zip(kinds, derivatives):
+        n_y, n_columns = symbols.shape
+        n_z = function.size1_in(0)
+        multiplier_outputs.append(ca.reshape(gradient[offset:offset + n_y * n_columns], n_y, n_columns))
+        offset += n_y * n_columns
+        jacobians = ca.SX.sym("element_jacobians", n_y * n_z, n_columns)
+        hessians = ca.SX.sym("element_hessians", triangle_pattern.nnz(), n_columns)
+        mu = ca.SX.sym("mu", n_y, n_columns)
+        inputs += [jacobians, hessians, mu]
+        for c in range(n_columns):
+            jacobian_c = ca.reshape(jacobians[:, c], n_y, n_z)
+            blocks_j.append(jacobian_c)
+            upper = ca.SX(triangle_pattern, hessians[:, c])
+            blocks_h.append(upper + upper.T - ca.diag(ca.diag(upper)))
+            nu.append(ca.mtimes(jacobian_c.T, mu[:, c]))
+    multipliers = ca.Function("lifted_multipliers", [x, p, y_flat, lam_f, lam_g], multiplier_outputs)
+    argument_function = ca.Function("lifted_arguments", [x, p], [z for _, _, z in kinds])
+    lifted_lagrangian = lagrangian + ca.dot(ca.vertcat(*nu), arguments)
     w = ca.vertcat(x, y_flat)
     hessian_w = ca.hessian(lifted_lagrangian, w)[0]
-    argument_jacobian = ca.jacobian(ca.vec(arguments), x)
+    argument_jacobian = ca.jacobian(arguments, x)
     chain = ca.mtimes(ca.diagcat(*blocks_j), argument_jacobian)
     embedding = ca.vertcat(ca.SX.eye(x.shape[0]), chain)
     total = (ca.mtimes([embedding.T, hessian_w, embedding])
              + ca.mtimes([argument_jacobian.T, ca.diagcat(*blocks_h), argument_jacobian]))
-    assembly = ca.Function("lifted_assembly", [x, p, y_flat, jacobians, hessians, mu, lam_f, lam_g],
-                           [ca.triu(total)])
+    assembly = ca.Function("lifted_assembly", [x, p, y_flat, *inputs, lam_f, lam_g], [ca.triu(total)])
 
     # Numeric pipeline: arguments -> element values and Jacobians -> multipliers -> element
     # Hessians -> assembly.
     x_in, p_in = ca.MX.sym("x", x.shape[0]), ca.MX.sym("p", p.shape[0])
     lam_f_in, lam_g_in = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g.shape[0])
     z_values = argument_function(x_in, p_in)
-    y_values, jacobian_values = first.map(n_columns)(z_values)
-    mu_values = multipliers(x_in, p_in, ca.vec(y_values), lam_f_in, lam_g_in)
-    hessian_values = second.map(n_columns)(z_values, mu_values)
-    result = assembly(x_in, p_in, ca.vec(y_values), jacobian_values, hessian_values, mu_values, lam_f_in, lam_g_in)
+    z_values = z_values if isinstance(z_values, (list, tuple)) else [z_values]
+    values, jacobian_values = [], []
+    for (_, symbols, _), (first, _, _), z in zip(kinds, derivatives, z_values):
+        y, jacobian = first.map(symbols.shape[1])(z)
+        values.append(ca.vec(y))
+        jacobian_values.append(jacobian)
+    y_values = ca.vertcat(*values)
+    mu_values = multipliers(x_in, p_in, y_values, lam_f_in, lam_g_in)
+    mu_values = mu_values if isinstance(mu_values, (list, tuple)) else [mu_values]
+    numeric = []
+    for (_, symbols, _), (_, second, _), z, jacobian, mu in zip(kinds, derivatives, z_values, jacobian_values,
+                                                                mu_values):
+        numeric += [jacobian, second.map(symbols.shape[1])(z, mu), mu]
+    result = assembly(x_in, p_in, y_values, *numeric, lam_f_in, lam_g_in)
     return ca.Function("nlp_hess_l", [x_in, p_in, lam_f_in, lam_g_in], [result],
                        ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])

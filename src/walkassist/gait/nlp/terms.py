@@ -26,6 +26,16 @@ term                weight field     expression
                                      + theta_head^2)``: the normative angles and an upright posture
 ==================  ===============  =================================================================
 
+With a muscle-driven body (:mod:`.muscles`), the main term may be :class:`MetabolicCost`
+(metabolic energy per distance, J/(kg m)), and two more terms enter:
+
+==================  ===============  =================================================================
+:class:`ActivationCubed`  activation_weight  ``mean_k mean_m a_km^3``
+:class:`MuscleRates`  muscle_rate_weight  ``mean_k mean_m ((da_km/dt)^2 + (df_km/dt)^2) / (100 s^-1)^2``
+==================  ===============  =================================================================
+
+and :class:`Effort` counts only the joints that keep ideal torques (lumbar, neck).
+
 ``mean_k`` is the trapezoidal mean over the half cycle's nodes. Effort and acceleration are
 always part of the objective (a zero weight leaves a zero term); the others only with a positive
 weight. The reasons for each term and the measurements behind the weights are in docs/gait.md,
@@ -89,14 +99,15 @@ def _rate_spacing(problem):
 
 
 class Effort(CostTerm):
-    """Mean squared joint moment in units of ``0.1 m g`` (N m)."""
+    """Mean squared joint moment in units of ``0.1 m g`` (N m), over the joints the actuation
+    drives with ideal torques (all of them; lumbar and neck with muscles)."""
 
     key = "effort_weight"
     always = True
 
     def weighted(self, problem):
         model = problem.model
-        joints = list(model.joint_columns)
+        joints = [model.coordinate_names.index(n) for n in problem.actuation.torque_joints(model)]
         effort = problem.trapezoid_mean(ca.sum1((problem.tau[joints, :] / (0.1 * model.mass * model.gravity)) ** 2))
         return self.weight * effort
 
@@ -213,6 +224,55 @@ class PositivePower:
 
     def expression(self, problem) -> ca.SX:
         return problem.positive_power() / problem.model.mass
+
+
+def _muscle_expressions(problem, what: str):
+    expressions = getattr(problem.actuation, "expressions", None)
+    if expressions is None:
+        raise InputError("settings.objective" if what == "metabolic" else f"settings.{what}", what,
+                         "a muscle-driven body (HumanModel(actuation='muscles')) for this term")
+    return expressions
+
+
+class ActivationCubed(CostTerm):
+    """Mean over the half cycle and the units of the cubed muscle activations (Falisse et al.
+    2019: activations cubed spread the load over the synergists, as the metabolic cost alone does
+    not at low activation)."""
+
+    key = "activation_weight"
+
+    def weighted(self, problem):
+        a = _muscle_expressions(problem, self.key).activation
+        return self.weight * problem.trapezoid_mean(ca.sum1(a**3) / a.shape[0])
+
+
+class MuscleRates(CostTerm):
+    """Mean over the half cycle and the units of the squared activation and tendon-force rates, in
+    units of 100 1/s (PredSim's small ``slack_ctrl`` term on the same two controls)."""
+
+    key = "muscle_rate_weight"
+
+    def weighted(self, problem):
+        m = _muscle_expressions(problem, self.key)
+        rates = (m.activation_rate / 100.0) ** 2 + (m.tendon_force_rate / 100.0) ** 2
+        return self.weight * problem.trapezoid_mean(ca.sum1(rates) / rates.shape[0])
+
+
+class MetabolicCost:
+    """Metabolic energy per distance per unit body mass, J/(kg m) (the gross cost of transport,
+    basal rate included), the main term of the metabolic objective.
+
+    Notes
+    -----
+    ``CoT = (1/(m v)) (P_basal + (1/N) sum_{k<N} sum_m P_mk)``: by symmetry the last node's power
+    is the first's, so the trapezoidal mean over the half cycle is the plain mean over nodes
+    ``0..N-1``, and over a full cycle it is the same; the distance per time is the speed ``v``.
+    """
+
+    def expression(self, problem) -> ca.SX:
+        m = _muscle_expressions(problem, "metabolic")
+        mean = m.basal_power + ca.sum2(ca.sum1(m.metabolic_power)) / m.metabolic_power.shape[1]
+        return mean / (problem.model.mass * problem.speed_parameter)
 
 
 def upright_posture(problem, *, trunk: bool = True, head: bool = True, lean: float = 0.0):

@@ -61,8 +61,10 @@ from ...model import HumanModel
 from ..data.result import Gait
 from ..data.speeds import check_speed
 from ..nlp.cache import NLPCache, body_key
+from ..nlp.actuation import JointTorques
 from ..nlp.collocation import HalfCycleProblem, check_flag
-from ..nlp.terms import PositivePower, regularization, weights_record
+from ..nlp.muscles import actuation_of
+from ..nlp.terms import MetabolicCost, PositivePower, regularization, weights_record
 from .settings import FOOT_FLAT_PHASE, PRIOR_OPTION_DEFAULTS, PredictSettings
 from .starts import NORMATIVE_STARTS, normative_start, resample, start_label
 from .track import reference_angles, tracked_curves
@@ -130,7 +132,8 @@ def solve_prediction(model: HumanModel, speed: float, initial_guess: Gait | str,
                                      second_order=second_order)
     share = problem.evaluate(regularization_value, trajectory, parameters).item() / info["objective_nlp"]
     info.update({"method": "predict", "initial_guess": start, "regularization_share": share,
-                 "settings": settings_record(settings)})
+                 "settings": settings_record(settings, model.actuation),
+                 "actuation": problem.actuation.record(problem, trajectory)})
     gait = problem.full_cycle(trajectory, info)
     if bodies:
         gait.solver["device"] = device_record(device)
@@ -138,10 +141,12 @@ def solve_prediction(model: HumanModel, speed: float, initial_guess: Gait | str,
     return gait
 
 
-def settings_record(settings: PredictSettings) -> dict:
-    """The settings of a prediction as ``Gait.solver["settings"]`` records them: the mesh, every
-    term's weight, the support bound, the tolerance and the prior's options that are not default."""
-    return {"nodes": settings.collocation.nodes, **weights_record(settings.terms()),
+def settings_record(settings: PredictSettings, actuation: str = "torques") -> dict:
+    """The settings of a prediction as ``Gait.solver["settings"]`` records them: the mesh, the
+    objective, every term's weight, the support bound, the tolerance and the prior's options that
+    are not default."""
+    return {"nodes": settings.collocation.nodes, "objective": settings.objective,
+            **weights_record(settings.terms(actuation=actuation)),
             "min_support_BW": settings.collocation.min_support, "tolerance": settings.collocation.tolerance,
             **{name: getattr(settings, name) for name, default in PRIOR_OPTION_DEFAULTS.items()
                if getattr(settings, name) != default}}
@@ -155,6 +160,9 @@ def check_prediction(model, speed, settings) -> tuple[float, PredictSettings]:
     settings = settings or PredictSettings()
     if not isinstance(settings, PredictSettings):
         raise InputError("settings", settings, "a walkassist.gait.PredictSettings")
+    if settings.objective == "metabolic" and model.muscles is None:
+        raise InputError("settings.objective", settings.objective,
+                         "'eq2' for a torque-driven body ('metabolic' needs HumanModel(actuation='muscles'))")
     return speed, settings
 
 
@@ -200,20 +208,23 @@ def prediction_nlp(model: HumanModel, speed: float, settings: PredictSettings, p
     it (``nlpsol``, kept by the problem), costs 12-15 s at 50 nodes with the between-node
     term (about 4 s without), as much as a solve. Only the last prediction NLP is kept.
     """
-    def build():
-        return prediction_objective(HalfCycleProblem(model, speed, settings.collocation, spring_bodies=spring_bodies),
-                                    settings, prior)
+    actuation = actuation_of(model)
 
-    return cache.get("prediction", (body_key(model), settings, prior, spring_bodies), build)
+    def build():
+        problem = HalfCycleProblem(model, speed, settings.collocation, spring_bodies=spring_bodies, actuation=actuation)
+        return prediction_objective(problem, settings, prior)
+
+    key = (body_key(model), (actuation or JointTorques()).key(), settings, prior, spring_bodies)
+    return cache.get("prediction", key, build)
 
 
 def prediction_objective(problem: HalfCycleProblem, settings: PredictSettings, prior: tuple[str, ...]):
     """``(problem, objective, regularization)``: the objective of the module Notes on ``problem``,
     Eq. 2 (:class:`~..nlp.terms.PositivePower`) plus ``settings``' terms (the prior's curves for the
     coordinates ``prior`` its parameter ``"prior"``)."""
-    power = PositivePower().expression(problem)
-    regularization_value = regularization(problem, settings.terms(prior))
-    return problem, power + regularization_value, regularization_value
+    main = (MetabolicCost() if settings.objective == "metabolic" else PositivePower()).expression(problem)
+    regularization_value = regularization(problem, settings.terms(prior, problem.actuation.name))
+    return problem, main + regularization_value, regularization_value
 
 
 def prepare_solver(model: HumanModel, speed: float, settings: PredictSettings, cache: NLPCache, device=None) -> None:

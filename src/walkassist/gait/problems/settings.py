@@ -12,13 +12,19 @@ from ...errors import InputError
 from ..nlp.collocation import CollocationSettings
 from ..nlp.terms import (
     Acceleration,
+    ActivationCubed,
     Effort,
     KinematicPrior,
     LoadRate,
     MidpointResiduals,
+    MuscleRates,
     SupportRate,
     TorqueRate,
 )
+
+#: The objectives of prediction: paper Eq. 2 (total positive joint power of the net joint
+#: moments, any body) and the metabolic energy per distance (a muscle-driven body).
+OBJECTIVES = ("eq2", "metabolic")
 
 
 @dataclass(frozen=True)
@@ -62,6 +68,18 @@ class PredictSettings:
         Zero of the prior's ankle curve: ``"initial_contact"`` (Bovi's dorsiflexion re-zeroed at
         initial contact) or ``"foot_flat"`` (shifted so that the prior's foot ground angle, pelvis
         tilt + hip + knee + ankle, averages 0, the sole level, over 10-30 % of the cycle).
+    objective : str
+        The main term: ``"eq2"`` (paper Eq. 2 in W/kg, the net joint moments' positive power; any
+        body) or ``"metabolic"`` (metabolic energy per distance, J/(kg m); a muscle-driven body,
+        ``HumanModel(actuation="muscles")``).
+    activation_weight : float
+        ``w_act``: weight of the mean cubed muscle activation (muscle-driven bodies only).
+    muscle_rate_weight : float
+        ``w_rate``: weight of the mean squared activation and tendon-force rates, in units of
+        100 1/s (muscle-driven bodies only).
+
+    The muscle-driven body's recommended weights are :data:`MUSCLE_DEFAULTS`
+    (:meth:`for_muscles`).
     """
 
     collocation: CollocationSettings = field(default_factory=CollocationSettings)
@@ -75,28 +93,48 @@ class PredictSettings:
     prior_pelvis_offset_deg: float = 0.0
     trunk_lean_deg: float = 0.0
     prior_ankle_zero: str = "initial_contact"
+    objective: str = "eq2"
+    activation_weight: float = 1.0
+    muscle_rate_weight: float = 1e-3
+
+    @classmethod
+    def for_muscles(cls, **fields) -> "PredictSettings":
+        """Settings with the muscle-driven body's defaults (:data:`MUSCLE_DEFAULTS`), ``fields``
+        overriding them."""
+        return cls(**{**MUSCLE_DEFAULTS, **fields})
 
     def __post_init__(self):
         if not isinstance(self.collocation, CollocationSettings):
             raise InputError("settings.collocation", self.collocation, "a walkassist.gait.CollocationSettings")
-        self.terms()  # validates the weights
+        self.terms(actuation="muscles")  # validates the weights
         for name, limit in (("prior_pelvis_offset_deg", 30.0), ("trunk_lean_deg", 20.0)):
             value = getattr(self, name)
             if isinstance(value, bool) or not (isinstance(value, (int, float)) and abs(value) <= limit):
                 raise InputError(f"settings.{name}", value, f"a number in -{limit:g} to {limit:g} deg")
         if self.prior_ankle_zero not in PRIOR_ANKLE_ZEROS:
             raise InputError("settings.prior_ankle_zero", self.prior_ankle_zero, f"one of {PRIOR_ANKLE_ZEROS}")
+        if self.objective not in OBJECTIVES:
+            raise InputError("settings.objective", self.objective, f"one of {', '.join(OBJECTIVES)}")
 
 
-    def terms(self, prior: tuple = ()) -> tuple:
+    def terms(self, prior: tuple = (), actuation: str = "torques") -> tuple:
         """The regularization terms of prediction in the order they enter the objective
-        (:mod:`walkassist.gait.nlp.terms`), the prior over the coordinates ``prior``."""
-        return (Effort(self.effort_weight), Acceleration(self.acceleration_weight), TorqueRate(self.torque_rate_weight),
-                LoadRate(self.load_rate_weight), SupportRate(self.support_rate_weight),
-                MidpointResiduals(self.midpoint_weight),
-                KinematicPrior(self.tracking_weight, prior, float(np.radians(self.trunk_lean_deg))))
+        (:mod:`walkassist.gait.nlp.terms`), the prior over the coordinates ``prior``; with
+        ``actuation = "muscles"`` also the muscle terms."""
+        terms = (Effort(self.effort_weight), Acceleration(self.acceleration_weight), TorqueRate(self.torque_rate_weight),
+                 LoadRate(self.load_rate_weight), SupportRate(self.support_rate_weight),
+                 MidpointResiduals(self.midpoint_weight),
+                 KinematicPrior(self.tracking_weight, prior, float(np.radians(self.trunk_lean_deg))))
+        muscle_terms = (ActivationCubed(self.activation_weight), MuscleRates(self.muscle_rate_weight))
+        return terms + muscle_terms if actuation == "muscles" else terms
 
 
+#: The weights of a muscle-driven prediction (:meth:`PredictSettings.for_muscles`), measured in
+#: docs/gait.md, "Muscle-driven prediction".
+MUSCLE_DEFAULTS = {"objective": "metabolic", "tracking_weight": 100.0, "effort_weight": 0.1,
+                   "acceleration_weight": 1e-3, "torque_rate_weight": 0.0, "load_rate_weight": 1.0,
+                   "support_rate_weight": 10.0, "midpoint_weight": 100.0, "activation_weight": 1.0,
+                   "muscle_rate_weight": 1e-3}
 #: The prior's options and their defaults (recorded in ``Gait.solver["settings"]`` when not default).
 PRIOR_OPTION_DEFAULTS = {"prior_pelvis_offset_deg": 0.0, "trunk_lean_deg": 0.0, "prior_ankle_zero": "initial_contact"}
 #: Zeros of the prior's ankle curve (:attr:`PredictSettings.prior_ankle_zero`).

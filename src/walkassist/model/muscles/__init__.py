@@ -65,8 +65,8 @@ activation_rate)`` returns a :class:`MuscleOutputs` with, in the same columns:
 * ``tendon_forces`` (N), ``normalized_fiber_lengths`` and ``normalized_fiber_velocities`` (keep
   within [0.2, 1.8] and [-1, 1] if bounded);
 * ``metabolic_power`` (muscles, W) and ``metabolic_power_total`` (one row, W: basal
-  ``1.2 W/kg x mass`` plus the muscles). The metabolic models use the excitation (the activation
-  when no excitation is given, as PredSim does). Cost of transport over a cycle:
+  ``1.2 W/kg x mass`` plus the muscles). The metabolic models are driven by the activation
+  (PredSim's choice; ``MuscleSettings(metabolic_drive="excitation")`` for the excitation). Cost of transport over a cycle:
   ``integral(metabolic_power_total dt) / (mass x distance)``, :func:`cost_of_transport`.
 
 ``actuation.casadi_function()`` is the same as a CasADi ``Function`` of one node (SX; inputs

@@ -240,7 +240,8 @@ class MuscleActuation:
             Activations, normalized tendon forces and their time derivatives (1/s).
         excitation, activation_rate : rows = ``muscle_names``, optional
             Excitations and ``da/dt`` (1/s), for the activation residuals; the metabolic models
-            use the excitation, or the activation when it is not given (PredSim's choice).
+            are driven by the activation (PredSim's choice), or by the excitation when given and
+            ``settings.metabolic_drive`` is ``"excitation"``.
 
         Each argument is a NumPy array shaped (rows,) or (rows, frames), or a CasADi ``SX``/``MX``
         with that many rows; every output has the same columns (see :class:`MuscleOutputs`).
@@ -258,21 +259,17 @@ class MuscleActuation:
         tendon, equilibrium, activation_res, fiber_l, fiber_v, metabolic = [], [], [], [], [], []
         for i, p in enumerate(self.parameters):
             length, arms = geometry[i]
-            fiber = dyn.fiber_state(p, length, self._velocity(arms, qd_rows), f_rows[i], df_rows[i])
-            forces = dyn.fiber_forces(p, a_rows[i], fiber, s.fiber_damping)
-            force = p.max_isometric_force * f_rows[i]
-            tendon.append(force)
-            equilibrium.append(dyn.equilibrium_residual(p, fiber, forces, f_rows[i]))
-            fiber_l.append(fiber.normalized_fiber_length)
-            fiber_v.append(fiber.normalized_fiber_velocity)
-            drive = a_rows[i] if e_rows is None else e_rows[i]
-            metabolic.append(self._metabolic(p, drive, a_rows[i], fiber, forces, s.metabolic_smoothing).total)
-            if e_rows is not None and ad_rows is not None:
-                rate = dyn.activation_rate(e_rows[i], a_rows[i], s.activation_time_constant,
-                                           s.deactivation_time_constant, s.activation_smoothing)
-                activation_res.append(s.activation_time_constant * (ad_rows[i] - rate))
+            unit = self._unit(p, length, self._velocity(arms, qd_rows), a_rows[i], f_rows[i], df_rows[i],
+                              None if e_rows is None else e_rows[i], None if ad_rows is None else ad_rows[i])
+            tendon.append(unit["tendon_force"])
+            equilibrium.append(unit["equilibrium_residual"])
+            fiber_l.append(unit["normalized_fiber_length"])
+            fiber_v.append(unit["normalized_fiber_velocity"])
+            metabolic.append(unit["metabolic_power"])
+            if "activation_residual" in unit:
+                activation_res.append(unit["activation_residual"])
             for name, arm in arms.items():
-                moments[name] = moments[name] + arm * force
+                moments[name] = moments[name] + arm * unit["tendon_force"]
         passive = {c: 0.0 for c in self.coordinate_names}
         for c in self.muscle_coordinates:
             j = self.coordinate_names.index(c)
@@ -290,6 +287,72 @@ class MuscleActuation:
             activation_residuals=_stack(activation_res) if activation_res else None,
             normalized_fiber_lengths=_stack(fiber_l), normalized_fiber_velocities=_stack(fiber_v),
             metabolic_power=_stack(metabolic), metabolic_power_total=_broadcast(total, like))
+
+    def _unit(self, p: MuscleParameters, length, velocity, activation, tendon_force, tendon_force_rate,
+              excitation=None, activation_rate=None) -> dict:
+        """One unit's tendon force (N), equilibrium residual, fibre state, metabolic power (W) and,
+        with ``excitation`` and ``activation_rate``, activation residual, from its muscle-tendon
+        length (m) and lengthening velocity (m/s)."""
+        s = self.settings
+        fiber = dyn.fiber_state(p, length, velocity, tendon_force, tendon_force_rate)
+        forces = dyn.fiber_forces(p, activation, fiber, s.fiber_damping)
+        drive = excitation if excitation is not None and s.metabolic_drive == "excitation" else activation
+        out = {"tendon_force": p.max_isometric_force * tendon_force,
+               "equilibrium_residual": dyn.equilibrium_residual(p, fiber, forces, tendon_force),
+               "normalized_fiber_length": fiber.normalized_fiber_length,
+               "normalized_fiber_velocity": fiber.normalized_fiber_velocity,
+               "metabolic_power": self._metabolic(p, drive, activation, fiber, forces, s.metabolic_smoothing).total}
+        if excitation is not None and activation_rate is not None:
+            rate = dyn.activation_rate(excitation, activation, s.activation_time_constant,
+                                       s.deactivation_time_constant, s.activation_smoothing)
+            out["activation_residual"] = s.activation_time_constant * (activation_rate - rate)
+        return out
+
+    def unit_function(self, name: str) -> ca.Function:
+        """One unit's part of :meth:`evaluate` as a CasADi ``Function`` of one column (``SX``),
+        for a transcription that evaluates each unit separately (small derivatives).
+
+        Parameters
+        ----------
+        name : str
+            A unit of ``muscle_names`` (``"soleus_r"``); the left and right units of a kind have
+            the same parameters, hence the same function.
+
+        Returns
+        -------
+        casadi.Function
+            ``z -> y``, ``z = (angles, angular rates of the coordinates it crosses, activation,
+            tendon_force, tendon_force_rate, excitation, activation_rate)`` (rad, rad/s, -, -,
+            1/s, -, 1/s; the coordinates in the order of :meth:`crossed_coordinates`) and
+            ``y = (its generalized forces on those coordinates (N m), equilibrium residual,
+            activation residual, metabolic power (W))``: the rows of :class:`MuscleOutputs`
+            that belong to the unit (its share of ``muscle_moments``).
+        """
+        p = self.parameters[self._unit_index(name)]
+        unit = self.geometry.units[p.kind]
+        n = len(unit.coordinates)
+        z = ca.SX.sym("z", 2 * n + 5)
+        angles, rates = [z[j] for j in range(n)], [z[n + j] for j in range(n)]
+        a, f, df, e, da = (z[2 * n + k] for k in range(5))
+        arms = [arm(angles) for arm in unit.moment_arms]
+        velocity = 0.0
+        for arm, rate in zip(arms, rates):
+            velocity = velocity - arm * rate
+        out = self._unit(p, unit.length(angles), velocity, a, f, df, e, da)
+        y = ca.vertcat(*[arm * out["tendon_force"] for arm in arms], out["equilibrium_residual"],
+                       out["activation_residual"], out["metabolic_power"])
+        return ca.Function(f"unit_{p.kind}", [z], [y], ["z"], ["y"])
+
+    def crossed_coordinates(self, name: str) -> tuple[str, ...]:
+        """The coordinates unit ``name`` crosses (``("knee_angle_r", "ankle_angle_r")``), in the
+        order of its geometry's variables."""
+        p = self.parameters[self._unit_index(name)]
+        return tuple(f"{c}_{p.side}" for c in self.geometry.units[p.kind].coordinates)
+
+    def _unit_index(self, name: str) -> int:
+        if name not in self.muscle_names:
+            raise InputError("muscle", name, f"one of {', '.join(self.muscle_names)}")
+        return self.muscle_names.index(name)
 
     def casadi_function(self) -> ca.Function:
         """:meth:`evaluate` as a CasADi ``Function`` of one node (``SX`` inside).

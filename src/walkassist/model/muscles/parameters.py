@@ -95,6 +95,15 @@ class MuscleSettings:
     joint_damping : float
         Passive damping of the muscle-driven joints, N m s/rad (0.1, PredSim's
         ``S.subject.damping_coefficient_all_dofs``).
+    metabolic_drive : str
+        What drives the metabolic models' activation and maintenance heat: ``"activation"``
+        (default; PredSim passes the activation for the excitation,
+        ``getMetabolicEnergySmooth2004all(akj, akj, ...)`` in ``OCP/OCP_formulation.m``, commit
+        a50fb31d) or ``"excitation"`` (the models' own definition, when an excitation is given).
+        Measured on the gait NLP (25 intervals, 1.3 m/s, 2026-12-23): with the excitation, the
+        concave ``sin(pi e / 2)`` of Bhargava's slow-twitch heat makes the Hessian indefinite along
+        the excitations, which only the activation dynamics constrain, and IPOPT needed 407
+        iterations with large inertia corrections; with the activation 147, almost none.
     """
 
     tendon_stiffness: float = 35.0
@@ -107,6 +116,7 @@ class MuscleSettings:
     metabolic_smoothing: float = 10.0
     basal_coefficient: float = 1.2
     joint_damping: float = 0.1
+    metabolic_drive: str = "activation"
 
     def __post_init__(self):
         limits = {"tendon_stiffness": (5.0, 200.0), "achilles_tendon_stiffness": (5.0, 200.0),
@@ -119,6 +129,8 @@ class MuscleSettings:
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
                     math.isfinite(value) and low <= value <= high):
                 raise InputError(f"muscles.{name}", value, f"a number in {low}-{high}")
+        if self.metabolic_drive not in METABOLIC_DRIVES:
+            raise InputError("muscles.metabolic_drive", self.metabolic_drive, f"one of {', '.join(METABOLIC_DRIVES)}")
         if self.metabolic_model not in METABOLIC_MODELS:
             raise InputError("muscles.metabolic_model", self.metabolic_model,
                              f"one of {', '.join(METABOLIC_MODELS)}")
@@ -126,6 +138,8 @@ class MuscleSettings:
 
 #: The metabolic energy models (see :mod:`walkassist.model.muscles.metabolics`).
 METABOLIC_MODELS = ("bhargava2004", "umberger2010")
+#: What may drive the metabolic models (:attr:`MuscleSettings.metabolic_drive`).
+METABOLIC_DRIVES = ("activation", "excitation")
 
 
 @dataclass(frozen=True)

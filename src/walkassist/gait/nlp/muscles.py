@@ -1,0 +1,287 @@
+"""Muscle actuation of a gait NLP: nine muscle-tendon units per leg at hip, knee and ankle.
+
+The body's muscles are :class:`walkassist.model.muscles.MuscleActuation` (De Groote et al. 2016
+with compliant tendons, polynomial geometry, passive joint moments, metabolic power); this module
+transcribes them on a :class:`~.collocation.HalfCycleProblem`.
+
+Notes
+-----
+Variables at every node ``k = 0..N`` (one row per unit, in ``muscle_names`` order; scaled by
+the model's ``bounds``): activation ``a``, normalized tendon force ``f``, its rate ``df/dt``
+(scale 100 1/s), excitation ``e`` and activation rate ``da/dt`` (scale
+:data:`ACTIVATION_RATE_SCALE`). With ``h = T / (2 N)``:
+
+* collocation, trapezoidal in the derivatives, as the velocities of the kinematics
+  (``v_k+1 = v_k + h/2 (a_k + a_k+1)``): ``a_k+1 = a_k + h/2 (da_k + da_k+1)``,
+  ``f_k+1 = f_k + h/2 (df_k + df_k+1)`` -- the rates are piecewise linear, the states
+  piecewise quadratic between nodes;
+* at the nodes ``k = 0..N-1`` (the last node is the mirror of the first, so its rows are
+  implied, as the pelvis residuals'): the Hill equilibrium of each unit (in maximal isometric
+  forces), its activation dynamics ``tau_a (da/dt - f(e, a)) = 0``, and the joint moments: for
+  each muscle-driven coordinate ``c`` (hip, knee, ankle of each leg)
+  ``tau_c = sum_m r_mc F_T,m + tau_passive,c(q_c, qd_c)``, in units of 0.01 body weight x 1 m,
+  where ``tau`` are the free joint rows of the inverse dynamics (net of any device's share);
+  lumbar and neck keep ideal torques (their rows stay free);
+* half-cycle symmetry: every variable at node ``N`` equals that of the mirrored unit at node 0
+  (``hamstrings_r`` <-> ``hamstrings_l`` ...);
+* the six muscle-driven coordinates are bounded to the geometry's fit range
+  (``bounds.coordinates``: hip -40..44 deg, knee -80..8 deg, ankle -40..35 deg), intersected with
+  the problem's ranges of motion.
+
+Each unit is lifted like the dynamics (:meth:`~.collocation.CollocationNLP.lift`): its
+one-column function (angles and rates of the coordinates it crosses and its five variables ->
+its moments, two residuals and metabolic power; the left and right units of a kind share one)
+is differentiated on its own small graph, so the Lagrangian Hessian stays cheap.
+
+Initial values from a start motion (:meth:`Muscles.initial_values`): a static optimization at
+every node (the activations whose equilibrium tendon forces give the start's joint moments best,
+bounded least squares with a small activation term), the tendon forces in equilibrium with those
+activations (the fibres taking the whole muscle-tendon velocity), the rates from periodic central differences and the
+excitations from the inverse activation dynamics.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+from scipy.optimize import lsq_linear
+
+from ...model import HumanModel
+from ...model.muscles import MuscleActuation
+from ...model.muscles.passive import passive_moment
+from ..data.storage import MUSCLE_STATES
+from .actuation import Actuation
+
+#: The muscle variables, in the order they are declared (each rows = units x nodes).
+MUSCLE_VARIABLES = MUSCLE_STATES
+#: Bound and scale of the activation rate, 1/s: the fastest activation of De Groote et al.'s
+#: dynamics is ``(1 - 0.01) / (0.015 s x 0.515)``, about 128 1/s.
+ACTIVATION_RATE_LIMIT = 200.0
+ACTIVATION_RATE_SCALE = 100.0
+#: Unit of the joint-moment rows, body weights x 1 m (as the toe model's passive rows).
+MOMENT_ROW_SCALE_BW_M = 0.01
+#: Static optimization of the start: weight of the squared activations against the squared
+#: moment error in units of 0.01 body weight x 1 m (measured at 25 intervals, 1.3 m/s,
+#: 2026-12-23: 147 IPOPT iterations; with 0.1 286, with 0.01 227).
+START_ACTIVATION_WEIGHT = 1.0
+
+
+def swap_units(names) -> np.ndarray:
+    """Permutation exchanging each right unit with its left one (index array)."""
+    index = {n: i for i, n in enumerate(names)}
+    return np.array([index[n[:-2] + ("_l" if n.endswith("_r") else "_r")] for n in names])
+
+
+@dataclass(frozen=True)
+class MuscleExpressions:
+    """The muscle expressions of a problem, for its cost terms (after :meth:`Muscles.add_to`).
+
+    Attributes
+    ----------
+    activation, excitation, tendon_force_rate, activation_rate : casadi.SX
+        Units x nodes (0..N), physical units.
+    metabolic_power : casadi.SX
+        Units x N (nodes 0..N-1; node N mirrors node 0), W.
+    basal_power : float
+        W.
+    """
+
+    activation: ca.SX
+    excitation: ca.SX
+    tendon_force_rate: ca.SX
+    activation_rate: ca.SX
+    metabolic_power: ca.SX
+    basal_power: float
+
+
+class Muscles(Actuation):
+    """The muscle actuation of a gait NLP (module Notes); one instance per problem.
+
+    Parameters
+    ----------
+    muscles : MuscleActuation
+        The body's muscles (``HumanModel(actuation="muscles").muscles``).
+
+    Attributes
+    ----------
+    expressions : MuscleExpressions or None
+        Set by :meth:`add_to`.
+    """
+
+    name = "muscles"
+
+    def __init__(self, muscles: MuscleActuation):
+        self.muscles = muscles
+        self.expressions: MuscleExpressions | None = None
+
+    def key(self) -> tuple:
+        return (self.name, repr(self.muscles.settings))
+
+    def coordinate_bounds(self) -> dict[str, tuple[float, float]]:
+        return dict(self.muscles.bounds.coordinates)
+
+    def torque_joints(self, model) -> tuple[str, ...]:
+        return tuple(self.muscles.torque_coordinates)
+
+    def add_to(self, problem) -> None:
+        if self.expressions is not None:
+            raise ValueError("a Muscles actuation belongs to one problem; make a new one for another")
+        m, b = self.muscles, self.muscles.bounds
+        n = len(m.muscle_names)
+        rate = np.full(n, ACTIVATION_RATE_LIMIT)
+        declared = {
+            "activation": (b.activation.scale, b.activation.lower, b.activation.upper),
+            "tendon_force": (b.tendon_force.scale, b.tendon_force.lower, b.tendon_force.upper),
+            "tendon_force_rate": (b.tendon_force_rate.scale, b.tendon_force_rate.lower, b.tendon_force_rate.upper),
+            "excitation": (b.excitation.scale, b.excitation.lower, b.excitation.upper),
+            "activation_rate": (np.full(n, ACTIVATION_RATE_SCALE), -rate, rate),
+        }
+        values = {name: problem.add_variables(name, n, *declared[name]) for name in MUSCLE_VARIABLES}
+        a, f, df, e, da = (values[name] for name in MUSCLE_VARIABLES)
+        h = problem.half / problem.settings.nodes
+        problem.add_constraint(a[:, 1:] - a[:, :-1] - 0.5 * h * (da[:, 1:] + da[:, :-1]), 0.0, 0.0)
+        problem.add_constraint(f[:, 1:] - f[:, :-1] - 0.5 * h * (df[:, 1:] + df[:, :-1]), 0.0, 0.0)
+        swap = swap_units(m.muscle_names)
+        for name in MUSCLE_VARIABLES:
+            scale = declared[name][0]
+            problem.add_constraint((values[name][:, -1] - values[name][swap, 0]) / scale, 0.0, 0.0)
+        nodes = slice(0, problem.n_nodes - 1)
+        names = problem.names
+        moments = {c: 0 for c in m.muscle_coordinates}
+        functions: dict[str, ca.Function] = {}
+        equilibrium, activation, metabolic = [], [], []
+        for i, unit in enumerate(m.muscle_names):
+            kind = unit[:-2]
+            if kind not in functions:
+                functions[kind] = m.unit_function(unit)
+            crossed = m.crossed_coordinates(unit)
+            rows = [names.index(c) for c in crossed]
+            arguments = ca.vertcat(problem.q[rows, nodes], problem.v[rows, nodes],
+                                   *[values[name][i, nodes] for name in MUSCLE_VARIABLES])
+            y = problem.lift(f"muscle_{unit}", functions[kind], arguments)
+            for j, c in enumerate(crossed):
+                moments[c] = moments[c] + y[j, :]
+            k = len(crossed)
+            equilibrium.append(y[k, :])
+            activation.append(y[k + 1, :])
+            metabolic.append(y[k + 2, :])
+        problem.add_constraint(ca.vertcat(*equilibrium), 0.0, 0.0)
+        problem.add_constraint(ca.vertcat(*activation), 0.0, 0.0)
+        unit_moment = MOMENT_ROW_SCALE_BW_M * problem.weight
+        for c in m.muscle_coordinates:
+            j = names.index(c)
+            passive = passive_moment(c[:-2], problem.q[j, nodes], problem.v[j, nodes], m.settings.joint_damping)
+            problem.add_constraint((problem.tau[j, nodes] - moments[c] - passive) / unit_moment, 0.0, 0.0)
+        self.expressions = MuscleExpressions(a, e, df, da, ca.vertcat(*metabolic),
+                                             m.settings.basal_coefficient * m.body_mass)
+
+    def initial_values(self, problem, trajectory) -> dict[str, np.ndarray]:
+        if all(name in trajectory.extra for name in MUSCLE_VARIABLES):
+            return {}
+        return start_states(problem.model, self.muscles, trajectory.q, trajectory.qd, trajectory.qdd,
+                            trajectory.half_period)
+
+    def record(self, problem, trajectory) -> dict:
+        s = self.muscles.settings
+        return {"name": self.name, "metabolic_model": s.metabolic_model,
+                "tendon_stiffness": s.tendon_stiffness, "achilles_tendon_stiffness": s.achilles_tendon_stiffness}
+
+    def full_cycle_states(self, problem, trajectory) -> dict[str, np.ndarray]:
+        """The muscle variables over the full cycle (frames x units, physical units): the half
+        cycle, then its mirror (left and right units swapped) without its first node."""
+        swap = swap_units(self.muscles.muscle_names)
+        out = {}
+        for name in MUSCLE_VARIABLES:
+            half = np.asarray(trajectory.extra[name], dtype=float).T
+            out[name] = np.vstack([half, half[1:, swap]])
+        return out
+
+
+def actuation_of(model: HumanModel) -> Actuation | None:
+    """A new actuation for a problem on ``model``: :class:`Muscles` for a muscle-driven body,
+    None (the problem's default, ideal joint torques) otherwise."""
+    return None if model.muscles is None else Muscles(model.muscles)
+
+
+def start_states(model: HumanModel, muscles: MuscleActuation, q, qd, qdd, half_period: float) -> dict[str, np.ndarray]:
+    """Muscle variables (units x nodes, physical units) for a start motion over half a cycle.
+
+    Parameters
+    ----------
+    model : HumanModel
+    muscles : MuscleActuation
+    q, qd, qdd : ndarray, shape (nodes, coordinates)
+        The start's motion on the half-cycle nodes.
+    half_period : float
+        s.
+
+    Notes
+    -----
+    At every node the activations solve the bounded least squares
+    ``min |(R (F_lo + (F_hi - F_lo) (a - a_min) / (1 - a_min)) - tau*) / (0.01 m g)|^2
+    + w |a|^2``, ``a_min <= a <= 1``, with ``R`` the moment arms, ``F_lo``, ``F_hi`` the tendon
+    forces in equilibrium at the lowest and at full activation (the fibres taking the whole
+    muscle-tendon velocity) and ``tau*`` the start's inverse-dynamics moments less the passive
+    joint moments (``w`` = :data:`START_ACTIVATION_WEIGHT`). The tendon forces are then those in
+    equilibrium at the activations found; the rates are central differences over the periodic
+    half cycle (node ``N`` is node 0 mirrored); the excitations invert the activation dynamics
+    (bisection of the increasing ``da/dt = f(e, a)`` in ``e`` within the bounds).
+    """
+    q, qd, qdd = (np.asarray(x, dtype=float) for x in (q, qd, qdd))
+    names = list(model.coordinate_names)
+    n_nodes = len(q)
+    low = float(muscles.bounds.activation.lower[0])
+    tau = model.inverse_dynamics(q, qd, qdd, ground_contact=True)
+    f_low = muscles.equilibrium_tendon_force(q.T, low, qd.T)
+    f_high = muscles.equilibrium_tendon_force(q.T, 1.0, qd.T)
+    f_max = np.array([p.max_isometric_force for p in muscles.parameters])
+    arms = muscles.moment_arms(q.T)
+    coordinates = list(muscles.muscle_coordinates)
+    target = np.array([tau[:, names.index(c)] - passive_moment(c[:-2], q[:, names.index(c)], qd[:, names.index(c)],
+                                                                muscles.settings.joint_damping)
+                       for c in coordinates])
+    unit = MOMENT_ROW_SCALE_BW_M * model.mass * model.gravity
+    n = len(muscles.muscle_names)
+    activation = np.empty((n, n_nodes))
+    for k in range(n_nodes):
+        r = np.zeros((len(coordinates), n))
+        for (unit_name, c), arm in arms.items():
+            r[coordinates.index(c), muscles.muscle_names.index(unit_name)] = arm[k]
+        slope = r * (f_max * (f_high[:, k] - f_low[:, k]) / (1.0 - low))
+        offset = r @ (f_max * f_low[:, k]) - slope @ np.full(n, low)
+        system = np.vstack([slope / unit, np.sqrt(START_ACTIVATION_WEIGHT) * np.eye(n)])
+        rhs = np.concatenate([(target[:, k] - offset) / unit, np.zeros(n)])
+        activation[:, k] = lsq_linear(system, rhs, bounds=(low, 1.0)).x
+    swap = swap_units(muscles.muscle_names)
+    h = half_period / (n_nodes - 1)
+    rate_bounds = (muscles.bounds.tendon_force_rate.lower[:, None], muscles.bounds.tendon_force_rate.upper[:, None])
+    tendon_force = muscles.equilibrium_tendon_force(q.T, activation, qd.T)
+    tendon_force_rate = np.clip(_periodic_rate(tendon_force, swap, h), *rate_bounds)
+    activation_rate = _periodic_rate(activation, swap, h)
+    excitation = _inverse_activation(muscles, activation, activation_rate)
+    activation_rate = muscles.activation_derivative(excitation, activation)
+    return {"activation": activation, "tendon_force": tendon_force, "tendon_force_rate": tendon_force_rate,
+            "excitation": excitation, "activation_rate": activation_rate}
+
+
+def _periodic_rate(values: np.ndarray, swap: np.ndarray, h: float) -> np.ndarray:
+    """Central differences (1/s) of units x nodes values over a half cycle whose node after the
+    last is node 1 mirrored and whose node before the first is node N-1 mirrored."""
+    before = np.column_stack([values[swap, -2], values[:, :-1]])
+    after = np.column_stack([values[:, 1:], values[swap, 1]])
+    return (after - before) / (2.0 * h)
+
+
+def _inverse_activation(muscles: MuscleActuation, activation: np.ndarray, rate: np.ndarray) -> np.ndarray:
+    """The excitation whose activation dynamics give ``rate`` at ``activation`` (bisection, clipped
+    to the excitation bounds)."""
+    lo = np.broadcast_to(muscles.bounds.excitation.lower[:, None], activation.shape).copy()
+    hi = np.broadcast_to(muscles.bounds.excitation.upper[:, None], activation.shape).copy()
+    for _ in range(50):
+        mid = 0.5 * (lo + hi)
+        below = muscles.activation_derivative(mid, activation) < rate
+        lo = np.where(below, mid, lo)
+        hi = np.where(below, hi, mid)
+    return 0.5 * (lo + hi)
