@@ -175,9 +175,13 @@ def model_command(height: float, mass: float, out: Path) -> None:
 @click.option("--check", "check", metavar="FILE", help="Validate a configuration file.")
 @click.option("--population", is_flag=True,
               help="The population-study configuration (`walkassist population`) instead of the study's.")
-def config_command(show: bool, check: str | None, population: bool) -> None:
+@click.option("--muscles", is_flag=True,
+              help="With --show: the muscle-driven study (metabolic objective, the device's effect on the "
+                   "metabolic cost with the gait re-predicted) instead of the paper's torque-driven one.")
+def config_command(show: bool, check: str | None, population: bool, muscles: bool) -> None:
     """Print the default study configuration, or validate a configuration file."""
     from ..study import config_hash, default_config_text, load_config
+    from ..study.config import muscle_config_text
     from ..study.population_config import (
         default_population_config_text,
         load_population_config,
@@ -185,8 +189,12 @@ def config_command(show: bool, check: str | None, population: bool) -> None:
 
     if show == (check is not None):
         raise click.UsageError("give exactly one of --show or --check FILE")
+    if muscles and (population or not show):
+        raise click.UsageError("--muscles goes with --show (the study's muscle-driven configuration)")
     if show:
-        click.echo(default_population_config_text() if population else default_config_text(), nl=False)
+        text = default_population_config_text() if population else muscle_config_text() if muscles else \
+            default_config_text()
+        click.echo(text, nl=False)
         return
     config = load_population_config(check) if population else load_config(check)
     click.echo(f"{check}: valid (sha256 {config_hash(config)[:12]})")
@@ -231,6 +239,12 @@ def config_command(show: bool, check: str | None, population: bool) -> None:
 @click.option("--second-order", is_flag=True,
               help="Predicted only: also check that the kept gait is a strict local minimum (second-order "
                    "sufficient conditions; about 5 s per start); the result is in gait.json and printed.")
+@click.option("--actuation", type=click.Choice(["torques", "muscles"]), default="torques", show_default=True,
+              help="Predicted only: ideal joint torques (the paper's body) or nine muscle-tendon units per leg at "
+                   "hip, knee and ankle (De Groote 2016, compliant tendons, Bhargava 2004 metabolics).")
+@click.option("--objective", type=click.Choice(["eq2", "metabolic"]), default=None,
+              help="Predicted only: eq2 (total positive joint power, paper Eq. 2) or metabolic (metabolic energy "
+                   "per distance; muscles only). Default: eq2 with torques, metabolic with muscles.")
 @click.option("--device", "device_file", type=click.Path(exists=True, path_type=Path), default=None,
               metavar="PLACEMENT.json",
               help="Predicted only: predict the gait with this device worn (placement.json or its folder from "
@@ -241,7 +255,7 @@ def config_command(show: bool, check: str | None, population: bool) -> None:
 def gait_command(ctx, speed: float | None, height: float, mass: float, source: str, kinematics: Path | None,
                  moments: Path | None, grf: Path | None, external_loads: Path | None, start: float | None,
                  osim: Path | None, cutoff_hz: float, restarts: int, nodes: int | None, second_order: bool,
-                 device_file: Path | None,
+                 actuation: str, objective: str | None, device_file: Path | None,
                  out: Path) -> None:
     """Make a gait (predicted, normative or from a lab's files), save it and validate it.
 
@@ -250,6 +264,11 @@ def gait_command(ctx, speed: float | None, height: float, mass: float, source: s
     third if neither converges or the better one fails validation); the better optimum is kept,
     or the best of it and its RESTARTS perturbed restarts (at least 4 if it still fails
     validation).
+
+    --actuation muscles: the muscle-driven body (walkassist.model.muscles), by default with the
+    metabolic objective and the muscle-driven weights (walkassist.gait.PredictSettings.for_muscles);
+    gait.json then holds the cost of transport and muscles.csv the activations, tendon forces and
+    metabolic power of every muscle.
 
     --source normative: the average adult of Bovi et al. (2011) at SPEED, scaled to the body.
 
@@ -268,7 +287,8 @@ def gait_command(ctx, speed: float | None, height: float, mass: float, source: s
 
     _check_gait_options(ctx, speed, source, kinematics, grf, external_loads, moments)
     _check_out(out, "gait.json", "gait folder")
-    body = HumanModel(height, mass)
+    body = HumanModel(height, mass, actuation=actuation)
+    settings = None
     if kinematics is not None:
         from ..gait.data.lab import from_data, hip_in_pelvis_of_osim
 
@@ -282,7 +302,10 @@ def gait_command(ctx, speed: float | None, height: float, mass: float, source: s
     else:
         from ..gait import CollocationSettings, PredictSettings, predict
 
-        settings = None if nodes is None else PredictSettings(collocation=CollocationSettings(nodes=nodes))
+        fields = {} if nodes is None else {"collocation": CollocationSettings(nodes=nodes)}
+        if objective is not None:
+            fields["objective"] = objective
+        settings = PredictSettings.for_muscles(**fields) if actuation == "muscles" else PredictSettings(**fields)
         gait = predict(body, speed, settings=settings, restarts=restarts, second_order=second_order)
     device_lines = []
     if device_file is not None:
@@ -303,7 +326,7 @@ def gait_command(ctx, speed: float | None, height: float, mass: float, source: s
 
 #: Options of ``walkassist gait`` that only data gaits take, and those only predicted gaits take.
 _DATA_ONLY = ("moments", "grf", "external_loads", "start", "osim", "cutoff_hz")
-_PREDICTED_ONLY = ("restarts", "nodes", "second_order", "device_file")
+_PREDICTED_ONLY = ("restarts", "nodes", "second_order", "actuation", "objective", "device_file")
 
 
 def _check_gait_options(ctx, speed, source, kinematics, grf, external_loads, moments) -> None:
@@ -345,6 +368,11 @@ def _predict_with_device(unassisted, device_file: Path, second_order: bool, sett
     lines = [f"Eq. 2 unassisted {baseline:.2f} W; device on the unassisted motion {fixed.assisted.objective:.2f} W "
              f"({fixed.assisted.reduction_pct:.1f} % less); gait re-predicted with the device {with_device:.2f} W "
              f"({100.0 * (1.0 - with_device / baseline):.1f} % less)"]
+    if gait.cost_of_transport is not None:
+        before, after = unassisted.cost_of_transport, gait.cost_of_transport
+        lines.append(f"metabolic cost of transport unassisted {before:.3f} J/(kg m); gait re-predicted with the "
+                     f"device {after:.3f} J/(kg m) ({100.0 * (1.0 - after / before):.1f} % less; net "
+                     f"{100.0 * (1.0 - gait.net_cost_of_transport / unassisted.net_cost_of_transport):.1f} % less)")
     return gait, lines
 
 
@@ -461,8 +489,12 @@ def _echo_warning(line: str | None) -> None:
 
 def _gait_line(gait, out: Path) -> str:
     worn = " (of the motion's inverse dynamics, springs included)" if "objective_with_device_W" in gait.solver else ""
+    metabolic = ""
+    if gait.cost_of_transport is not None:
+        metabolic = (f", cost of transport {gait.cost_of_transport:.2f} J/(kg m) "
+                     f"(net {gait.net_cost_of_transport:.2f})")
     return (f"gait {gait.speed:.2f} m/s: cadence {gait.cadence:.1f} steps/min, stride {gait.stride_length:.3f} m, "
-            f"objective {gait.objective:.1f} W{worn} -> {out}")
+            f"objective {gait.objective:.1f} W{worn}{metabolic} -> {out}")
 
 
 @cli.command("optimize-placement", short_help="Step 1: optimal spring placement at one speed.")

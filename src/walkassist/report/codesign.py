@@ -90,6 +90,7 @@ def codesign_markdown(record: dict, files: dict | None = None) -> str:
             verdict = {True: "passed", False: "failed", None: "n/a"}[s["validation_passed"]]
             lines.append(f"| {label} | {s['objective_W']:.2f} | {reduction:.2f} | {_design_cell(design)} | "
                          f"{s['angles_rms_deg']:.2f} | {s['moments_rms_N_m_per_kg']:.3f} | {verdict} |")
+        lines += _metabolic_lines(row)
         lines += _normative_lines(row.get("normative"))
         for name in files.get(key, []):
             if name.endswith(".png"):
@@ -121,6 +122,24 @@ def codesign_markdown(record: dict, files: dict | None = None) -> str:
               "so its objective (Eq. 2 plus the regularization) can only be lower or equal; Eq. 2 alone usually "
               "follows. Its points stay in the step-1 bands of their pair.", ""]
     return "\n".join(lines)
+
+
+def _metabolic_lines(row: dict) -> list[str]:
+    """The device's effect on the metabolic cost (muscle-driven body): with the gait re-predicted and
+    co-designed; at fixed motion the muscles keep the unassisted solution, so no number there."""
+    if "baseline_cost_of_transport_J_per_kg_m" not in row:
+        return []
+    stages = row["stages"]
+    return ["", f"Metabolic cost of transport (muscle-driven body), unassisted "
+                f"{row['baseline_cost_of_transport_J_per_kg_m']:.3f} J/(kg m) (net "
+                f"{row['baseline_net_cost_of_transport_J_per_kg_m']:.3f}): with the paper's design and the gait "
+                f"re-predicted {stages['repredicted']['cost_of_transport_J_per_kg_m']:.3f} J/(kg m), "
+                f"**{row['repredicted_metabolic_reduction_pct']:.2f} %** less (net "
+                f"{row['repredicted_net_metabolic_reduction_pct']:.2f} %); co-designed "
+                f"{stages['codesign']['cost_of_transport_J_per_kg_m']:.3f} J/(kg m), "
+                f"**{row['codesign_metabolic_reduction_pct']:.2f} %** less (net "
+                f"{row['codesign_net_metabolic_reduction_pct']:.2f} %). The Eq. 2 rows above are the paper's "
+                "measure on the same motions."]
 
 
 def _percent(value) -> str:

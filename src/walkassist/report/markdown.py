@@ -441,6 +441,11 @@ def normative_section(results: StudyResults, findings: list[Finding], files: dic
     return out
 
 
+def metabolic_objective(results: StudyResults) -> bool:
+    """Whether the study's gaits were predicted with the metabolic objective (from their records)."""
+    return any(g.solver.get("settings", {}).get("objective") == "metabolic" for g in results.gaits.values())
+
+
 def render_report(results: StudyResults, findings: list[Finding], files: dict, version: str) -> str:
     """The text of ``report.md`` (figures referenced by the file names in ``files``)."""
     from ..core.labels import speed_label
@@ -476,14 +481,23 @@ def render_report(results: StudyResults, findings: list[Finding], files: dict, v
                 f"the normative gait gives; the speed-specific designs at least **{_percent(lowest)} %**."]
     out += [""]
 
-    out += ["## 1. Predicted gaits", "",
-            _table(("speed (m/s)", "stride time (s)", "stride length (m)", "cadence (steps/min)", "stance (%)",
-                    "Eq. 2 (W)", "Eq. 2 (W/kg)", "IPOPT status", "iterations", "validation"),
-                   [(f"{v:g}", f"{g.stride_time:.3f}", f"{g.stride_length:.3f}", f"{g.cadence:.1f}",
-                     f"{100 * g.stance_fraction:.1f}", f"{g.objective:.2f}", f"{g.objective_per_kg:.3f}",
+    metabolic = any(g.cost_of_transport is not None for g in results.gaits.values())
+    head = ("speed (m/s)", "stride time (s)", "stride length (m)", "cadence (steps/min)", "stance (%)",
+            "Eq. 2 (W)", "Eq. 2 (W/kg)", *(("CoT (J/(kg m))", "net CoT (J/(kg m))") if metabolic else ()),
+            "IPOPT status", "iterations", "validation")
+    rows = []
+    for v, g in results.gaits.items():
+        cost = (() if not metabolic else ("-", "-") if g.cost_of_transport is None else
+                (f"{g.cost_of_transport:.3f}", f"{g.net_cost_of_transport:.3f}"))
+        rows.append((f"{v:g}", f"{g.stride_time:.3f}", f"{g.stride_length:.3f}", f"{g.cadence:.1f}",
+                     f"{100 * g.stance_fraction:.1f}", f"{g.objective:.2f}", f"{g.objective_per_kg:.3f}", *cost,
                      g.solver.get("status", "-"), g.solver.get("iterations", "-"),
-                     "pass" if results.validation[v]["passed"] else "FAIL")
-                    for v, g in results.gaits.items()]), "",
+                     "pass" if results.validation[v]["passed"] else "FAIL"))
+    out += ["## 1. Predicted gaits", "",
+            *([f"Muscle-driven body; gaits of least {'metabolic energy per distance' if metabolic_objective(results) else 'Eq. 2'}"
+               "; CoT = metabolic cost of transport (Bhargava et al. 2004, basal rate included; net: without it).", ""]
+              if metabolic else []),
+            _table(head, rows), "",
             _figure(files, "fig2_joint_angles", "Fig. 2: right-leg joint angles at each speed (knee flexion "
                     "positive; cycle from right heel strike)."), "",
             "### Validation against Bovi et al. 2011", "",

@@ -171,6 +171,9 @@ class SpeedCodesign:
             if gait is not self.baseline:
                 row.update({"objective_nlp": gait.solver["objective_nlp"], "iterations": gait.solver["iterations"],
                             "time_s": gait.solver["time_s"], "stride_time_s": gait.stride_time})
+            if gait.cost_of_transport is not None:
+                row.update({"cost_of_transport_J_per_kg_m": gait.cost_of_transport,
+                            "net_cost_of_transport_J_per_kg_m": gait.net_cost_of_transport})
             rows[name] = row
         record = {
             "speed_m_s": self.speed,
@@ -186,6 +189,24 @@ class SpeedCodesign:
         }
         if self.joint is not None:
             record.update({"joint_fixed_motion_reduction_pct": self.reduction(self.joint_W), "joint_design": self.joint})
+        record.update(self.metabolic_reductions() or {})
+        return record
+
+    def metabolic_reductions(self) -> dict | None:
+        """With a muscle-driven body, the device's effect on the metabolic cost (the gait re-predicted
+        with it, and co-designed with it): the unassisted cost of transport, J/(kg m), and the
+        reductions ``100 (1 - CoT / CoT_0)`` of the gross and the net (basal rate removed) cost, %;
+        None for a torque-driven body (at fixed motion the metabolic cost is not defined: the
+        muscles' states belong to the unassisted motion's solution)."""
+        base = self.baseline
+        if base.cost_of_transport is None:
+            return None
+        record = {"baseline_cost_of_transport_J_per_kg_m": base.cost_of_transport,
+                  "baseline_net_cost_of_transport_J_per_kg_m": base.net_cost_of_transport}
+        for name, gait in (("repredicted", self.repredicted), ("codesign", self.codesigned)):
+            record[f"{name}_metabolic_reduction_pct"] = 100.0 * (1.0 - gait.cost_of_transport / base.cost_of_transport)
+            record[f"{name}_net_metabolic_reduction_pct"] = 100.0 * (
+                1.0 - gait.net_cost_of_transport / base.net_cost_of_transport)
         return record
 
 
@@ -303,6 +324,15 @@ class CodesignResult:
                          f"{r.reduction(r.repredicted_W):9.2f} {r.reduction(r.codesigned_W):11.2f}  "
                          f"{d['u1']:.3f}, {100 * d['v1_m']:.1f}, {d['u2']:.3f}, {100 * d['v2_m']:.1f}, "
                          f"{d['stiffness_N_per_m']:.0f}, {d['free_length_m']:.4f}")
+        for v, r in self.speeds.items():
+            metabolic = r.metabolic_reductions()
+            if metabolic:
+                lines.append(f"{v:6.2f} m/s metabolic cost of transport unassisted "
+                             f"{metabolic['baseline_cost_of_transport_J_per_kg_m']:.3f} J/(kg m): re-predicted with "
+                             f"the paper's design {metabolic['repredicted_metabolic_reduction_pct']:.2f} % less (net "
+                             f"{metabolic['repredicted_net_metabolic_reduction_pct']:.2f} %), co-designed "
+                             f"{metabolic['codesign_metabolic_reduction_pct']:.2f} % less (net "
+                             f"{metabolic['codesign_net_metabolic_reduction_pct']:.2f} %)")
         for v, r in self.speeds.items():
             if r.normative:
                 joint = (f"joint design {r.normative['joint_reduction_pct']:.2f} %, "

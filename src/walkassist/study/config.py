@@ -2,7 +2,11 @@
 
 The shipped default (``default.toml`` in this package, printed by ``walkassist config --show``) is
 the setup of Guzelbulut, Shimono & Suzuki (2023). Every key is required, so a study file is
-self-describing; the only optional keys are the ``[model.contact]`` overrides of the contact law.
+self-describing; the only optional keys are the ``[model.contact]`` overrides of the contact law and
+the keys of the muscle-driven body (``[model] actuation``, ``[gait] objective``,
+``activation_weight``, ``muscle_rate_weight``), whose defaults are the paper's torque-driven body.
+``muscles.toml`` (``walkassist config --show --muscles``) is the same study on the muscle-driven
+body with the metabolic objective.
 Keys carry their SI unit in the name (``height_m``, ``stiffness_N_per_m``).
 
 Any problem with a file becomes one :class:`ConfigError` (an :class:`~walkassist.errors.InputError`)
@@ -33,6 +37,8 @@ from ..errors import InputError
 
 #: Name of the shipped default configuration inside this package.
 DEFAULT_CONFIG_NAME = "default.toml"
+#: Name of the shipped muscle-driven study configuration (``walkassist config --show --muscles``).
+MUSCLE_CONFIG_NAME = "muscles.toml"
 
 
 class ConfigError(InputError):
@@ -120,6 +126,9 @@ class BodyOptions(_Section):
     mtp_damping_N_m_s_per_rad: float = Field(ge=0.0, le=20.0, description="a number in 0-20 N m s/rad")
     contact: ContactConfig = Field(default_factory=ContactConfig,
                                    description="a table of contact-law overrides")
+    actuation: Literal["torques", "muscles"] = Field(
+        "torques", description='"torques" (ideal joint torques, the paper\'s body) or "muscles" (nine muscle-tendon '
+                               'units per leg at hip, knee and ankle); optional, default "torques"')
 
     def model_of(self, height_m: float, mass_kg: float):
         """The :class:`~walkassist.model.HumanModel` of a body of ``height_m`` (m) and ``mass_kg`` (kg)
@@ -135,7 +144,7 @@ class BodyOptions(_Section):
         return HumanModel(height_m, mass_kg, contact=contact,
                           lumbar_angle_deg=self.lumbar_angle_deg, trunk_com_angle_deg=self.trunk_com_angle_deg,
                           toes=self.toes, mtp_stiffness=self.mtp_stiffness_N_m_per_rad,
-                          mtp_damping=self.mtp_damping_N_m_s_per_rad)
+                          mtp_damping=self.mtp_damping_N_m_s_per_rad, actuation=self.actuation)
 
 
 class ModelConfig(BodyOptions):
@@ -173,6 +182,14 @@ class GaitConfig(_Section):
                                    description="a number >= 0 (pelvis residuals between the collocation nodes)")
     tracking_weight: float = Field(ge=0.0, le=1e6,
                                    description="a number >= 0 (normative-kinematics prior; 0 = pure prediction)")
+    objective: Literal["eq2", "metabolic"] = Field(
+        "eq2", description='"eq2" (total positive joint power, paper Eq. 2) or "metabolic" (metabolic energy per '
+                           'distance; model.actuation = "muscles"); optional, default "eq2"')
+    activation_weight: float = Field(1.0, ge=0.0, le=1e6,
+                                     description="a number >= 0 (muscle activations cubed; muscles only); optional")
+    muscle_rate_weight: float = Field(1e-3, ge=0.0, le=1e6,
+                                      description="a number >= 0 (activation and tendon-force rates; muscles only); "
+                                                  "optional")
 
     @field_validator("speeds_m_s")
     @classmethod
@@ -285,6 +302,13 @@ class StudyConfig(_Section):
                              f"one of gait.speeds_m_s = {self.gait.speeds_m_s} m/s")
         return self
 
+    @model_validator(mode="after")
+    def _metabolic_needs_muscles(self) -> "StudyConfig":
+        if self.gait.objective == "metabolic" and self.model.actuation != "muscles":
+            raise InputError("gait.objective", self.gait.objective,
+                             '"eq2" with model.actuation = "torques" ("metabolic" needs model.actuation = "muscles")')
+        return self
+
 
 # ---------------------------------------------------------------------------------------- loading
 def parse_config(text: str, source: str = "<string>") -> StudyConfig:
@@ -355,6 +379,17 @@ def default_config_text() -> str:
 def default_config() -> StudyConfig:
     """The shipped default configuration, parsed and validated."""
     return parse_config(default_config_text(), f"walkassist/study/{DEFAULT_CONFIG_NAME}")
+
+
+def muscle_config_text() -> str:
+    """The shipped muscle-driven study configuration (the default study on the muscle-driven body
+    with the metabolic objective), as TOML text."""
+    return resources.files(__package__).joinpath(MUSCLE_CONFIG_NAME).read_text(encoding="utf-8")
+
+
+def muscle_config() -> StudyConfig:
+    """The shipped muscle-driven study configuration, parsed and validated."""
+    return parse_config(muscle_config_text(), f"walkassist/study/{MUSCLE_CONFIG_NAME}")
 
 
 def config_hash(config: StudyConfig, sections: tuple[str, ...] | None = None) -> str:

@@ -44,6 +44,7 @@ from ..errors import InputError
 from ..formats import write_table
 from ..formats.tables import TRANSLATIONS
 from ..gait import CollocationSettings, Gait, PredictSettings, normative, predict_best, validate
+from ..gait.data.result import METABOLIC_SCALARS
 from ..gait.problems.multistart import continuation_plan
 from ..gait.problems.starts import DEFAULT_STARTS
 from ..optimize import (load_placement, load_stiffness, optimize_placement, optimize_stiffness, placement_table,
@@ -141,6 +142,8 @@ def _gait_summary(directory: Path) -> dict:
     solver = scalars.get("solver", {})
     entry = {k: scalars[k] for k in ("speed_m_s", "stride_time_s", "stride_length_m", "cadence_steps_per_min",
                                      "stance_fraction", "objective_W", "objective_W_per_kg", "max_pelvis_residual")}
+    # the metabolic cost of a muscle-driven gait (None for the others; absent in older gait folders)
+    entry.update({k: scalars.get(k) for k in METABOLIC_SCALARS})
     entry.update({"solver_status": solver.get("status"), "iterations": solver.get("iterations"),
                   "validation_passed": validation["passed"], "validation_failures": validation["failures"],
                   "kinetics_passed": validation["kinetics_passed"], "kinetics_failures": validation["kinetics_failures"]})

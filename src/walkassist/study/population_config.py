@@ -262,7 +262,7 @@ class SizesConfig(_Section):
 
 class PopulationModelConfig(BodyOptions):
     """What every body of the population shares: the study's ``[model]`` keys other than
-    ``height_m`` and ``mass_kg`` (geometry, toe segment, contact law)."""
+    ``height_m`` and ``mass_kg`` (geometry, toe segment, contact law, actuation)."""
 
     def human_model(self, height_m: float, mass_kg: float):
         """The :class:`~walkassist.model.HumanModel` of one body (m, kg) with these options."""
@@ -284,6 +284,13 @@ class PopulationStudyConfig(_Section):
     def _no_continuation(self) -> "PopulationStudyConfig":
         if self.gait.continuation:
             raise InputError("gait.continuation", True, "false (every body and speed is one independent task)")
+        return self
+
+    @model_validator(mode="after")
+    def _metabolic_needs_muscles(self) -> "PopulationStudyConfig":
+        if self.gait.objective == "metabolic" and self.model.actuation != "muscles":
+            raise InputError("gait.objective", self.gait.objective,
+                             '"eq2" with model.actuation = "torques" ("metabolic" needs model.actuation = "muscles")')
         return self
 
 

@@ -52,6 +52,11 @@ class Actuation:
         x rows, by name), or None (nothing to keep)."""
         return None
 
+    def ipopt_options(self) -> dict:
+        """IPOPT options the actuation's NLP needs (none by default); a problem's settings
+        (``CollocationSettings.extra_ipopt``) override them."""
+        return {}
+
     def coordinate_bounds(self) -> dict[str, tuple[float, float]]:
         """Bounds on coordinates (name -> (lower, upper), rad or m) that the actuation needs on top
         of the problem's ranges of motion (the intersection is used)."""

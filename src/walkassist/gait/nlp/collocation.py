@@ -285,6 +285,11 @@ class CollocationNLP(ABC):
     def _parameter_vector(self) -> ca.SX:
         """The NLP parameters, one column of symbols."""
 
+    def _ipopt_options(self) -> dict:
+        """IPOPT options the problem's actuation asks for (:meth:`.actuation.Actuation.ipopt_options`),
+        below the settings' ``extra_ipopt``."""
+        return {}
+
     def _expand(self, *expressions) -> list:
         """``expressions`` with the lifted symbols replaced by the functions of their arguments
         (one substitution, so the expressions share the functions' subexpressions)."""
@@ -326,6 +331,7 @@ class CollocationNLP(ABC):
                 "ipopt.sb": "yes",  # no banner on stdout
                 "print_time": False, "record_time": True,
             }
+            options.update({f"ipopt.{k}": v for k, v in self._ipopt_options().items()})
             options.update({f"ipopt.{k}": v for k, v in st.extra_ipopt})
             load_ipopt_single_threaded()
             x, p, g = self.variables(), self._parameter_vector(), ca.vertcat(*self._g)
@@ -471,6 +477,9 @@ class HalfCycleProblem(CollocationNLP):
         self.joint_power = self.tau[joints, :] * self.v[joints, :]
         self._constraints()
         self.actuation.add_to(self)
+
+    def _ipopt_options(self) -> dict:
+        return self.actuation.ipopt_options()
 
     def add_variables(self, name: str, rows: int, scale, lower, upper, cols: int | None = None) -> ca.SX:
         """Declare decision variables of the actuation: ``rows`` x ``cols`` (default: one per node),

@@ -60,6 +60,12 @@ class CoupledProblems(CollocationNLP):
             self._lbg += p._lbg
             self._ubg += p._ubg
 
+    def _ipopt_options(self) -> dict:
+        options = {}
+        for problem in self.problems:
+            options.update(problem._ipopt_options())
+        return options
+
     def objective(self, objectives) -> ca.SX:
         """The mean of the problems' objectives (one per problem, in order)."""
         if len(objectives) != len(self.problems):
@@ -105,7 +111,7 @@ class CoupledProblems(CollocationNLP):
         design = np.asarray(design, dtype=float)
         x0, p = [], []
         for problem, guess, values in zip(self.problems, guesses, parameters):
-            guess = Trajectory(guess.q, guess.qd, guess.qdd, guess.half_period, design)
+            guess = Trajectory(guess.q, guess.qd, guess.qdd, guess.half_period, design, guess.extra)
             x0.append(problem.initial_point(guess, values)[:-self._n_design])
             p.append(problem.parameter_values(values))
         x, info = self.solve_packed(objective, np.concatenate(x0 + [design]), np.concatenate(p), what)

@@ -8,16 +8,16 @@ Notes
 -----
 Variables at every node ``k = 0..N`` (one row per unit, in ``muscle_names`` order; scaled by
 the model's ``bounds``): activation ``a``, normalized tendon force ``f``, its rate ``df/dt``
-(scale 100 1/s), excitation ``e`` and activation rate ``da/dt`` (scale
-:data:`ACTIVATION_RATE_SCALE`). With ``h = T / (2 N)``:
+(scale 100 1/s) and excitation ``e``. With ``h = T / (2 N)``:
 
 * collocation, trapezoidal in the derivatives, as the velocities of the kinematics
-  (``v_k+1 = v_k + h/2 (a_k + a_k+1)``): ``a_k+1 = a_k + h/2 (da_k + da_k+1)``,
-  ``f_k+1 = f_k + h/2 (df_k + df_k+1)`` -- the rates are piecewise linear, the states
-  piecewise quadratic between nodes;
+  (``v_k+1 = v_k + h/2 (a_k + a_k+1)``): ``f_k+1 = f_k + h/2 (df_k + df_k+1)`` and, with the
+  activation dynamics ``da/dt = g(e, a)`` of De Groote et al. (2016),
+  ``a_k+1 = a_k + h/2 (g(e_k, a_k) + g(e_k+1, a_k+1))`` -- the rates are piecewise linear, the
+  states piecewise quadratic between nodes;
 * at the nodes ``k = 0..N-1`` (the last node is the mirror of the first, so its rows are
   implied, as the pelvis residuals'): the Hill equilibrium of each unit (in maximal isometric
-  forces), its activation dynamics ``tau_a (da/dt - f(e, a)) = 0``, and the joint moments: for
+  forces) and the joint moments: for
   each muscle-driven coordinate ``c`` (hip, knee, ankle of each leg)
   ``tau_c = sum_m r_mc F_T,m + tau_passive,c(q_c, qd_c)``, in units of 0.01 body weight x 1 m,
   where ``tau`` are the free joint rows of the inverse dynamics (net of any device's share);
@@ -54,14 +54,19 @@ from ...model.muscles.passive import passive_moment
 from ..data.storage import MUSCLE_STATES
 from .actuation import Actuation
 
-#: The muscle variables, in the order they are declared (each rows = units x nodes).
-MUSCLE_VARIABLES = MUSCLE_STATES
-#: Bound and scale of the activation rate, 1/s: the fastest activation of De Groote et al.'s
-#: dynamics is ``(1 - 0.01) / (0.015 s x 0.515)``, about 128 1/s.
-ACTIVATION_RATE_LIMIT = 200.0
-ACTIVATION_RATE_SCALE = 100.0
+#: The muscle variables of the NLP, in the order they are declared (each rows = units x nodes);
+#: the activation rate of ``Gait.muscle_states`` follows from the excitation and the activation.
+MUSCLE_VARIABLES = ("activation", "tendon_force", "tendon_force_rate", "excitation")
 #: Unit of the joint-moment rows, body weights x 1 m (as the toe model's passive rows).
 MOMENT_ROW_SCALE_BW_M = 0.01
+#: IPOPT options of a muscle-driven NLP (measured at 25 and 50 intervals, 1.3 m/s, 2026-12-23,
+#: docs/gait.md "Muscle-driven prediction"): the barrier parameter starts at 1e-3, not IPOPT's
+#: 0.1 -- at 0.1 the barrier of the 72 bounded muscle variables per node, most of them near
+#: their bounds (activations and excitations at 0.01, slack tendons), outweighs the objective and
+#: lifts every activation, and IPOPT spent its first 110 of 374 iterations there (170 in all
+#: with 1e-3); MUMPS orders the KKT matrix with METIS (a third of the factorization time of its
+#: automatic choice here).
+MUSCLE_IPOPT_OPTIONS = {"mu_init": 1e-3, "mumps_pivot_order": 5}
 #: Static optimization of the start: weight of the squared activations against the squared
 #: moment error in units of 0.01 body weight x 1 m (measured at 25 intervals, 1.3 m/s,
 #: 2026-12-23: 147 IPOPT iterations; with 0.1 286, with 0.01 227).
@@ -119,6 +124,9 @@ class Muscles(Actuation):
     def key(self) -> tuple:
         return (self.name, repr(self.muscles.settings))
 
+    def ipopt_options(self) -> dict:
+        return dict(MUSCLE_IPOPT_OPTIONS)
+
     def coordinate_bounds(self) -> dict[str, tuple[float, float]]:
         return dict(self.muscles.bounds.coordinates)
 
@@ -130,28 +138,17 @@ class Muscles(Actuation):
             raise ValueError("a Muscles actuation belongs to one problem; make a new one for another")
         m, b = self.muscles, self.muscles.bounds
         n = len(m.muscle_names)
-        rate = np.full(n, ACTIVATION_RATE_LIMIT)
-        declared = {
-            "activation": (b.activation.scale, b.activation.lower, b.activation.upper),
-            "tendon_force": (b.tendon_force.scale, b.tendon_force.lower, b.tendon_force.upper),
-            "tendon_force_rate": (b.tendon_force_rate.scale, b.tendon_force_rate.lower, b.tendon_force_rate.upper),
-            "excitation": (b.excitation.scale, b.excitation.lower, b.excitation.upper),
-            "activation_rate": (np.full(n, ACTIVATION_RATE_SCALE), -rate, rate),
-        }
-        values = {name: problem.add_variables(name, n, *declared[name]) for name in MUSCLE_VARIABLES}
-        a, f, df, e, da = (values[name] for name in MUSCLE_VARIABLES)
-        h = problem.half / problem.settings.nodes
-        problem.add_constraint(a[:, 1:] - a[:, :-1] - 0.5 * h * (da[:, 1:] + da[:, :-1]), 0.0, 0.0)
-        problem.add_constraint(f[:, 1:] - f[:, :-1] - 0.5 * h * (df[:, 1:] + df[:, :-1]), 0.0, 0.0)
+        declared = {name: getattr(b, name) for name in MUSCLE_VARIABLES}
+        values = {name: problem.add_variables(name, n, v.scale, v.lower, v.upper) for name, v in declared.items()}
+        a, f, df, e = (values[name] for name in MUSCLE_VARIABLES)
         swap = swap_units(m.muscle_names)
         for name in MUSCLE_VARIABLES:
-            scale = declared[name][0]
-            problem.add_constraint((values[name][:, -1] - values[name][swap, 0]) / scale, 0.0, 0.0)
+            problem.add_constraint((values[name][:, -1] - values[name][swap, 0]) / declared[name].scale, 0.0, 0.0)
         nodes = slice(0, problem.n_nodes - 1)
         names = problem.names
         moments = {c: 0 for c in m.muscle_coordinates}
         functions: dict[str, ca.Function] = {}
-        equilibrium, activation, metabolic = [], [], []
+        equilibrium, derivative, metabolic = [], [], []
         for i, unit in enumerate(m.muscle_names):
             kind = unit[:-2]
             if kind not in functions:
@@ -165,10 +162,15 @@ class Muscles(Actuation):
                 moments[c] = moments[c] + y[j, :]
             k = len(crossed)
             equilibrium.append(y[k, :])
-            activation.append(y[k + 1, :])
+            derivative.append(y[k + 1, :])
             metabolic.append(y[k + 2, :])
+        # node N's activation derivative is node 0's of the mirrored unit (symmetry of e and a)
+        da = ca.vertcat(*derivative)
+        da = ca.horzcat(da, da[swap, 0])
+        h = problem.half / problem.settings.nodes
+        problem.add_constraint(a[:, 1:] - a[:, :-1] - 0.5 * h * (da[:, 1:] + da[:, :-1]), 0.0, 0.0)
+        problem.add_constraint(f[:, 1:] - f[:, :-1] - 0.5 * h * (df[:, 1:] + df[:, :-1]), 0.0, 0.0)
         problem.add_constraint(ca.vertcat(*equilibrium), 0.0, 0.0)
-        problem.add_constraint(ca.vertcat(*activation), 0.0, 0.0)
         unit_moment = MOMENT_ROW_SCALE_BW_M * problem.weight
         for c in m.muscle_coordinates:
             j = names.index(c)
@@ -196,7 +198,8 @@ class Muscles(Actuation):
         for name in MUSCLE_VARIABLES:
             half = np.asarray(trajectory.extra[name], dtype=float).T
             out[name] = np.vstack([half, half[1:, swap]])
-        return out
+        out["activation_rate"] = self.muscles.activation_derivative(out["excitation"].T, out["activation"].T).T
+        return {name: out[name] for name in MUSCLE_STATES}
 
 
 def actuation_of(model: HumanModel) -> Actuation | None:
@@ -259,11 +262,9 @@ def start_states(model: HumanModel, muscles: MuscleActuation, q, qd, qdd, half_p
     rate_bounds = (muscles.bounds.tendon_force_rate.lower[:, None], muscles.bounds.tendon_force_rate.upper[:, None])
     tendon_force = muscles.equilibrium_tendon_force(q.T, activation, qd.T)
     tendon_force_rate = np.clip(_periodic_rate(tendon_force, swap, h), *rate_bounds)
-    activation_rate = _periodic_rate(activation, swap, h)
-    excitation = _inverse_activation(muscles, activation, activation_rate)
-    activation_rate = muscles.activation_derivative(excitation, activation)
+    excitation = _inverse_activation(muscles, activation, _periodic_rate(activation, swap, h))
     return {"activation": activation, "tendon_force": tendon_force, "tendon_force_rate": tendon_force_rate,
-            "excitation": excitation, "activation_rate": activation_rate}
+            "excitation": excitation}
 
 
 def _periodic_rate(values: np.ndarray, swap: np.ndarray, h: float) -> np.ndarray:

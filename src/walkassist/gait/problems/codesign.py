@@ -38,6 +38,7 @@ from ..data.speeds import distinct_speeds, gait_per_speed
 from ..nlp.cache import NLPCache, body_key
 from ..nlp.collocation import HalfCycleProblem
 from ..nlp.coupled import CoupledProblems
+from ..nlp.muscles import actuation_of
 from .predict import check_prediction, prediction_objective, prior_targets
 from .settings import PredictSettings
 from .starts import resample
@@ -62,10 +63,11 @@ def codesign_nlp(model: HumanModel, speed: float, settings: PredictSettings, spr
     bodies = tuple(tuple(b) for b in spring_bodies)
 
     def build():
-        problem = HalfCycleProblem(model, speed, settings.collocation, spring_bodies=bodies, spring_design=design)
+        problem = HalfCycleProblem(model, speed, settings.collocation, spring_bodies=bodies, spring_design=design,
+                                   actuation=actuation_of(model))
         return prediction_objective(problem, settings, prior)
 
-    key = (body_key(model), settings, prior, bodies, design.names, design.matrix, design.offset)
+    key = (body_key(model), model.actuation, settings, prior, bodies, design.names, design.matrix, design.offset)
     problem, objective, regularization = cache.get("codesign", key, build)
     problem.spring_design = design
     problem.speed = speed
@@ -178,13 +180,15 @@ def shared_codesign_nlp(model: HumanModel, speeds, settings: PredictSettings, sp
     def build():
         symbol = ca.SX.sym("design", len(design.names))
         built = [prediction_objective(HalfCycleProblem(model, v, settings.collocation, spring_bodies=bodies,
-                                                       spring_design=design, design_symbol=symbol), settings, prior)
+                                                       spring_design=design, design_symbol=symbol,
+                                                       actuation=actuation_of(model)), settings, prior)
                  for v in speeds]
         coupled = CoupledProblems([problem for problem, _, _ in built])
         terms = [ca.vertcat(objective, regularization) for _, objective, regularization in built]
         return coupled, coupled.objective([objective for _, objective, _ in built]), terms
 
-    key = (body_key(model), settings, prior, len(speeds), bodies, design.names, design.matrix, design.offset)
+    key = (body_key(model), model.actuation, settings, prior, len(speeds), bodies, design.names, design.matrix,
+           design.offset)
     coupled, objective, terms = cache.get("shared_codesign", key, build)
     coupled.spring_design = design
     for problem, v in zip(coupled.problems, speeds):

@@ -16,6 +16,7 @@ from ...model import COORDINATE_NAMES, JOINT_NAMES, HumanModel
 from ..data.result import Gait
 from ..nlp.cache import NLPCache, body_key
 from ..nlp.collocation import CollocationSettings, Trajectory, check_integer
+from ..nlp.muscles import MUSCLE_VARIABLES
 from .track import track_reference
 
 #: Named initializations of :func:`~walkassist.gait.predict` and their labels in ``Gait.solver["starts"]``: the
@@ -51,7 +52,8 @@ def resample(gait: Gait, nodes: int, speed: float) -> Trajectory:
     """First half cycle of ``gait`` on ``nodes`` intervals, its forward motion rescaled to ``speed``.
 
     The joint motion keeps its phase; the pelvis's forward position and velocity are scaled by
-    ``speed / gait.speed`` so the guess travels at the new speed with the same stride time.
+    ``speed / gait.speed`` so the guess travels at the new speed with the same stride time. A
+    muscle-driven gait's muscle variables come along (``Trajectory.extra``, units x nodes).
     """
     half = 0.5 * gait.stride_time
     t = np.linspace(0.0, half, nodes + 1)
@@ -64,7 +66,11 @@ def resample(gait: Gait, nodes: int, speed: float) -> Trajectory:
     q[:, tx] = (q[:, tx] - q[0, tx]) * ratio
     qd[:, tx] *= ratio
     qdd[:, tx] *= ratio
-    return Trajectory(q, qd, qdd, half)
+    extra = {}
+    if gait.muscle_states is not None:
+        extra = {name: np.array([np.interp(t, gait.time, column) for column in gait.muscle_states[name].T])
+                 for name in MUSCLE_VARIABLES}
+    return Trajectory(q, qd, qdd, half, extra=extra)
 
 
 def tracked_key(model: HumanModel, speed: float, collocation: CollocationSettings, start: str) -> tuple:
@@ -156,7 +162,7 @@ def perturbed_start(gait: Gait, seed: int, degrees: float = RESTART_DEGREES, har
         q[:, column] += scale * curve
         qd[:, column] += scale * (np.cos(angle) * omega) @ amplitude
         qdd[:, column] -= scale * (np.sin(angle) * omega**2) @ amplitude
-    return Gait.from_motion(gait.model, gait.speed, gait.time, q, qd, qdd)
+    return Gait.from_motion(gait.model, gait.speed, gait.time, q, qd, qdd, muscle_states=gait.muscle_states)
 
 
 def start_label(start: Gait | str | None) -> str:

@@ -322,25 +322,29 @@ class MuscleActuation:
         -------
         casadi.Function
             ``z -> y``, ``z = (angles, angular rates of the coordinates it crosses, activation,
-            tendon_force, tendon_force_rate, excitation, activation_rate)`` (rad, rad/s, -, -,
-            1/s, -, 1/s; the coordinates in the order of :meth:`crossed_coordinates`) and
-            ``y = (its generalized forces on those coordinates (N m), equilibrium residual,
-            activation residual, metabolic power (W))``: the rows of :class:`MuscleOutputs`
-            that belong to the unit (its share of ``muscle_moments``).
+            tendon_force, tendon_force_rate, excitation)`` (rad, rad/s, -, -, 1/s, -; the
+            coordinates in the order of :meth:`crossed_coordinates`) and ``y = (its generalized
+            forces on those coordinates (N m), equilibrium residual, activation derivative
+            ``da/dt = f(e, a)`` (1/s), metabolic power (W))``: the unit's share of
+            ``muscle_moments``, its ``equilibrium_residuals`` and ``metabolic_power`` rows, and
+            :meth:`activation_derivative`.
         """
         p = self.parameters[self._unit_index(name)]
         unit = self.geometry.units[p.kind]
         n = len(unit.coordinates)
-        z = ca.SX.sym("z", 2 * n + 5)
+        z = ca.SX.sym("z", 2 * n + 4)
         angles, rates = [z[j] for j in range(n)], [z[n + j] for j in range(n)]
-        a, f, df, e, da = (z[2 * n + k] for k in range(5))
+        a, f, df, e = (z[2 * n + k] for k in range(4))
         arms = [arm(angles) for arm in unit.moment_arms]
         velocity = 0.0
         for arm, rate in zip(arms, rates):
             velocity = velocity - arm * rate
-        out = self._unit(p, unit.length(angles), velocity, a, f, df, e, da)
-        y = ca.vertcat(*[arm * out["tendon_force"] for arm in arms], out["equilibrium_residual"],
-                       out["activation_residual"], out["metabolic_power"])
+        out = self._unit(p, unit.length(angles), velocity, a, f, df, e)
+        s = self.settings
+        derivative = dyn.activation_rate(e, a, s.activation_time_constant, s.deactivation_time_constant,
+                                         s.activation_smoothing)
+        y = ca.vertcat(*[arm * out["tendon_force"] for arm in arms], out["equilibrium_residual"], derivative,
+                       out["metabolic_power"])
         return ca.Function(f"unit_{p.kind}", [z], [y], ["z"], ["y"])
 
     def crossed_coordinates(self, name: str) -> tuple[str, ...]:

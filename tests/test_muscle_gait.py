@@ -1,0 +1,268 @@
+"""The muscle-driven gait NLP (walkassist.gait.nlp.muscles) and what comes out of it.
+
+Fast checks: each unit's one-column function against the whole-body evaluation of the model
+layer (an independent path through the same laws) and against finite differences; left/right
+symmetry of the muscles; the Lagrangian Hessian assembled from the units' derivatives against
+CasADi's symbolic Hessian of the whole muscle-driven NLP; the metabolic objective's gradient
+against finite differences; the start's inverse activation dynamics; zero-weight invariants; the
+settings, configuration and command-line checks. The solves (coarse meshes) are marked slow.
+"""
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from walkassist import HumanModel
+from walkassist.errors import InputError
+from walkassist.gait import CollocationSettings, Gait, NLPCache, PredictSettings
+from walkassist.gait.nlp.collocation import swap_legs
+from walkassist.gait.nlp.lifted import lifted_hessian
+from walkassist.gait.nlp.muscles import MUSCLE_VARIABLES, _inverse_activation, swap_units
+from walkassist.gait.nlp.terms import MetabolicCost
+from walkassist.gait.problems.predict import prediction
+from walkassist.gait.problems.settings import MUSCLE_DEFAULTS
+
+
+@pytest.fixture(scope="module")
+def body() -> HumanModel:
+    return HumanModel(actuation="muscles")
+
+
+def walking_columns(muscles, rng, frames):
+    """Seeded joint angles within the geometry's fit range, rates and muscle variables."""
+    names = muscles.coordinate_names
+    q = np.zeros((len(names), frames))
+    for c, (low, high) in muscles.bounds.coordinates.items():
+        q[names.index(c)] = rng.uniform(low + 0.05, high - 0.05, frames)
+    qd = rng.uniform(-4.0, 4.0, q.shape)
+    n = len(muscles.muscle_names)
+    return (q, qd, rng.uniform(0.05, 0.95, (n, frames)), rng.uniform(0.05, 1.5, (n, frames)),
+            rng.uniform(-20.0, 20.0, (n, frames)), rng.uniform(0.05, 0.95, (n, frames)))
+
+
+def unit_arguments(muscles, name, q, qd, a, f, df, e, k):
+    """The one-column argument of ``name``'s unit function at frame ``k``."""
+    names = muscles.coordinate_names
+    i = muscles.muscle_names.index(name)
+    rows = [names.index(c) for c in muscles.crossed_coordinates(name)]
+    return np.concatenate([q[rows, k], qd[rows, k], [a[i, k], f[i, k], df[i, k], e[i, k]]])
+
+
+def test_each_unit_function_equals_the_whole_body_evaluation(body, rng):
+    """Moments, equilibrium residual, activation derivative and metabolic power of every unit as
+    MuscleActuation.evaluate gives them (its moments summed over the units)."""
+    muscles = body.muscles
+    q, qd, a, f, df, e = walking_columns(muscles, rng, 6)
+    whole = muscles.evaluate(q, qd, a, f, df, e)
+    derivative = muscles.activation_derivative(e, a)
+    names = muscles.coordinate_names
+    moments = np.zeros((len(names), q.shape[1]))
+    for i, unit in enumerate(muscles.muscle_names):
+        function = muscles.unit_function(unit)
+        crossed = muscles.crossed_coordinates(unit)
+        for k in range(q.shape[1]):
+            y = function(unit_arguments(muscles, unit, q, qd, a, f, df, e, k)).full().ravel()
+            for j, c in enumerate(crossed):
+                moments[names.index(c), k] += y[j]
+            n = len(crossed)
+            assert y[n] == pytest.approx(whole.equilibrium_residuals[i, k], abs=1e-12)
+            assert y[n + 1] == pytest.approx(derivative[i, k], rel=1e-12, abs=1e-12)
+            assert y[n + 2] == pytest.approx(whole.metabolic_power[i, k], rel=1e-12, abs=1e-9)
+    np.testing.assert_allclose(moments, whole.muscle_moments, rtol=1e-12, atol=1e-9)
+
+
+def test_unit_function_jacobians_equal_finite_differences(body, rng):
+    """The derivatives IPOPT sees of every unit kind (central differences, step 1e-6)."""
+    muscles = body.muscles
+    q, qd, a, f, df, e = walking_columns(muscles, rng, 1)
+    for unit in muscles.muscle_names[:9]:
+        function = muscles.unit_function(unit)
+        z = unit_arguments(muscles, unit, q, qd, a, f, df, e, 0)
+        symbol = ca.SX.sym("z", z.size)
+        jacobian = ca.Function("j", [symbol], [ca.jacobian(function(symbol), symbol)])
+        exact = jacobian(z).full()
+        step = 1e-6 * np.maximum(1.0, np.abs(z))
+        numeric = np.column_stack([(function(z + s * np.eye(z.size)[j]).full().ravel()
+                                    - function(z - s * np.eye(z.size)[j]).full().ravel()) / (2 * s)
+                                   for j, s in enumerate(step)])
+        np.testing.assert_allclose(exact, numeric, rtol=1e-5, atol=1e-6 * max(1.0, np.abs(exact).max()))
+
+
+def test_mirrored_legs_give_mirrored_muscles(body, rng):
+    """Swapping the legs' coordinates and the left/right units swaps every output."""
+    muscles = body.muscles
+    q, qd, a, f, df, e = walking_columns(muscles, rng, 4)
+    legs, units = swap_legs(muscles.coordinate_names), swap_units(muscles.muscle_names)
+    assert np.array_equal(units[units], np.arange(len(units)))
+    direct = muscles.evaluate(q, qd, a, f, df, e)
+    mirrored = muscles.evaluate(q[legs], qd[legs], a[units], f[units], df[units], e[units])
+    np.testing.assert_allclose(mirrored.joint_moments, direct.joint_moments[legs], rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(mirrored.metabolic_power, direct.metabolic_power[units], rtol=1e-12)
+    np.testing.assert_allclose(mirrored.equilibrium_residuals, direct.equilibrium_residuals[units], atol=1e-12)
+
+
+def test_inverse_activation_dynamics_recovers_the_excitation(body, rng):
+    muscles = body.muscles
+    n = len(muscles.muscle_names)
+    a = rng.uniform(0.05, 0.9, (n, 7))
+    e = rng.uniform(0.02, 0.98, (n, 7))
+    rate = muscles.activation_derivative(e, a)
+    np.testing.assert_allclose(_inverse_activation(muscles, a, rate), e, atol=1e-12)
+
+
+@pytest.fixture(scope="module")
+def small_problem(body):
+    """The muscle-driven metabolic prediction NLP on 10 intervals."""
+    settings = PredictSettings.for_muscles(collocation=CollocationSettings(nodes=10))
+    problem, objective, _, parameters = prediction(body, 1.2, settings, NLPCache())
+    return problem, objective, parameters
+
+
+def random_point(problem, parameters, seed):
+    """Seeded packed variables inside the bounds (half period 0.55 s), parameters and multipliers."""
+    rng = np.random.default_rng(seed)
+    lbx, ubx = problem.bounds()
+    low, high = np.where(np.isfinite(lbx), lbx, -1.0), np.where(np.isfinite(ubx), ubx, 1.0)
+    x = low + (high - low) * rng.uniform(0.2, 0.8, lbx.size)
+    x[problem.n_q * problem.n_nodes * 3] = 0.55
+    return x, problem.parameter_values(parameters), rng.normal(size=ca.vertcat(*problem._g).shape[0])
+
+
+def test_two_small_functions_assemble_the_symbolic_hessian():
+    """Columns of two different small functions (as the dynamics and a muscle unit) in one NLP."""
+    z2, z3 = ca.SX.sym("z", 2), ca.SX.sym("z", 3)
+    first = ca.Function("first", [z2], [ca.vertcat(z2[0] ** 2 * z2[1], ca.exp(0.4 * z2[1]))])
+    second = ca.Function("second", [z3], [ca.vertcat(ca.sin(z3[0]) * z3[2] + z3[1] ** 3)])
+    x, p = ca.SX.sym("x", 4), ca.SX.sym("p")
+    y1, y2 = ca.SX.sym("y1", 2, 2), ca.SX.sym("y2", 1, 2)
+    z_first = ca.horzcat(ca.vertcat(x[0], x[1] * x[3]), ca.vertcat(x[2], p * x[0]))
+    z_second = ca.horzcat(ca.vertcat(x[1], x[2] ** 2, x[3]), ca.vertcat(x[3] * x[0], x[1], p))
+    lifted = [(y1, z_first), (y2, z_second, second)]
+    f = y1[0, 0] * y2[0, 1] + y1[1, 1] ** 2 + ca.sumsqr(x)
+    g = ca.vertcat(y2[0, 0] - x[0] * y1[0, 1], ca.sin(y1[1, 0]) + x[3])
+    lam_f, lam_g = ca.SX.sym("lam_f"), ca.SX.sym("lam_g", 2)
+    values = [ca.vec(first.map(2)(z_first)), ca.vec(second.map(2)(z_second))]
+    lagrangian = ca.substitute(lam_f * f + ca.dot(lam_g, g), ca.vertcat(ca.vec(y1), ca.vec(y2)), ca.vertcat(*values))
+    reference = ca.Function("reference", [x, p, lam_f, lam_g], [ca.triu(ca.hessian(lagrangian, x)[0])])
+    ours = lifted_hessian(x, p, f, g, lifted, first)
+    rng = np.random.default_rng(11)
+    for _ in range(4):
+        args = (rng.normal(size=4), rng.normal(), rng.normal(), rng.normal(size=2))
+        expected = ca.densify(reference(*args)).full()
+        np.testing.assert_allclose(ca.densify(ours(*args)).full(), expected, rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.slow
+def test_the_muscle_nlp_hessian_equals_casadis(small_problem):
+    """The Hessian assembled from the dynamics' and the 9 unit kinds' own derivatives equals
+    CasADi's symbolic Hessian of the whole Lagrangian (the units substituted)."""
+    problem, objective, parameters = small_problem
+    x, p, g = problem.variables(), problem._parameter_vector(), ca.vertcat(*problem._g)
+    assert sum(len(entry) == 3 for entry in problem._lifted) == len(problem.model.muscles.muscle_names)
+    lam_f, lam_g = ca.SX.sym("lam_f"), ca.SX.sym("lam_g", g.shape[0])
+    f_expanded, g_expanded = problem._expand(objective, g)
+    reference = ca.Function("reference", [x, p, lam_f, lam_g],
+                            [ca.triu(ca.hessian(lam_f * f_expanded + ca.dot(lam_g, g_expanded), x)[0])])
+    ours = lifted_hessian(x, p, objective, g, problem._lifted, problem._dynamics)
+    xv, pv, multipliers = random_point(problem, parameters, 5)
+    expected = ca.densify(reference(xv, pv, 0.7, multipliers)).full()
+    np.testing.assert_allclose(ca.densify(ours(xv, pv, 0.7, multipliers)).full(), expected, rtol=1e-9,
+                               atol=1e-12 * np.abs(expected).max())
+
+
+def test_metabolic_cost_gradient_equals_finite_differences(small_problem):
+    problem, _, parameters = small_problem
+    cost = MetabolicCost().expression(problem)
+    x, p = problem.variables(), problem._parameter_vector()
+    expanded = problem._expand(cost)[0]
+    function = ca.Function("cost", [x, p], [expanded])
+    gradient = ca.Function("gradient", [x, p], [ca.gradient(expanded, x)])
+    xv, pv, _ = random_point(problem, parameters, 6)
+    exact = gradient(xv, pv).full().ravel()
+    rng = np.random.default_rng(8)
+    for j in rng.choice(np.flatnonzero(exact), 25, replace=False):
+        step = 1e-6 * max(1.0, abs(xv[j]))
+        up, down = xv.copy(), xv.copy()
+        up[j] += step
+        down[j] -= step
+        numeric = (function(up, pv) - function(down, pv)).full().item() / (2 * step)
+        assert numeric == pytest.approx(exact[j], rel=1e-5, abs=1e-7 * np.abs(exact).max())
+
+
+def test_muscle_bounds_and_variables_are_declared(small_problem):
+    problem, _, _ = small_problem
+    muscles = problem.model.muscles
+    lbx, ubx = problem.bounds()
+    names = problem.names
+    for c, (low, high) in muscles.bounds.coordinates.items():
+        j = names.index(c)
+        column = slice(j, problem.n_q * problem.n_nodes, problem.n_q)
+        assert np.all(lbx[column] >= low - 1e-15) and np.all(ubx[column] <= high + 1e-15)
+    assert [b.name for b in problem._blocks] == list(MUSCLE_VARIABLES)
+    assert problem.actuation.torque_joints(problem.model) == ("lumbar_extension", "neck_flexion")
+    assert problem.actuation.ipopt_options()["mu_init"] == 1e-3
+
+
+def test_muscle_weights_do_not_change_a_torque_driven_nlp():
+    """The muscle terms are not part of a torque-driven objective: any weight gives the same one."""
+    values = []
+    for weight in (0.0, 7.0):
+        settings = PredictSettings(collocation=CollocationSettings(nodes=10), activation_weight=weight,
+                                   muscle_rate_weight=weight)
+        problem, objective, _, parameters = prediction(HumanModel(), 1.2, settings, NLPCache())
+        x, p, _ = random_point(problem, parameters, 3)
+        values.append(problem.evaluate_packed(objective, x, parameters).item())
+    assert values[0] == values[1]
+
+
+def test_zero_muscle_weights_leave_only_the_main_terms(body):
+    settings = PredictSettings.for_muscles(activation_weight=0.0, muscle_rate_weight=0.0)
+    keys = {t.key for t in settings.terms((), "muscles") if t.included}
+    assert "activation_weight" not in keys and "muscle_rate_weight" not in keys
+    assert {t.key for t in settings.terms((), "muscles")} >= {"activation_weight", "muscle_rate_weight"}
+
+
+def test_the_metabolic_objective_needs_muscles():
+    with pytest.raises(InputError, match="settings.objective"):
+        from walkassist.gait import predict
+
+        predict(HumanModel(), 1.3, settings=PredictSettings(objective="metabolic"), initial_guess="normative")
+    with pytest.raises(InputError, match="settings.objective"):
+        PredictSettings(objective="energy")
+
+
+def test_the_shipped_muscle_study_has_the_muscle_defaults():
+    from walkassist.study.config import default_config, muscle_config
+    from walkassist.study.pipeline import predict_settings
+
+    config = muscle_config()
+    assert config.model.actuation == "muscles" and config.codesign.enabled
+    assert predict_settings(config.gait) == PredictSettings.for_muscles()
+    assert set(MUSCLE_DEFAULTS) <= set(type(config.gait).model_fields)
+    default = default_config()
+    assert default.model.actuation == "torques" and predict_settings(default.gait) == PredictSettings()
+
+
+def test_a_metabolic_study_on_a_torque_body_is_a_one_line_error():
+    from walkassist.study.config import ConfigError, muscle_config_text, parse_config
+
+    text = muscle_config_text().replace('actuation = "muscles"', 'actuation = "torques"')
+    with pytest.raises(ConfigError, match='gait.objective'):
+        parse_config(text)
+    with pytest.raises(ConfigError, match="model.actuation"):
+        parse_config(muscle_config_text().replace('actuation = "muscles"', 'actuation = "springs"'))
+
+
+def test_gait_muscle_states_are_checked(body):
+    from walkassist.gait import synthetic_gait
+
+    gait = synthetic_gait(body, 1.2, frames=21)
+    n = len(body.muscles.muscle_names)
+    good = {name: np.full((21, n), 0.1) for name in ("activation", "tendon_force", "tendon_force_rate",
+                                                     "excitation", "activation_rate")}
+    assert Gait.from_motion(body, 1.2, gait.time, gait.q, gait.qd, gait.qdd, muscle_states=good).cost_of_transport > 0
+    with pytest.raises(InputError, match="gait.muscle_states"):
+        Gait.from_motion(body, 1.2, gait.time, gait.q, gait.qd, gait.qdd,
+                         muscle_states={**good, "activation": np.zeros((20, n))})
+    with pytest.raises(InputError, match="gait.muscle_states"):
+        Gait.from_motion(HumanModel(), 1.2, gait.time, gait.q, gait.qd, gait.qdd, muscle_states=good)
