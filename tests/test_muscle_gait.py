@@ -266,3 +266,126 @@ def test_gait_muscle_states_are_checked(body):
                          muscle_states={**good, "activation": np.zeros((20, n))})
     with pytest.raises(InputError, match="gait.muscle_states"):
         Gait.from_motion(HumanModel(), 1.2, gait.time, gait.q, gait.qd, gait.qdd, muscle_states=good)
+
+
+# ------------------------------------------------------------------------------ solves (slow)
+#: The coarse mesh of the muscle-driven solves here (the torque-driven tests' ``test_gait.NODES``).
+MUSCLE_NODES = 20
+MUSCLE_SPEED = 1.3
+
+
+@pytest.fixture(scope="module")
+def muscle_gait(body) -> Gait:
+    """The metabolic-optimal muscle-driven gait at 1.3 m/s on the coarse mesh, one start."""
+    from walkassist.gait import predict
+
+    settings = PredictSettings.for_muscles(collocation=CollocationSettings(nodes=MUSCLE_NODES))
+    return predict(body, MUSCLE_SPEED, settings=settings, initial_guess="normative")
+
+
+def states_at_frames(gait):
+    s = {k: v.T for k, v in gait.muscle_states.items()}
+    return s["activation"], s["tendon_force"], s["tendon_force_rate"], s["excitation"], s["activation_rate"]
+
+
+@pytest.mark.slow
+def test_the_muscles_produce_the_net_joint_moments_in_equilibrium(muscle_gait):
+    """At every frame the Hill equilibrium holds and the muscles plus the passive moments are the
+    inverse dynamics' hip, knee and ankle moments; lumbar and neck keep their torques."""
+    gait = muscle_gait
+    assert gait.solver["status"] == "Solve_Succeeded" and gait.solver["actuation"]["name"] == "muscles"
+    a, f, df, e, da = states_at_frames(gait)
+    out = gait.model.muscles.evaluate(gait.q.T, gait.qd.T, a, f, df, e, da)
+    assert np.abs(out.equilibrium_residuals).max() < 1e-6
+    assert np.abs(out.activation_residuals).max() < 1e-9  # the recorded rate is g(e, a)
+    names = gait.model.coordinate_names
+    for c in gait.model.muscles.muscle_coordinates:
+        j = names.index(c)
+        np.testing.assert_allclose(out.joint_moments[j], gait.moments[:, j], atol=1e-5)
+
+
+@pytest.mark.slow
+def test_muscle_states_are_collocated_and_symmetric(muscle_gait):
+    """Trapezoidal in the rates on every interval; the second half cycle is the first with the
+    legs' units swapped."""
+    gait = muscle_gait
+    h = gait.time[1] - gait.time[0]
+    a, f, df, _, da = states_at_frames(gait)
+    np.testing.assert_allclose(np.diff(a, axis=1), 0.5 * h * (da[:, 1:] + da[:, :-1]), atol=1e-9)
+    np.testing.assert_allclose(np.diff(f, axis=1), 0.5 * h * (df[:, 1:] + df[:, :-1]), atol=1e-9)
+    swap = swap_units(gait.model.muscles.muscle_names)
+    for name, values in gait.muscle_states.items():
+        np.testing.assert_allclose(values[MUSCLE_NODES:], values[:MUSCLE_NODES + 1][:, swap], atol=1e-9)
+
+
+@pytest.mark.slow
+def test_the_gaits_cost_of_transport_is_the_nlps_metabolic_term(muscle_gait):
+    """The gait's cost of transport (whole-body evaluation, trapezoid over the full cycle, stride
+    length) equals the NLP's main term (unit functions, half-cycle mean, speed)."""
+    gait = muscle_gait
+    main = gait.solver["objective_nlp"] * (1.0 - gait.solver["regularization_share"])
+    assert gait.cost_of_transport == pytest.approx(main, rel=1e-8)
+    assert 0 < gait.net_cost_of_transport < gait.cost_of_transport
+    scalars = gait.scalars()
+    assert scalars["cost_of_transport_J_per_kg_m"] == gait.cost_of_transport and scalars["actuation"] == "muscles"
+
+
+@pytest.mark.slow
+def test_a_muscle_gait_folder_reads_back_bit_for_bit(muscle_gait, tmp_path):
+    muscle_gait.save(tmp_path / "gait")
+    assert (tmp_path / "gait" / "muscles.csv").is_file()
+    loaded = Gait.load(tmp_path / "gait")
+    for name, values in muscle_gait.muscle_states.items():
+        assert np.array_equal(loaded.muscle_states[name], values)
+    assert loaded.cost_of_transport == muscle_gait.cost_of_transport
+
+
+@pytest.mark.slow
+def test_a_zero_stiffness_device_leaves_the_muscle_gait_unchanged(muscle_gait):
+    """The device enters the muscle-driven NLP through the net moments: with k = 0 it is the plain
+    NLP, so both solved from the plain optimum end at the same point (re-solving moves a little:
+    IPOPT's barrier restarts at mu_init and the problem has neighbouring optima)."""
+    from dataclasses import replace
+
+    from walkassist.device import Design, springs_for_design
+    from walkassist.gait import predict
+
+    gait = muscle_gait
+    springs = springs_for_design(gait, Design(0.45, 0.03, 0.7, 0.03, -0.5, 5000.0))
+    zero = tuple(replace(s, stiffness=0.0) for s in springs)
+    settings = PredictSettings.for_muscles(collocation=CollocationSettings(nodes=MUSCLE_NODES))
+    plain = predict(gait.model, MUSCLE_SPEED, settings=settings, initial_guess=gait)
+    again = predict(gait.model, MUSCLE_SPEED, settings=settings, initial_guess=gait, device=zero)
+    assert abs(again.solver["objective_nlp"] - plain.solver["objective_nlp"]) < 1e-7
+    assert again.cost_of_transport == pytest.approx(plain.cost_of_transport, rel=1e-7)
+    np.testing.assert_allclose(again.muscle_states["activation"], plain.muscle_states["activation"], atol=1e-5)
+
+
+@pytest.mark.slow
+def test_a_muscle_driven_study_reports_the_metabolic_cost(tmp_path):
+    """``walkassist reproduce`` on the shipped muscle-driven configuration (one speed, coarse mesh):
+    the gait's cost of transport in summary.json and the report, and the device's effect on the
+    metabolic cost with the gait re-predicted in the co-design's record and page."""
+    import json
+
+    from walkassist.study import run, validate_config
+    from walkassist.study.config import muscle_config
+
+    data = muscle_config().model_dump(mode="json")
+    data["gait"].update({"speeds_m_s": [MUSCLE_SPEED], "nodes": MUSCLE_NODES})
+    data["placement"].update({"speed_m_s": MUSCLE_SPEED, "landscape_resolution": 0})
+    data["transfer"]["enabled"] = False
+    data["report"]["formats"] = ["png"]
+    summary = run(validate_config(data), tmp_path, quiet=True)
+    entry = summary["gaits"]["1.30"]
+    gait = Gait.load(tmp_path / "gait_1.30")
+    assert entry["cost_of_transport_J_per_kg_m"] == gait.cost_of_transport > 0
+    assert "CoT (J/(kg m))" in (tmp_path / "report" / "report.md").read_text(encoding="utf-8")
+    record = json.loads(next(tmp_path.glob("codesign*/codesign.json")).read_text(encoding="utf-8"))
+    row = record["speeds"]["1.30"]
+    assert row["baseline_cost_of_transport_J_per_kg_m"] == pytest.approx(gait.cost_of_transport, rel=1e-12)
+    repredicted = Gait.load(next(tmp_path.glob("codesign*/gaits/1.30/repredicted")))
+    assert row["repredicted_metabolic_reduction_pct"] == pytest.approx(
+        100.0 * (1.0 - repredicted.cost_of_transport / gait.cost_of_transport), rel=1e-12)
+    page = next(tmp_path.glob("codesign*/codesign.md")).read_text(encoding="utf-8")
+    assert "Metabolic cost of transport" in page

@@ -1,0 +1,120 @@
+"""OpenSim Moco's 2D muscle-driven metabolic walking example, timed (run in the OpenSim environment).
+
+The problem of opensim-core's ``example2DWalkingMetabolics`` (OpenSim/Examples/Moco/example2DWalking,
+Falisse et al. 2019's 2D model ``2D_gait.osim``: the gait10dof18musc muscles as
+DeGrooteFregly2016Muscle with rigid tendons, four smooth contact spheres): half a gait cycle on
+50 mesh intervals (Hermite-Simpson), tracking the example's reference coordinates (weight 30),
+control effort (0.1) and the Bhargava et al. (2004) smoothed metabolic cost per distance and mass
+(0.1), left/right periodicity, IPOPT tolerances 1e-4. This script sets the same problem up with
+Moco's Python API (no visualization) and prints its wall time, iterations and cost of transport,
+so that ``bench_muscle_gait.py`` reports walkassist's muscle-driven prediction beside it.
+
+Never import this module where CasADi is imported (OpenSim bundles its own CasADi).
+
+Usage::
+
+    /work/osim-venv/bin/python benchmarks/moco_walking_metabolics.py --example-dir DIR
+
+with DIR holding the example's ``2D_gait.osim`` and ``referenceCoordinates.sto`` (from an
+opensim-core checkout). Prints one JSON line: ``{"wall_s": ..., "iterations": ..., "status": ...,
+"cost_of_transport_J_per_kg_m": ...}``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import time
+
+import opensim as osim
+
+MUSCLES = ("hamstrings", "bifemsh", "glut_max", "iliopsoas", "rect_fem", "vasti", "gastroc", "soleus", "tib_ant")
+
+
+def build(example_dir: str):
+    """The example's MocoStudy (see the module docstring)."""
+    track = osim.MocoTrack()
+    track.setName("walking_metabolics")
+    model = osim.Model(os.path.join(example_dir, "2D_gait.osim"))
+    metabolics = osim.Bhargava2004SmoothedMuscleMetabolics()
+    metabolics.setName("metabolic_cost")
+    metabolics.set_use_smoothing(True)
+    for kind in MUSCLES:
+        for side in "rl":
+            name = f"{kind}_{side}"
+            metabolics.addMuscle(name, osim.Muscle.safeDownCast(model.getComponent(name)))
+    model.addComponent(metabolics)
+    model.finalizeConnections()
+    processor = osim.ModelProcessor(model)
+    track.setModel(processor)
+    reference = osim.TableProcessor(os.path.join(example_dir, "referenceCoordinates.sto"))
+    reference.append(osim.TabOpLowPassFilter(6))
+    track.setStatesReference(reference)
+    track.set_states_global_tracking_weight(30)
+    track.set_allow_unused_references(True)
+    track.set_track_reference_position_derivatives(True)
+    track.set_apply_tracked_states_to_guess(True)
+    track.set_initial_time(0.0)
+    # the example's 0.47008941 s, less 1e-7 s: with the C++ example's copy of the reference the
+    # low-pass filter's resampling ends the states 7e-8 s earlier, which MocoTrack refuses
+    track.set_final_time(0.47008941 - 1e-7)
+    study = track.initialize()
+    problem = study.updProblem()
+    symmetry = osim.MocoPeriodicityGoal("symmetry")
+    problem.addGoal(symmetry)
+    model = processor.process()
+    model.initSystem()
+    names = model.getStateVariableNames()
+    for i in range(model.getNumStateVariables()):
+        state = names.getitem(i)
+        mirrored = state.replace("_r", "_l") if "_r" in state else state.replace("_l", "_r")
+        if state.startswith("/jointset") and ("_r" in state or "_l" in state):
+            symmetry.addStatePair(osim.MocoPeriodicityGoalPair(state, mirrored))
+        elif state.startswith("/jointset") and "pelvis_tx/value" not in state:
+            symmetry.addStatePair(osim.MocoPeriodicityGoalPair(state))
+        elif state.endswith("/activation"):
+            symmetry.addStatePair(osim.MocoPeriodicityGoalPair(state, mirrored))
+    symmetry.addControlPair(osim.MocoPeriodicityGoalPair("/lumbarAct"))
+    osim.MocoControlGoal.safeDownCast(problem.updGoal("control_effort")).setWeight(0.1)
+    metabolic_goal = osim.MocoOutputGoal("met", 0.1)
+    problem.addGoal(metabolic_goal)
+    metabolic_goal.setOutputPath("/metabolic_cost|total_metabolic_rate")
+    metabolic_goal.setDivideByDisplacement(True)
+    metabolic_goal.setDivideByMass(True)
+    deg = math.pi / 180.0
+    for path, bounds in (("groundPelvis/pelvis_tilt", [-20 * deg, -10 * deg]), ("groundPelvis/pelvis_tx", [0, 1]),
+                         ("groundPelvis/pelvis_ty", [0.75, 1.25]), ("hip_l/hip_flexion_l", [-10 * deg, 60 * deg]),
+                         ("hip_r/hip_flexion_r", [-10 * deg, 60 * deg]), ("knee_l/knee_angle_l", [-50 * deg, 0]),
+                         ("knee_r/knee_angle_r", [-50 * deg, 0]), ("ankle_l/ankle_angle_l", [-15 * deg, 25 * deg]),
+                         ("ankle_r/ankle_angle_r", [-15 * deg, 25 * deg]), ("lumbar/lumbar", [0, 20 * deg])):
+        problem.setStateInfo(f"/jointset/{path}/value", bounds)
+    solver = osim.MocoCasADiSolver.safeDownCast(study.updSolver())
+    solver.resetProblem(problem)
+    solver.set_num_mesh_intervals(50)
+    solver.set_verbosity(0)
+    solver.set_optim_solver("ipopt")
+    solver.set_optim_convergence_tolerance(1e-4)
+    solver.set_optim_constraint_tolerance(1e-4)
+    solver.set_optim_max_iterations(10000)
+    return study
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--example-dir", required=True)
+    args = parser.parse_args()
+    start = time.perf_counter()
+    study = build(args.example_dir)
+    solution = study.solve()
+    wall = time.perf_counter() - start
+    solution.unseal()
+    print(json.dumps({"wall_s": wall, "iterations": solution.getNumIterations(), "status": solution.getStatus(),
+                      "success": solution.success(),
+                      # the goal's weight is 0.1: the cost of transport is ten times its term
+                      "cost_of_transport_J_per_kg_m": 10.0 * solution.getObjectiveTerm("met")}))
+
+
+if __name__ == "__main__":
+    main()
