@@ -180,16 +180,24 @@ def model_command(height: float, mass: float, out: Path) -> None:
 @click.option("--check", "check", metavar="FILE", help="Validate a configuration file.")
 @click.option("--population", is_flag=True,
               help="The population-study configuration (`walkassist population`) instead of the study's.")
-def config_command(show: bool, check: str | None, population: bool) -> None:
+@click.option("--muscles", is_flag=True,
+              help="With --show: the muscle-driven study (metabolic objective, the device's effect on the "
+                   "metabolic cost with the gait re-predicted) instead of the paper's torque-driven one.")
+def config_command(show: bool, check: str | None, population: bool, muscles: bool) -> None:
     """Print the default study configuration, or validate a configuration file."""
     from ..errors import InputError
     from ..study import config_hash, default_config_text, load_config
     from ..study.population_config import default_population_config_text, load_population_config
+    from ..study.config import muscle_config_text
 
     if show == (check is not None):
         raise click.UsageError("give exactly one of --show or --check FILE")
+    if muscles and (population or not show):
+        raise click.UsageError("--muscles goes with --show (the study's muscle-driven configuration)")
     if show:
-        click.echo(default_population_config_text() if population else default_config_text(), nl=False)
+        text = default_population_config_text() if population else muscle_config_text() if muscles else \
+            default_config_text()
+        click.echo(text, nl=False)
         return
     try:
         config = load_population_config(check) if population else load_config(check)
@@ -258,6 +266,12 @@ def config_command(show: bool, check: str | None, population: bool) -> None:
 @click.option("--second-order", is_flag=True,
               help="Predicted only: also check that the kept gait is a strict local minimum (second-order "
                    "sufficient conditions; about 5 s per start); the result is in gait.json and printed.")
+@click.option("--actuation", type=click.Choice(["torques", "muscles"]), default="torques", show_default=True,
+              help="Predicted only: ideal joint torques (the paper's body) or nine muscle-tendon units per leg at "
+                   "hip, knee and ankle (De Groote 2016, compliant tendons, Bhargava 2004 metabolics).")
+@click.option("--objective", type=click.Choice(["eq2", "metabolic"]), default=None,
+              help="Predicted only: eq2 (total positive joint power, paper Eq. 2) or metabolic (metabolic energy "
+                   "per distance; muscles only). Default: eq2 with torques, metabolic with muscles.")
 @click.option("--device", "device_file", type=click.Path(exists=True, path_type=Path), default=None,
               metavar="PLACEMENT.json",
               help="Predicted only: predict the gait with this device worn (placement.json or its folder from "
@@ -272,8 +286,8 @@ def config_command(show: bool, check: str | None, population: bool) -> None:
 def gait_command(ctx, speed: float | None, height: float, mass: float, source: str, kinematics: tuple[Path, ...],
                  c3d: tuple[Path, ...], marker_file: Path | None, moments: tuple[Path, ...], grf: tuple[Path, ...],
                  external_loads: tuple[Path, ...], start: float | None, osim: Path | None, only_leg: str | None,
-                 cutoff_hz: float, restarts: int, nodes: int | None, second_order: bool, device_file: Path | None,
-                 allow_invalid: bool, out: Path) -> int:
+                 cutoff_hz: float, restarts: int, nodes: int | None, second_order: bool, actuation: str,
+                 objective: str | None, device_file: Path | None, allow_invalid: bool, out: Path) -> int:
     """Make a gait (predicted, normative or from a lab's files), save it and validate it.
 
     Predicted (default): minimize total positive joint power (paper Eq. 2), as
@@ -281,6 +295,11 @@ def gait_command(ctx, speed: float | None, height: float, mass: float, source: s
     third if neither converges or the better one fails validation); the better optimum is kept,
     or the best of it and its RESTARTS perturbed restarts (at least 4 if it still fails
     validation).
+
+    --actuation muscles: the muscle-driven body (walkassist.model.muscles), by default with the
+    metabolic objective and the muscle-driven weights (walkassist.gait.PredictSettings.for_muscles);
+    gait.json then holds the cost of transport and muscles.csv the activations, tendon forces and
+    metabolic power of every muscle.
 
     --source normative: the average adult of Bovi et al. (2011) at SPEED, scaled to the body.
 
@@ -306,7 +325,8 @@ def gait_command(ctx, speed: float | None, height: float, mass: float, source: s
     c3d = _c3d_trials(c3d)
     _check_gait_options(ctx, speed, source, kinematics, c3d, grf, external_loads, moments)
     _check_out(out, "gait.json", "gait folder")
-    body = HumanModel(height, mass)
+    body = HumanModel(height, mass, actuation=actuation)
+    settings = None
     data_route = bool(kinematics or c3d)
     trials = None
     if data_route:
@@ -326,7 +346,10 @@ def gait_command(ctx, speed: float | None, height: float, mass: float, source: s
     else:
         from ..gait import CollocationSettings, PredictSettings, predict
 
-        settings = None if nodes is None else PredictSettings(collocation=CollocationSettings(nodes=nodes))
+        fields = {} if nodes is None else {"collocation": CollocationSettings(nodes=nodes)}
+        if objective is not None:
+            fields["objective"] = objective
+        settings = PredictSettings.for_muscles(**fields) if actuation == "muscles" else PredictSettings(**fields)
         gait = predict(body, speed, settings=settings, restarts=restarts, second_order=second_order)
     device_lines = []
     if device_file is not None:
@@ -379,7 +402,7 @@ def _validation_status(validation, out: Path, allow_invalid: bool) -> int:
 #: Options of ``walkassist gait`` that only data gaits take, and those only predicted gaits take; and
 #: those of the OpenSim-files route that a C3D trial does not take.
 _DATA_ONLY = ("moments", "grf", "external_loads", "start", "osim", "only_leg", "cutoff_hz")
-_PREDICTED_ONLY = ("restarts", "nodes", "second_order", "device_file")
+_PREDICTED_ONLY = ("restarts", "nodes", "second_order", "actuation", "objective", "device_file")
 _OPENSIM_FILES_ONLY = ("moments", "grf", "external_loads", "osim")
 
 
@@ -477,6 +500,12 @@ def _predict_with_device(unassisted, device_file: Path, second_order: bool, sett
     lines = [f"Eq. 2 unassisted {baseline:.2f} W; device on the unassisted motion {fixed.assisted.objective:.2f} W "
              f"({reduction_words(fixed.assisted.reduction_pct)}); gait re-predicted with the device "
              f"{with_device:.2f} W ({reduction_words(100.0 * (1.0 - with_device / baseline))})"]
+    if gait.cost_of_transport is not None:
+        before, after = unassisted.cost_of_transport, gait.cost_of_transport
+        net = 100.0 * (1.0 - gait.net_cost_of_transport / unassisted.net_cost_of_transport)
+        lines.append(f"metabolic cost of transport unassisted {before:.3f} J/(kg m); gait re-predicted with the "
+                     f"device {after:.3f} J/(kg m) ({reduction_words(100.0 * (1.0 - after / before))}; net "
+                     f"{reduction_words(net)})")
     return gait, lines
 
 
@@ -604,8 +633,12 @@ def _echo_warning(line: str | None) -> None:
 
 def _gait_line(gait, out: Path) -> str:
     worn = " (of the motion's inverse dynamics, springs included)" if "objective_with_device_W" in gait.solver else ""
+    metabolic = ""
+    if gait.cost_of_transport is not None:
+        metabolic = (f", cost of transport {gait.cost_of_transport:.2f} J/(kg m) "
+                     f"(net {gait.net_cost_of_transport:.2f})")
     return (f"gait {gait.speed:.2f} m/s: cadence {gait.cadence:.1f} steps/min, stride {gait.stride_length:.3f} m, "
-            f"objective {gait.objective:.1f} W{worn} -> {out}")
+            f"objective {gait.objective:.1f} W{worn}{metabolic} -> {out}")
 
 
 @cli.command("optimize-placement", short_help="Step 1: optimal spring placement at one speed.")

@@ -257,7 +257,7 @@ class CollocationNLP(ABC):
     Subclasses hold the decision variables (:meth:`variables`, :meth:`bounds`), the NLP
     parameters (:meth:`_parameter_vector`), the constraints (``_g``, ``_lbg``, ``_ubg``) and the
     lifted dynamics columns (``_lifted``, each column standing for ``_dynamics`` of its
-    arguments); this class builds the solver with the assembled exact Hessian and solves packed
+    arguments, or for the function named third, :meth:`lift`); this class builds the solver with the assembled exact Hessian and solves packed
     points.
     """
 
@@ -268,7 +268,7 @@ class CollocationNLP(ABC):
         self._dynamics = dynamics
         self._solver: _Solvers | None = None  # the solvers of the last prepare()
         self._least_squares: list = []  # (objective, exact part, residuals) of least_squares_objective
-        self._lifted: list[tuple[ca.SX, ca.SX]] = []
+        self._lifted: list[tuple] = []  # (Y, Z) of the dynamics or (Y, Z, function) of lift()
         self._g: list = []
         self._lbg: list = []
         self._ubg: list = []
@@ -285,11 +285,17 @@ class CollocationNLP(ABC):
     def _parameter_vector(self) -> ca.SX:
         """The NLP parameters, one column of symbols."""
 
+    def _ipopt_options(self) -> dict:
+        """IPOPT options the problem's actuation asks for (:meth:`.actuation.Actuation.ipopt_options`),
+        below the settings' ``extra_ipopt``."""
+        return {}
+
     def _expand(self, *expressions) -> list:
-        """``expressions`` with the dynamics symbols replaced by the dynamics of their arguments
-        (one substitution, so the expressions share the dynamics' subexpressions)."""
-        symbols = ca.vertcat(*[ca.vec(y) for y, _ in self._lifted])
-        values = ca.vertcat(*[ca.vec(self._dynamics.map(z.shape[1])(z)) for _, z in self._lifted])
+        """``expressions`` with the lifted symbols replaced by the functions of their arguments
+        (one substitution, so the expressions share the functions' subexpressions)."""
+        symbols = ca.vertcat(*[ca.vec(entry[0]) for entry in self._lifted])
+        values = ca.vertcat(*[ca.vec((entry[2] if len(entry) > 2 else self._dynamics).map(entry[1].shape[1])(entry[1]))
+                              for entry in self._lifted])
         return ca.substitute(list(expressions), [symbols], [values])
 
     def least_squares_objective(self, exact, residuals):
@@ -311,6 +317,14 @@ class CollocationNLP(ABC):
     def _split(self, objective):
         """``(exact, residuals)`` of an objective made by :meth:`least_squares_objective`, or None."""
         return next(((exact, r) for o, exact, r in self._least_squares if o is objective), None)
+
+    def lift(self, name: str, function: ca.Function, arguments: ca.SX) -> ca.SX:
+        """Symbols standing for ``function`` (a small one-column SX function, e.g. one muscle's)
+        of each column of ``arguments``, replaced like the dynamics' (:mod:`.lifted`: the Hessian
+        is assembled from ``function``'s own derivatives)."""
+        symbols = ca.SX.sym(name, function.size1_out(0), arguments.shape[1])
+        self._lifted.append((symbols, arguments, function))
+        return symbols
 
     def prepared(self, objective) -> bool:
         """Whether IPOPT's solver of ``min objective`` is built (:meth:`prepare`)."""
@@ -347,6 +361,7 @@ class CollocationNLP(ABC):
                 "ipopt.sb": "yes",  # no banner on stdout
                 "print_time": False, "record_time": True,
             }
+            options.update({f"ipopt.{k}": v for k, v in self._ipopt_options().items()})
             options.update({f"ipopt.{k}": v for k, v in st.extra_ipopt})
             load_ipopt_single_threaded()
             split = self._split(objective) if st.gauss_newton_start and st.lifted_hessian else None
@@ -547,6 +562,9 @@ class HalfCycleProblem(CollocationNLP):
         self._constraints()
         self.actuation.add_to(self)
 
+    def _ipopt_options(self) -> dict:
+        return self.actuation.ipopt_options()
+
     def add_variables(self, name: str, rows: int, scale, lower, upper, cols: int | None = None) -> ca.SX:
         """Declare decision variables of the actuation: ``rows`` x ``cols`` (default: one per node),
         scaled by ``scale`` (physical units per unit, one per row), with physical bounds ``lower``,
@@ -718,6 +736,9 @@ class HalfCycleProblem(CollocationNLP):
             key = name[:-2] if name.endswith(("_r", "_l")) else name
             if key in RANGE_OF_MOTION:
                 lo_q[i], hi_q[i] = RANGE_OF_MOTION[key]
+        for name, (low, high) in self.actuation.coordinate_bounds().items():
+            i = self.names.index(name)
+            lo_q[i], hi_q[i] = max(lo_q[i], low), min(hi_q[i], high)
         ty = self.names.index("pelvis_ty")
         lo_q[ty], hi_q[ty] = 0.3 * self.model.standing_hip_height, 1.1 * self.model.standing_hip_height
         n = self.n_nodes
@@ -849,7 +870,8 @@ class HalfCycleProblem(CollocationNLP):
         qd = np.vstack([traj.qd, traj.qd[1:, perm]])
         qdd = np.vstack([traj.qdd, traj.qdd[1:, perm]])
         time = np.arange(2 * n + 1) * h
-        return Gait.from_motion(self.model, self.speed, time, q, qd, qdd, solver)
+        return Gait.from_motion(self.model, self.speed, time, q, qd, qdd, solver,
+                                muscle_states=self.actuation.full_cycle_states(self, traj))
 
 
 #: IPOPT's default initial barrier parameter (the Gauss-Newton stage's barrier problem unless

@@ -62,9 +62,11 @@ from ...model import HumanModel
 from ..data.result import Gait
 from ..data.speeds import check_speed
 from ..nlp.cache import NLPCache, body_key
-from ..nlp.collocation import HalfCycleProblem
 from ...core.checks import check_flag
-from ..nlp.terms import PositivePower, least_squares_parts, weights_record
+from ..nlp.actuation import JointTorques
+from ..nlp.collocation import HalfCycleProblem
+from ..nlp.muscles import actuation_of
+from ..nlp.terms import MetabolicCost, PositivePower, least_squares_parts, weights_record
 from .settings import FOOT_FLAT_PHASE, PRIOR_OPTION_DEFAULTS, PredictSettings
 from .starts import NORMATIVE_STARTS, normative_start, resample, start_label
 from .track import reference_angles, tracked_curves
@@ -132,7 +134,8 @@ def solve_prediction(model: HumanModel, speed: float, initial_guess: Gait | str,
                                      second_order=second_order)
     share = problem.evaluate(regularization_value, trajectory, parameters).item() / info["objective_nlp"]
     info.update({"method": "predict", "initial_guess": start, "regularization_share": share,
-                 "settings": settings_record(settings)})
+                 "settings": settings_record(settings, model.actuation),
+                 "actuation": problem.actuation.record(problem, trajectory)})
     gait = problem.full_cycle(trajectory, info)
     if bodies:
         gait.solver["device"] = device_record(device)
@@ -140,10 +143,12 @@ def solve_prediction(model: HumanModel, speed: float, initial_guess: Gait | str,
     return gait
 
 
-def settings_record(settings: PredictSettings) -> dict:
-    """The settings of a prediction as ``Gait.solver["settings"]`` records them: the mesh, every
-    term's weight, the support bound, the tolerance and the prior's options that are not default."""
-    return {"nodes": settings.collocation.nodes, **weights_record(settings.terms()),
+def settings_record(settings: PredictSettings, actuation: str = "torques") -> dict:
+    """The settings of a prediction as ``Gait.solver["settings"]`` records them: the mesh, the
+    objective, every term's weight, the support bound, the tolerance and the prior's options that
+    are not default."""
+    return {"nodes": settings.collocation.nodes, "objective": settings.objective,
+            **weights_record(settings.terms(actuation=actuation)),
             "min_support_BW": settings.collocation.min_support, "tolerance": settings.collocation.tolerance,
             **{name: getattr(settings, name) for name, default in PRIOR_OPTION_DEFAULTS.items()
                if getattr(settings, name) != default}}
@@ -157,6 +162,9 @@ def check_prediction(model, speed, settings) -> tuple[float, PredictSettings]:
     settings = settings or PredictSettings()
     if not isinstance(settings, PredictSettings):
         raise InputError("settings", settings, "a walkassist.gait.PredictSettings")
+    if settings.objective == "metabolic" and model.muscles is None:
+        raise InputError("settings.objective", settings.objective,
+                         "'eq2' for a torque-driven body ('metabolic' needs HumanModel(actuation='muscles'))")
     return speed, settings
 
 
@@ -202,22 +210,26 @@ def prediction_nlp(model: HumanModel, speed: float, settings: PredictSettings, p
     it (``nlpsol``, kept by the problem), costs 12-15 s at 50 nodes with the between-node
     term (about 4 s without), as much as a solve. Only the last prediction NLP is kept.
     """
-    def build():
-        return prediction_objective(HalfCycleProblem(model, speed, settings.collocation, spring_bodies=spring_bodies),
-                                    settings, prior)
+    actuation = actuation_of(model)
 
-    return cache.get("prediction", (body_key(model), settings, prior, spring_bodies), build)
+    def build():
+        problem = HalfCycleProblem(model, speed, settings.collocation, spring_bodies=spring_bodies, actuation=actuation)
+        return prediction_objective(problem, settings, prior)
+
+    key = (body_key(model), (actuation or JointTorques()).key(), settings, prior, spring_bodies)
+    return cache.get("prediction", key, build)
 
 
 def prediction_objective(problem: HalfCycleProblem, settings: PredictSettings, prior: tuple[str, ...]):
     """``(problem, objective, regularization)``: the objective of the module Notes on ``problem``,
     Eq. 2 (:class:`~..nlp.terms.PositivePower`) plus ``settings``' terms (the prior's curves for the
     coordinates ``prior`` its parameter ``"prior"``), posed as a least-squares objective
-    (:meth:`~..nlp.collocation.CollocationNLP.least_squares_objective`): Eq. 2 and the prior exact,
+    (:meth:`~..nlp.collocation.CollocationNLP.least_squares_objective`): the main term
+    (Eq. 2, or the metabolic cost with ``settings.objective="metabolic"``) and the prior exact,
     the other terms as weighted residuals, solved Gauss-Newton first."""
-    power = PositivePower().expression(problem)
-    quadratic, residuals = least_squares_parts(problem, settings.terms(prior))
-    objective = problem.least_squares_objective(power + quadratic, residuals)
+    main = (MetabolicCost() if settings.objective == "metabolic" else PositivePower()).expression(problem)
+    quadratic, residuals = least_squares_parts(problem, settings.terms(prior, problem.actuation.name))
+    objective = problem.least_squares_objective(main + quadratic, residuals)
     return problem, objective, quadratic + ca.sumsqr(residuals)
 
 
