@@ -46,6 +46,10 @@ def power(x, e):
     return x**e if is_symbolic(x) else np.power(x, e)
 
 
+def floor(x):
+    return ca.floor(x) if is_symbolic(x) else np.floor(x)
+
+
 def fmin(x, y):
     return ca.fmin(x, y) if (is_symbolic(x) or is_symbolic(y)) else np.minimum(x, y)
 

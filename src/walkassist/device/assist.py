@@ -33,68 +33,15 @@ from ..errors import InputError
 from ..model import JOINT_NAMES, PointForce
 from ..model.power import positive_power
 from .design import Design, springs_for_design
-from .spring import Spring, spring_geometry, tension
+from .protocol import Device
+from .spring import Spring, SpringState, spring_state
 
-
-@dataclass
-class SpringState:
-    """A spring over a gait cycle (arrays over the gait's frames).
-
-    Attributes
-    ----------
-    length : ndarray (frames,)
-        ``l``, m.
-    lengthening_speed : ndarray (frames,)
-        ``dl/dt``, m/s.
-    force : ndarray (frames,)
-        Tension ``F`` >= 0, N.
-    energy : ndarray (frames,)
-        Stored energy ``k max(0, l - l_s)^2 / 2``, J.
-    power : ndarray (frames,)
-        Power the spring delivers to the body, ``-F dl/dt``, W.
-    dl_dq : ndarray (frames, 11)
-        ``e^T (J2 - J1)``, m per unit coordinate.
-    generalized_forces : ndarray (frames, 11)
-        ``Q = -F dl/dq``, N or N m per coordinate.
-    """
-
-    spring: Spring
-    length: np.ndarray
-    lengthening_speed: np.ndarray
-    force: np.ndarray
-    energy: np.ndarray
-    power: np.ndarray
-    dl_dq: np.ndarray
-    generalized_forces: np.ndarray
-
-
-def spring_state(gait, spring: Spring, width: float | None = None) -> SpringState:
-    """Length, force, energy, power and generalized forces of ``spring`` over ``gait``.
-
-    Parameters
-    ----------
-    gait : walkassist.gait.Gait
-    spring : Spring
-    width : float, optional
-        Softplus width (m) for the smooth law; None (default) for the exact law.
-    """
-    length, speed, dl_dq = spring_geometry(gait.model, spring.body1, spring.point1, spring.body2, spring.point2,
-                                           list(gait.q.T), list(gait.qd.T))
-    frames = len(gait.time)
-    dl_dq = np.column_stack([np.broadcast_to(d, (frames,)) for d in dl_dq])
-    stretch = length - spring.resting_length
-    force = tension(stretch, spring.stiffness, width)
-    energy = 0.5 * spring.stiffness * np.maximum(stretch, 0.0) ** 2
-    return SpringState(spring, length, speed, force, energy, -force * speed, dl_dq, -force[:, None] * dl_dq)
+__all__ = ["AssistedGait", "SpringState", "assist", "assist_design", "external_force_pair", "spring_state"]
 
 
 def external_force_pair(gait, spring: Spring) -> list[PointForce]:
     """The spring as two external point forces (ground frame), for ``HumanModel.inverse_dynamics``."""
-    state = spring_state(gait, spring)
-    p1, _, _ = gait.model.point_kinematics(spring.body1, spring.point1, gait.q)
-    p2, _, _ = gait.model.point_kinematics(spring.body2, spring.point2, gait.q)
-    f = state.force[:, None] * (p2 - p1) / state.length[:, None]
-    return [PointForce(spring.body1, spring.point1, f), PointForce(spring.body2, spring.point2, -f)]
+    return spring.external_loads(gait)
 
 
 @dataclass
@@ -105,8 +52,10 @@ class AssistedGait:
     ----------
     gait : Gait
         The unassisted gait (kinematics are assumed unchanged by the device).
-    springs : tuple of Spring
-    states : tuple of SpringState
+    springs : tuple of Device
+        The devices as worn (each resolved on the gait, :meth:`~.protocol.Device.on`); bands are
+        :class:`Spring`.
+    states : tuple of SpringState or DeviceState
     moments : ndarray (frames, 11)
         ``tau_human = tau_gait - sum Q``: pelvis residuals (N, N, N m) and joint moments (N m).
     """
@@ -152,26 +101,32 @@ class AssistedGait:
 
 
 def assist(gait, springs, width: float | None = None) -> AssistedGait:
-    """Add springs to a gait's inverse dynamics.
+    """Add devices to a gait's inverse dynamics.
 
     Parameters
     ----------
     gait : walkassist.gait.Gait
-    springs : sequence of Spring
+    springs : sequence of Device
+        Bands (:class:`Spring`), clutched bands, rotary springs (:mod:`.protocol`), each worn as
+        resolved on ``gait`` (:meth:`~.protocol.Device.on`: a clutch's window from the gait's
+        events, its lock from the gait's motion).
     width : float, optional
-        Softplus width (m) of the smooth law; None for the exact law.
+        None (default): every device's exact law. Otherwise the smooth laws of the gait NLP, the
+        bands' softplus with this width (m).
 
     Notes
     -----
-    ``tau_human = tau_gait - sum_s Q_s`` with ``Q_s = -F_s (dl_s/dq)^T`` (see module notes).
+    ``tau_human = tau_gait - sum_s Q_s``; for a band ``Q_s = -F_s (dl_s/dq)^T`` (see module notes).
     """
     springs = tuple(springs)
     for i, s in enumerate(springs):
-        if not isinstance(s, Spring):
-            raise InputError(f"springs[{i}]", s, "a walkassist.device.Spring")
-    states = tuple(spring_state(gait, s, width) for s in springs)
+        if not isinstance(s, Device):
+            raise InputError(f"springs[{i}]", s, "a walkassist.device device (Spring, ClutchedBand, RotarySpring)")
+    worn = tuple(s.on(gait) for s in springs)
+    states = tuple(spring_state(gait, s, width) if isinstance(s, Spring) else s.state(gait, smooth=width is not None)
+                   for s in worn)
     moments = gait.moments - sum((st.generalized_forces for st in states), np.zeros_like(gait.moments))
-    return AssistedGait(gait, springs, states, moments)
+    return AssistedGait(gait, worn, states, moments)
 
 
 def assist_design(gait, design: Design, free_length: float | None = None,

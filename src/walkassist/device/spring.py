@@ -21,14 +21,19 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ..core import backend as B
 from ..errors import InputError
+from ..model import PointForce
 from ..model import multibody as mb
 from ..model.opensim import fmt, vec
+from .protocol import Device, Layout, mirrored_name
+
+#: The other leg's body (``thigh_r`` <-> ``thigh_l``); pelvis, trunk and head are their own.
+mirrored_body = mirrored_name
 
 #: Default softplus width of the smooth spring law, m (force error at most k w ln 2).
 SMOOTH_WIDTH_M = 1e-3
@@ -47,9 +52,42 @@ def _finite(field: str, value, low: float, unit: str) -> float:
     return value
 
 
+class BandLayout(tuple, Layout):
+    """The layout of a band (:mod:`.protocol`): ``(body1, body2)``, a tuple (equal to the plain pair
+    of body names that gait NLPs were built for before there were other kinds)."""
+
+    __slots__ = ()
+    parameter_names = SPRING_PARAMETERS
+
+    def __new__(cls, body1: str, body2: str):
+        return super().__new__(cls, (str(body1), str(body2)))
+
+    def __getnewargs__(self):
+        return tuple(self)
+
+    @property
+    def body1(self) -> str:
+        return self[0]
+
+    @property
+    def body2(self) -> str:
+        return self[1]
+
+    def share(self, model, numbers, q, qd=None, phase=None, smooth: bool = True) -> list:
+        """``F dl/dq`` (:func:`spring_share` of this one spring; the smooth law's width :data:`SMOOTH_WIDTH_M`)."""
+        p1x, p1y, p2x, p2y, stiffness, free_length = (numbers[i] for i in range(len(SPRING_PARAMETERS)))
+        length, _, dl_dq = spring_geometry(model, self[0], (p1x, p1y), self[1], (p2x, p2y), q)
+        force = tension(length - free_length, stiffness, SMOOTH_WIDTH_M if smooth else None)
+        return [force * d for d in dl_dq]
+
+    def mirror(self) -> "BandLayout":
+        return BandLayout(mirrored_body(self[0]), mirrored_body(self[1]))
+
+
 @dataclass(frozen=True)
-class Spring:
-    """One spring, as OpenSim's PathSpring sees it (``model.to_opensim(path, devices=[...])``).
+class Spring(Device):
+    """One spring, as OpenSim's PathSpring sees it (``model.to_opensim(path, devices=[...])``): the
+    paper's band, kind ``"band"`` of the device protocol (:mod:`.protocol`).
 
     Attributes
     ----------
@@ -80,10 +118,47 @@ class Spring:
             if p.shape != (2,) or not np.all(np.isfinite(p)):
                 raise InputError(f"{self.name}.{field}", getattr(self, field), "two finite numbers (m)")
 
+    kind = "band"
+
     @property
     def parameters(self) -> np.ndarray:
         """The spring's numbers in the order of :data:`SPRING_PARAMETERS` (m, N/m)."""
         return np.array([*self.point1, *self.point2, self.stiffness, self.resting_length], dtype=float)
+
+    @property
+    def layout(self) -> BandLayout:
+        return BandLayout(self.body1, self.body2)
+
+    def with_stiffness(self, stiffness: float) -> "Spring":
+        return replace(self, stiffness=stiffness)
+
+    def with_numbers(self, numbers) -> "Spring":
+        p1x, p1y, p2x, p2y, stiffness, free_length = (float(x) for x in numbers)
+        # IPOPT may end a bound's relaxation (1e-8) below k = 0
+        return replace(self, point1=(p1x, p1y), point2=(p2x, p2y), stiffness=max(stiffness, 0.0),
+                       resting_length=free_length)
+
+    def mirror(self) -> "Spring":
+        return replace(self, name=mirrored_name(self.name), body1=mirrored_body(self.body1),
+                       body2=mirrored_body(self.body2))
+
+    def state(self, gait, smooth: bool = False) -> "SpringState":
+        """:func:`spring_state` with the exact law, or the smooth law's width :data:`SMOOTH_WIDTH_M`."""
+        return spring_state(gait, self, SMOOTH_WIDTH_M if smooth else None)
+
+    def external_loads(self, gait) -> list:
+        """``+F e`` at ``point1`` and ``-F e`` at ``point2`` (ground frame, exact law)."""
+        p1, _, _ = gait.model.point_kinematics(self.body1, self.point1, gait.q)
+        p2, _, _ = gait.model.point_kinematics(self.body2, self.point2, gait.q)
+        d = p2 - p1
+        length = np.linalg.norm(d, axis=1)
+        f = tension(length - self.resting_length, self.stiffness)[:, None] * d / length[:, None]
+        return [PointForce(self.body1, self.point1, f), PointForce(self.body2, self.point2, -f)]
+
+    def record(self) -> dict:
+        return {"kind": self.kind, "name": self.name, "body1": self.body1, "point1_m": [float(x) for x in self.point1],
+                "body2": self.body2, "point2_m": [float(x) for x in self.point2],
+                "stiffness_N_per_m": float(self.stiffness), "free_length_m": float(self.resting_length)}
 
     def opensim_force(self, model, field: str = "spring") -> ET.Element:
         """The spring as an OpenSim ``PathSpring`` on ``model``'s bodies: tension
@@ -112,15 +187,6 @@ class Spring:
         ET.SubElement(element, "stiffness").text = fmt(self.stiffness)
         ET.SubElement(element, "dissipation").text = "0"
         return element
-
-
-def mirrored_body(name: str) -> str:
-    """The other leg's body (``thigh_r`` <-> ``thigh_l``); pelvis, trunk and head are their own."""
-    if name.endswith("_r"):
-        return name[:-2] + "_l"
-    if name.endswith("_l"):
-        return name[:-2] + "_r"
-    return name
 
 
 def tension(stretch, stiffness, width: float | None = None):
@@ -220,3 +286,77 @@ def spring_share(model, bodies, parameters, q, width: float | None = SMOOTH_WIDT
         force = tension(length - free_length, stiffness, width)
         total = [t + force * d for t, d in zip(total, dl_dq)]
     return total
+
+
+@dataclass
+class SpringState:
+    """A spring over a gait cycle (arrays over the gait's frames); the band's
+    :class:`~.protocol.DeviceState` (``quantity``, ``rate``, ``load``, ``engagement`` are its length,
+    lengthening speed, force and ones).
+
+    Attributes
+    ----------
+    length : ndarray (frames,)
+        ``l``, m.
+    lengthening_speed : ndarray (frames,)
+        ``dl/dt``, m/s.
+    force : ndarray (frames,)
+        Tension ``F`` >= 0, N.
+    energy : ndarray (frames,)
+        Stored energy ``k max(0, l - l_s)^2 / 2``, J.
+    power : ndarray (frames,)
+        Power the spring delivers to the body, ``-F dl/dt``, W.
+    dl_dq : ndarray (frames, 11)
+        ``e^T (J2 - J1)``, m per unit coordinate.
+    generalized_forces : ndarray (frames, 11)
+        ``Q = -F dl/dq``, N or N m per coordinate.
+    """
+
+    spring: Spring
+    length: np.ndarray
+    lengthening_speed: np.ndarray
+    force: np.ndarray
+    energy: np.ndarray
+    power: np.ndarray
+    dl_dq: np.ndarray
+    generalized_forces: np.ndarray
+
+    @property
+    def device(self) -> Spring:
+        return self.spring
+
+    @property
+    def quantity(self) -> np.ndarray:
+        return self.length
+
+    @property
+    def rate(self) -> np.ndarray:
+        return self.lengthening_speed
+
+    @property
+    def load(self) -> np.ndarray:
+        return self.force
+
+    @property
+    def engagement(self) -> np.ndarray:
+        return np.ones_like(self.length)
+
+
+def spring_state(gait, spring: Spring, width: float | None = None) -> SpringState:
+    """Length, force, energy, power and generalized forces of ``spring`` over ``gait``.
+
+    Parameters
+    ----------
+    gait : walkassist.gait.Gait
+    spring : Spring
+    width : float, optional
+        Softplus width (m) for the smooth law; None (default) for the exact law.
+    """
+    length, speed, dl_dq = spring_geometry(gait.model, spring.body1, spring.point1, spring.body2, spring.point2,
+                                           list(gait.q.T), list(gait.qd.T))
+    frames = len(gait.time)
+    dl_dq = np.column_stack([np.broadcast_to(d, (frames,)) for d in dl_dq])
+    stretch = length - spring.resting_length
+    force = tension(stretch, spring.stiffness, width)
+    energy = 0.5 * spring.stiffness * np.maximum(stretch, 0.0) ** 2
+    return SpringState(spring, length, speed, force, energy, -force * speed, dl_dq, -force[:, None] * dl_dq)

@@ -1,14 +1,16 @@
-"""The device in the gait NLP: which springs a half-cycle prediction can carry, their numbers as
+"""The device in the gait NLP: which devices a half-cycle prediction can carry, their numbers as
 NLP parameters or as affine functions of design variables, and their records in a gait's files.
 
 Notes
 -----
 The half-cycle problem (:mod:`walkassist.gait.nlp`) mirrors the first half of the cycle into the
-second, so the springs must be a mirror-symmetric set: every spring's mirror (right and left leg
-bodies exchanged, :func:`~walkassist.device.spring.mirrored_body`) is in the set with the same
-points and stiffness and a free length within :data:`MIRROR_FREE_LENGTH_TOLERANCE_M` (a spring
-between shared bodies, pelvis to trunk, is its own mirror). Each spring enters the dynamics with
-its own six numbers (:data:`~walkassist.device.spring.SPRING_PARAMETERS`).
+second, so the devices must be a mirror-symmetric set: every device's mirror (right and left leg
+bodies or joints exchanged, :meth:`~walkassist.device.protocol.Device.mirror`) is in the set with
+the same numbers, its free length, lock or clutch window within
+:data:`MIRROR_FREE_LENGTH_TOLERANCE_M` (m, rad, fraction of the cycle) (a spring between shared
+bodies, pelvis to trunk, is its own mirror). Each device enters the dynamics with its own layout
+(:mod:`.protocol`) and numbers: a band's six (:data:`~walkassist.device.spring.SPRING_PARAMETERS`),
+a rotary spring's two (five clutched), a clutched band's nine.
 
 Design variables of the band spring (one set; both legs' springs share them, mirror images):
 within the u bands of a placement (an end stays on its body) ``s_i = (u_i - u_b) / 0.2`` in [0, 1]
@@ -27,9 +29,13 @@ import numpy as np
 
 from ..errors import InputError
 from ..model import HumanModel
+from .clutch import rule_from_record
+from .clutched import ClutchedBand
 from .design import FREE_LENGTH_SCALE
 from .design_space import BAND_WIDTH, DesignSpace, band_of, body_name
-from .spring import SPRING_PARAMETERS, Spring, mirrored_body
+from .protocol import Device, Layout
+from .rotary import RotarySpring
+from .spring import SPRING_PARAMETERS, BandLayout, Spring
 
 #: Design variables of the band spring in the NLP (module Notes).
 DESIGN_VARIABLES = ("s1", "w1", "s2", "w2", "kappa", "lambda")
@@ -91,60 +97,142 @@ class SpringDesignVariables:
 MIRROR_FREE_LENGTH_TOLERANCE_M = 1e-6
 
 
+def as_layouts(entries) -> tuple[Layout, ...]:
+    """Device layouts, a plain ``(body1, body2)`` pair read as a band's (:class:`BandLayout`)."""
+    return tuple(e if isinstance(e, Layout) else BandLayout(*e) for e in entries)
+
+
+def _tolerances(layout: Layout) -> np.ndarray:
+    """Per number, how far a device's and its mirror's may differ (module Notes): 0, except the
+    free length or lock and the clutch window (resolved on each leg's own motion)."""
+    names = layout.parameter_names
+    loose = {"free_length", "lock_length", "rest_angle", "engage", "release"} if layout.lock_index is not None \
+        else {"free_length"}
+    return np.array([MIRROR_FREE_LENGTH_TOLERANCE_M if n in loose else 0.0 for n in names])
+
+
 def spring_layout(model: HumanModel, springs) -> tuple[tuple, np.ndarray]:
-    """The bodies and numbers of a mirror-symmetric set of springs (module Notes).
+    """The layouts and numbers of a mirror-symmetric set of devices (module Notes).
 
     Parameters
     ----------
     model : HumanModel
-    springs : sequence of Spring or None
-        None or empty: no springs.
+    springs : sequence of Device or None
+        Bands (:class:`~walkassist.device.spring.Spring`), clutched bands, rotary springs, each with
+        its numbers known (a clutched device worn on a motion, :meth:`Device.on`). None or empty:
+        no devices.
 
     Returns
     -------
-    bodies : tuple of (str, str)
-        ``(body1, body2)`` per spring.
+    layouts : tuple
+        One per device (:mod:`.protocol`; a band's is its ``(body1, body2)``).
     numbers : ndarray
-        Six per spring (:data:`walkassist.device.spring.SPRING_PARAMETERS`; m, N/m).
+        The devices' numbers, concatenated in order (m, N/m, N m/rad, rad, fractions of the cycle).
 
     Raises
     ------
     InputError
-        If an element is not a Spring, names a body the model lacks, or the set is not mirror-symmetric.
+        If an element is not a device, names a body or joint the model lacks, has an unresolved
+        clutch, or the set is not mirror-symmetric.
     """
-    springs = () if springs is None else tuple(springs)
-    for i, spring in enumerate(springs):
-        if not isinstance(spring, Spring):
-            raise InputError(f"device[{i}]", spring, "a walkassist.device.spring.Spring (walkassist.device.Spring)")
-        for field in ("body1", "body2"):
-            if getattr(spring, field) not in model.body_names:
-                raise InputError(f"device[{i}].{field}", getattr(spring, field), f"one of {', '.join(model.body_names)}")
-    for i, spring in enumerate(springs):
-        mirror = (mirrored_body(spring.body1), mirrored_body(spring.body2))
-        if not any((s.body1, s.body2) == mirror and np.array_equal(s.point1, spring.point1)
-                   and np.array_equal(s.point2, spring.point2) and s.stiffness == spring.stiffness
-                   and abs(s.resting_length - spring.resting_length) <= MIRROR_FREE_LENGTH_TOLERANCE_M
-                   for s in springs):
-            raise InputError(f"device[{i}]", spring.name,
-                             "a spring whose mirror (the other leg's bodies, same points and stiffness, free length "
-                             f"within {MIRROR_FREE_LENGTH_TOLERANCE_M:g} m) is in the device: the half-cycle "
-                             "prediction is left/right symmetric")
-    bodies = tuple((s.body1, s.body2) for s in springs)
-    numbers = np.concatenate([s.parameters for s in springs]) if springs else np.zeros(0)
-    return bodies, numbers
+    springs = check_devices(model, springs)
+    numbers = [np.asarray(d.parameters, dtype=float) for d in springs]
+    for i, device in enumerate(springs):
+        mirror, tolerance = device.layout.mirror(), _tolerances(device.layout)
+        if not any(other.layout == mirror and np.all(np.abs(values - numbers[i]) <= tolerance)
+                   for other, values in zip(springs, numbers)):
+            raise InputError(f"device[{i}]", device.name,
+                             "a device whose mirror (the other leg's bodies or joint, same numbers, free length, lock "
+                             f"and clutch window within {MIRROR_FREE_LENGTH_TOLERANCE_M:g}) is in the device: the "
+                             "half-cycle prediction is left/right symmetric")
+    layouts = tuple(d.layout for d in springs)
+    return layouts, (np.concatenate(numbers) if springs else np.zeros(0))
+
+
+def check_devices(model: HumanModel, devices) -> tuple[Device, ...]:
+    """``devices`` as a tuple, checked: each a :class:`Device` whose bodies and joint the model has.
+
+    Raises
+    ------
+    InputError
+        Naming ``device[i]``, ``device[i].body1``, ``device[i].body2`` or ``device[i].joint``.
+    """
+    devices = () if devices is None else tuple(devices)
+    for i, device in enumerate(devices):
+        if not isinstance(device, Device):
+            raise InputError(f"device[{i}]", device, "a walkassist.device device (Spring, ClutchedBand, RotarySpring)")
+        _check_on_model(model, device, f"device[{i}]")
+    return devices
+
+
+def _check_on_model(model: HumanModel, device: Device, field: str) -> None:
+    """Raise :class:`InputError` naming ``field.body1``/``field.body2``/``field.joint`` if the model lacks it."""
+    for attr in ("body1", "body2"):
+        body = getattr(device, attr, None)
+        if body is not None and body not in model.body_names:
+            raise InputError(f"{field}.{attr}", body, f"one of {', '.join(model.body_names)}")
+    coordinate = getattr(device, "coordinate", None)
+    if coordinate is not None and coordinate not in model.coordinate_names[3:]:
+        raise InputError(f"{field}.joint", coordinate, f"one of {', '.join(model.coordinate_names[3:])}")
+
+
+def device_share(model: HumanModel, layouts, numbers, q, qd=None, phase=None, smooth: bool = True) -> list:
+    """``sum_d share_d``: what the devices take off the generalized forces of a motion
+    (``tau_human = tau + device_share(...)``, :mod:`.protocol`), per coordinate.
+
+    Parameters
+    ----------
+    model : HumanModel
+    layouts : sequence
+        The devices' layouts (:func:`spring_layout`; plain body pairs are bands).
+    numbers : sequence
+        Their numbers concatenated in order (NumPy values or CasADi expressions).
+    q, qd : sequence of columns
+        Coordinates (m, rad) and rates.
+    phase : column, optional
+        The right leg's phase of the cycle (fraction), for clutched devices.
+    smooth : bool
+        The smooth laws of the gait NLP (bands: softplus width ``SMOOTH_WIDTH_M``).
+
+    Notes
+    -----
+    For bands only this is :func:`~walkassist.device.spring.spring_share` operation for operation.
+    """
+    total = [0.0] * len(q)
+    start = 0
+    for layout in as_layouts(layouts):
+        count = len(layout.parameter_names)
+        share = layout.share(model, [numbers[start + i] for i in range(count)], q, qd, phase, smooth)
+        total = [t + x for t, x in zip(total, share)]
+        start += count
+    return total
 
 
 def device_record(springs) -> list[dict]:
-    """The springs as JSON-ready records (SI units in the keys), for ``Gait.solver["device"]``."""
-    return [{"name": s.name, "body1": s.body1, "point1_m": [float(x) for x in s.point1], "body2": s.body2,
-             "point2_m": [float(x) for x in s.point2], "stiffness_N_per_m": float(s.stiffness),
-             "free_length_m": float(s.resting_length)} for s in springs]
+    """The devices as JSON-ready records (SI units in the keys), for ``Gait.solver["device"]``."""
+    return [s.record() for s in springs]
 
 
-def springs_from_record(record) -> tuple[Spring, ...]:
-    """The springs of :func:`device_record`'s records."""
-    return tuple(Spring(r["name"], r["body1"], tuple(r["point1_m"]), r["body2"], tuple(r["point2_m"]),
-                        r["stiffness_N_per_m"], r["free_length_m"]) for r in record)
+def device_from_record(record: dict, field: str = "device") -> Device:
+    """The device of a :meth:`Device.record` (a band's record without ``kind`` is a band's)."""
+    kind = record.get("kind", "band")
+    if kind == "band":
+        return Spring(record["name"], record["body1"], tuple(record["point1_m"]), record["body2"],
+                      tuple(record["point2_m"]), record["stiffness_N_per_m"], record["free_length_m"])
+    clutch = None if record.get("clutch") is None else rule_from_record(record["clutch"], f"{field}.clutch")
+    if kind == "rotary":
+        return RotarySpring(record["name"], record["joint"], record["stiffness_N_m_per_rad"], record["rest_angle_rad"],
+                            record["acts"], clutch, record.get("leg"))
+    if kind == "clutched_band":
+        return ClutchedBand(record["name"], record["body1"], tuple(record["point1_m"]), record["body2"],
+                            tuple(record["point2_m"]), record["stiffness_N_per_m"], clutch, record["lock_length_m"],
+                            record.get("leg"))
+    raise InputError(f"{field}.kind", kind, "'band', 'clutched_band' or 'rotary'")
+
+
+def springs_from_record(record) -> tuple[Device, ...]:
+    """The devices of :func:`device_record`'s records."""
+    return tuple(device_from_record(r, f"device[{i}]") for i, r in enumerate(record))
 
 
 def springs_at(names, spring_bodies, numbers) -> tuple[Spring, ...]:

@@ -34,6 +34,10 @@ from dataclasses import dataclass, replace
 from ..core import backend as B
 from ..errors import InputError
 
+#: Vertical contact force above which a foot, or a contact point, counts as on the ground, N (the
+#: gait events of prediction, lab data and the devices' clutches).
+CONTACT_THRESHOLD_N = 20.0
+
 
 @dataclass(frozen=True)
 class ContactParameters:

@@ -8,11 +8,11 @@ import numpy as np
 
 from ...errors import InputError
 from ...model import JOINT_NAMES, HumanModel
+from ...model.contact import CONTACT_THRESHOLD_N
 from ...model.power import positive_power
 from .storage import CONTACT_MODEL_SOURCES, SOURCES, read_gait_fields, save_gait
 
-#: Vertical contact force above which a foot counts as on the ground, N.
-CONTACT_THRESHOLD_N = 20.0
+__all__ = ["CONTACT_THRESHOLD_N", "Gait"]
 
 
 @dataclass

@@ -18,9 +18,9 @@ objective, slacks ``s_k`` (one per joint). With ``h = T / (2 N)``:
   ground reaction forces vanish at every node, ``ID(q_k, v_k, a_k)[pelvis] = 0`` (no residual
   actuators); the joint moments ``tau_k`` are the other 8 rows; the toe model's passive
   metatarsophalangeal rows equal their passive moment, ``tau_mtp = -k q_mtp - d v_mtp``; with
-  springs (:mod:`walkassist.device.spring`) ``tau_k`` is the human's share,
-  ``ID + sum_s F_s dl_s/dq`` (the springs' pelvis rows vanish), their numbers NLP parameters or
-  design variables;
+  devices (:mod:`walkassist.device.protocol`, :mod:`.devices`) ``tau_k`` is the human's share,
+  ``ID + sum_d share_d`` (a band's ``F dl/dq``; the devices' pelvis rows vanish), their numbers NLP
+  parameters or design variables;
 * symmetry: ``q_N = S q_0 + (step, 0, ...)``, ``v_N = S v_0``, ``a_N = S a_0`` with ``S`` the
   left/right swap of the leg coordinates and ``step = speed T / 2`` (average forward speed);
 * phase: ``t = 0`` is the right foot's initial contact: its vertical ground reaction force equals
@@ -53,12 +53,12 @@ from typing import Mapping
 import casadi as ca
 import numpy as np
 
-from ...device.spring import SMOOTH_WIDTH_M, SPRING_PARAMETERS, spring_share
-from ...device.variables import SpringDesignVariables
+from ...device.variables import SpringDesignVariables, as_layouts
 from ...errors import InputError, SolverError
 from ...model import COORDINATE_NAMES, JOINT_NAMES, HumanModel
 from ..data.result import CONTACT_THRESHOLD_N, Gait
 from .actuation import Actuation, JointTorques
+from .devices import column_phases, device_values, element_size, initial_locks, numeric_share, stacked_share
 from .lifted import lifted_hessian
 from .optimality import second_order_check
 
@@ -194,19 +194,17 @@ def check_flag(field: str, value) -> None:
 
 
 def _stacked_dynamics(model: HumanModel, spring_bodies=()) -> ca.Function:
-    """``z = (q; qd; qdd; theta) -> (tau; grf)``: :meth:`HumanModel.casadi_dynamics` on one
-    stacked column, with the springs' share added to ``tau`` (``theta`` their numbers, six per
-    spring, :data:`~walkassist.device.spring.SPRING_PARAMETERS`; no ``theta`` without springs)."""
+    """``z = (q; qd; qdd; theta[; phase]) -> (tau; grf)``: :meth:`HumanModel.casadi_dynamics` on one
+    stacked column, with the devices' share added to ``tau`` (``theta`` their numbers, ``phase``
+    the column's phase of the cycle when a device is clutched, :mod:`.devices`; neither without
+    devices)."""
     dynamics = model.casadi_dynamics()
     n_q = len(model.coordinate_names)
-    n_theta = len(SPRING_PARAMETERS) * len(spring_bodies)
-    z = ca.SX.sym("z", 3 * n_q + n_theta)
+    n_theta, phased = element_size(spring_bodies)
+    z = ca.SX.sym("z", 3 * n_q + n_theta + int(phased))
     tau, grf = dynamics(z[:n_q], z[n_q:2 * n_q], z[2 * n_q:3 * n_q])
     if spring_bodies:
-        theta = z[3 * n_q:]
-        share = spring_share(model, spring_bodies, [theta[i] for i in range(n_theta)],
-                             [z[i] for i in range(n_q)], SMOOTH_WIDTH_M)
-        tau = tau + ca.vertcat(*share)
+        tau = tau + ca.vertcat(*stacked_share(model, spring_bodies, z, n_q))
     return ca.Function("dynamics", [z], [ca.vertcat(tau, grf)], ["z"], ["tau_grf"])
 
 
@@ -381,10 +379,11 @@ class HalfCycleProblem(CollocationNLP):
     stride_time : float, optional
         Fixes the stride time of the next solve, s (tracking); None leaves it free within
         ``settings.stride_time_bounds``.
-    spring_bodies : sequence of (str, str)
-        ``(body1, body2)`` of each spring in the dynamics (none by default). Their numbers
-        (:data:`~walkassist.device.spring.SPRING_PARAMETERS`, six per spring) are the NLP parameter
-        ``"springs"``, or, with ``spring_design``, expressions of design variables.
+    spring_bodies : sequence of device layouts
+        The layout of each device in the dynamics (none by default; :mod:`walkassist.device.protocol`,
+        a band's is its ``(body1, body2)``). Their numbers (six per band) are the NLP parameter
+        ``"springs"``, or, with ``spring_design`` (bands), expressions of design variables; a
+        clutched device's lock is a decision variable (:mod:`.devices`).
     spring_design : SpringDesignVariables, optional
         Makes the springs' numbers decision variables (co-design of device and gait).
     design_symbol : casadi.SX, optional
@@ -407,7 +406,7 @@ class HalfCycleProblem(CollocationNLP):
     def __init__(self, model: HumanModel, speed: float, settings: CollocationSettings,
                  stride_time: float | None = None, spring_bodies=(), spring_design: SpringDesignVariables | None = None,
                  design_symbol: ca.SX | None = None, actuation: Actuation | None = None):
-        self.spring_bodies = tuple((str(a), str(b)) for a, b in spring_bodies)
+        self.spring_bodies = as_layouts(spring_bodies)
         self.actuation = JointTorques() if actuation is None else actuation
         self._blocks: list[VariableBlock] = []
         super().__init__(settings, _stacked_dynamics(model, self.spring_bodies))
@@ -437,7 +436,7 @@ class HalfCycleProblem(CollocationNLP):
         self.S = None  # slack of the positive power, created by positive_power()
         self.spring_design = spring_design
         self.D = None  # design variables of the springs (co-design)
-        n_theta = len(SPRING_PARAMETERS) * len(self.spring_bodies)
+        n_theta, _ = element_size(self.spring_bodies)
         if spring_design is not None:
             if len(spring_design.offset) != n_theta:
                 raise InputError("spring_design.offset", f"{len(spring_design.offset)} numbers",
@@ -449,13 +448,13 @@ class HalfCycleProblem(CollocationNLP):
             self.D = design_symbol
             self.spring_values = ca.mtimes(ca.DM(spring_design.matrix), self.D) + ca.DM(spring_design.offset)
         elif self.spring_bodies:
-            self.spring_values = self.parameter("springs", n_theta)
+            self.spring_values = device_values(self, self.parameter("springs", n_theta))
         else:
             self.spring_values = None
         # The dynamics enter the expressions as symbols (one column per evaluation), replaced by
         # the dynamics of their arguments when the NLP is built: the Lagrangian Hessian is then
         # assembled from the derivatives of one small function (.lifted).
-        outputs = self._lift("dynamics", self._element_arguments(self.q, self.v, self.a))
+        outputs = self._lift("dynamics", self._element_arguments(self.q, self.v, self.a, column_phases(self)))
         self.tau = outputs[:n_q, :]
         self.grf = outputs[n_q:, :]
         joints = list(model.joint_columns)
@@ -517,11 +516,15 @@ class HalfCycleProblem(CollocationNLP):
             parts.append(np.reshape(value, symbol.shape).ravel(order="F"))
         return np.concatenate(parts)
 
-    def _element_arguments(self, q, v, a) -> ca.SX:
-        """The columns ``(q; v; a)``, with the springs' numbers below each when there are springs."""
+    def _element_arguments(self, q, v, a, phases) -> ca.SX:
+        """The columns ``(q; v; a)``, with the devices' numbers below each when there are devices and
+        the columns' ``phases`` of the cycle below those when a device is clutched (:mod:`.devices`)."""
         if self.spring_values is None:
             return ca.vertcat(q, v, a)
-        return ca.vertcat(q, v, a, ca.repmat(self.spring_values, 1, q.shape[1]))
+        columns = [q, v, a, ca.repmat(self.spring_values, 1, q.shape[1])]
+        if element_size(self.spring_bodies)[1]:
+            columns.append(ca.DM(np.asarray(phases, dtype=float)).T)
+        return ca.vertcat(*columns)
 
     def _lift(self, name: str, arguments: ca.SX) -> ca.SX:
         """Symbols standing for the dynamics (tau; grf) of each column of ``arguments`` (q; v; a)."""
@@ -658,7 +661,8 @@ class HalfCycleProblem(CollocationNLP):
         """The packed variables of ``traj``, slacks at ``max(0, power) + 1e-3`` (W); with springs
         as parameters, their values are read from ``parameters["springs"]``."""
         power = self._numeric_power(traj, parameters)
-        extra = {**self.actuation.initial_values(self, traj), **traj.extra} if self._blocks else {}
+        extra = {**self.actuation.initial_values(self, traj),
+                 **initial_locks(self, traj, self.spring_numbers(traj, parameters)), **traj.extra} if self._blocks else {}
         return self._pack(traj.q, traj.qd, traj.qdd, np.maximum(power, 0.0) + 1e-3, traj.half_period, traj.design,
                           extra)
 
@@ -676,8 +680,7 @@ class HalfCycleProblem(CollocationNLP):
         tau = self.model.inverse_dynamics(traj.q, traj.qd, traj.qdd, ground_contact=True)
         numbers = self.spring_numbers(traj, parameters)
         if numbers is not None:
-            tau = tau + np.column_stack([np.broadcast_to(c, (len(traj.q),)) for c in
-                                         spring_share(self.model, self.spring_bodies, numbers, list(traj.q.T))])
+            tau = tau + numeric_share(self, traj, numbers)
         joints = list(self.model.joint_columns)
         return tau[:, joints] * traj.qd[:, joints]
 
@@ -705,7 +708,8 @@ class HalfCycleProblem(CollocationNLP):
         """
         a = self.a
         midpoint = spline_midpoint(self.q[:, :-1], self.v[:, :-1], a[:, :-1], a[:, 1:], self.half / self.settings.nodes)
-        tau = self._lift("midpoint_dynamics", self._element_arguments(*midpoint))[:self.n_q, :]
+        tau = self._lift("midpoint_dynamics", self._element_arguments(*midpoint, column_phases(self, midpoints=True)))
+        tau = tau[:self.n_q, :]
         scale = np.array([self.weight, self.weight, self.weight * self.model.height])
         return tau[:3, :] / scale[:, None]
 

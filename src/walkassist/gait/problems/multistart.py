@@ -14,7 +14,7 @@ from __future__ import annotations
 import contextlib
 
 from ...core.workers import fork_pool, map_in_workers, worker_context
-from ...device.variables import spring_layout
+from ...device.variables import check_devices, spring_layout
 from ...errors import InputError, SolverError
 from ...model import HumanModel
 from ..data.result import Gait
@@ -259,7 +259,9 @@ def predict_best(model: HumanModel, speed: float, starts=DEFAULT_STARTS, *, fall
     check_integer("restarts", restarts, 0, 100)
     check_integer("fallback_restarts", fallback_restarts, 0, 100)
     check_flag("second_order", second_order)
-    spring_layout(model, device)  # a bad device is an InputError before any solve
+    device = check_devices(model, device)  # a bad device is an InputError before any solve
+    if all(getattr(d, "resolved", True) for d in device):
+        spring_layout(model, device)
     cache = NLPCache() if cache is None else cache
     outcomes = _solve_starts(model, speed, settings, starts, processes, second_order, device, cache)
     labels = [start_label(g) for g in starts]

@@ -55,13 +55,15 @@ from dataclasses import replace
 import numpy as np
 
 from ...device.assist import assist
-from ...device.variables import device_record, spring_layout
+from ...device.clutch import PhaseWindow
+from ...device.variables import check_devices, device_record, spring_layout
 from ...errors import InputError
 from ...model import HumanModel
 from ..data.result import Gait
 from ..data.speeds import check_speed
 from ..nlp.cache import NLPCache, body_key
 from ..nlp.collocation import HalfCycleProblem, check_flag
+from ..nlp.devices import LOCK_VARIABLES
 from ..nlp.terms import PositivePower, regularization, weights_record
 from .settings import FOOT_FLAT_PHASE, PRIOR_OPTION_DEFAULTS, PredictSettings
 from .starts import NORMATIVE_STARTS, normative_start, resample, start_label
@@ -115,27 +117,84 @@ def solve_prediction(model: HumanModel, speed: float, initial_guess: Gait | str,
     speed, settings = check_prediction(model, speed, settings)
     check_flag("second_order", second_order)
     cache = NLPCache() if cache is None else cache
-    bodies, numbers = spring_layout(model, device)
-    nodes = settings.collocation.nodes
+    device = check_devices(model, device)
     if not isinstance(initial_guess, Gait) and not (isinstance(initial_guess, str) and initial_guess in NORMATIVE_STARTS):
         raise InputError("initial_guess", initial_guess, f"a walkassist.gait.Gait or one of {sorted(NORMATIVE_STARTS)}")
     start = start_label(initial_guess)
     if not isinstance(initial_guess, Gait):
+        if all(getattr(d, "resolved", True) for d in device):
+            spring_layout(model, device)  # an asymmetric device is an InputError before any solve
         initial_guess = normative_start(model, speed, settings.collocation, initial_guess, cache)
-    guess = resample(initial_guess, nodes, speed)
+    worn = tuple(d.on(initial_guess) for d in device)
+    bodies, numbers = spring_layout(model, worn)
+    guess = resample(initial_guess, settings.collocation.nodes, speed)
     problem, objective, regularization_value, parameters = prediction(model, speed, settings, cache, bodies)
-    if bodies:
-        parameters["springs"] = numbers
-    trajectory, info = problem.solve(objective, guess, f"gait prediction at {speed:g} m/s", parameters,
-                                     second_order=second_order)
+    rounds = []
+    while True:
+        if bodies:
+            parameters["springs"] = numbers
+        trajectory, info = problem.solve(objective, guess, f"gait prediction at {speed:g} m/s", parameters,
+                                         second_order=second_order)
+        gait = problem.full_cycle(trajectory, info)
+        worn = _worn(worn, numbers, trajectory)
+        if not any(_timed(d) for d in device):
+            break
+        # A clutch timed by the gait's events (or a joint angle): its window from the solution, until they agree.
+        timed = tuple(d.on(gait) for d in device)
+        moved = max(_window_change(a, b) for a, b in zip(worn, timed))
+        rounds.append(moved)
+        if moved <= CLUTCH_WINDOW_TOLERANCE or len(rounds) > CLUTCH_ROUNDS:
+            break
+        worn = timed
+        _, numbers = spring_layout(model, worn)
+        guess = trajectory
     share = problem.evaluate(regularization_value, trajectory, parameters).item() / info["objective_nlp"]
-    info.update({"method": "predict", "initial_guess": start, "regularization_share": share,
-                 "settings": settings_record(settings)})
-    gait = problem.full_cycle(trajectory, info)
+    gait.solver.update({"method": "predict", "initial_guess": start, "regularization_share": share,
+                        "settings": settings_record(settings)})
+    if rounds:
+        gait.solver["clutch_window_changes"] = rounds
     if bodies:
-        gait.solver["device"] = device_record(device)
-        gait.solver["objective_with_device_W"] = assist(gait, device).objective
+        gait.solver["device"] = device_record(worn)
+        gait.solver["objective_with_device_W"] = assist(gait, worn).objective
     return gait
+
+
+#: Largest change of a clutch's window (phase of engagement or release, fraction of the cycle)
+#: between the solution's gait events and the window it was solved with, at which a prediction
+#: with an event-timed clutch stops re-solving (a tenth of a node interval at 50 intervals).
+CLUTCH_WINDOW_TOLERANCE = 1e-3
+#: Re-solves of a prediction with an event-timed clutch at most (it then keeps the last solution and
+#: records every change of the window in ``Gait.solver["clutch_window_changes"]``).
+CLUTCH_ROUNDS = 4
+
+
+def _timed(device) -> bool:
+    """Whether a device's clutch is timed by the motion (gait events or a joint angle)."""
+    clutch = getattr(device, "clutch", None)
+    return clutch is not None and not isinstance(clutch, PhaseWindow)
+
+
+def _window_change(a, b) -> float:
+    """Largest distance on the cycle between the engagement and release phases of two worn devices'
+    clutches (0 without a clutch), fraction of the cycle."""
+    if getattr(a, "clutch", None) is None:
+        return 0.0
+    change = np.abs(np.array([a.clutch.engage, a.clutch.release]) - np.array([b.clutch.engage, b.clutch.release]))
+    return float(np.max(np.minimum(change, 1.0 - change)))
+
+
+def _worn(devices, numbers, trajectory) -> tuple:
+    """The devices as solved: their numbers with every clutched device's lock from the solution."""
+    locks = iter(np.ravel(trajectory.extra.get(LOCK_VARIABLES, [])))
+    worn, start = [], 0
+    for d in devices:
+        values = np.array(numbers[start:start + len(d.parameters)], dtype=float)
+        index = d.layout.lock_index
+        if index is not None:
+            values[index] = next(locks)
+        worn.append(d.with_numbers(values))
+        start += len(values)
+    return tuple(worn)
 
 
 def settings_record(settings: PredictSettings) -> dict:
@@ -219,7 +278,7 @@ def prediction_objective(problem: HalfCycleProblem, settings: PredictSettings, p
 def prepare_solver(model: HumanModel, speed: float, settings: PredictSettings, cache: NLPCache, device=None) -> None:
     """Build the prediction's IPOPT solver (with ``device``'s springs) into ``cache``
     (:meth:`~..nlp.collocation.HalfCycleProblem.prepare`)."""
-    bodies, _ = spring_layout(model, device)
+    bodies = tuple(d.layout for d in check_devices(model, device))
     problem, objective, _, _ = prediction(model, speed, settings, cache, bodies)
     problem.prepare(objective)
 
