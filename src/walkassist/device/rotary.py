@@ -108,8 +108,8 @@ class RotaryLayout(Layout):
         return q[self._index(model)]
 
     def mirror(self) -> "RotaryLayout":
-        return RotaryLayout(mirrored_name(self.coordinate), self.acts, self.clutched,
-                            "l" if self.leg == "r" else "r")
+        leg = ("l" if self.leg == "r" else "r") if self.clutched else self.leg
+        return RotaryLayout(mirrored_name(self.coordinate), self.acts, self.clutched, leg)
 
 
 @dataclass(frozen=True)
@@ -198,9 +198,10 @@ class RotarySpring(Device):
         return replace(self, stiffness=max(values[0], 0.0), rest_angle=values[1], clutch=clutch)
 
     def mirror(self) -> "RotarySpring":
+        if self.clutch is None:  # the leg only times a clutch
+            return replace(self, name=mirrored_name(self.name), coordinate=mirrored_name(self.coordinate))
         return replace(self, name=mirrored_name(self.name), coordinate=mirrored_name(self.coordinate),
-                       clutch=None if self.clutch is None else self.clutch.mirror(),
-                       leg="l" if self.leg == "r" else "r")
+                       clutch=self.clutch.mirror(), leg="l" if self.leg == "r" else "r")
 
     def on(self, gait) -> "RotarySpring":
         if self.resolved:
