@@ -233,7 +233,7 @@ class AngleWindow(ClutchRule):
         return PhaseWindow(start % 1.0, end % 1.0, self.width)
 
     def record(self) -> dict:
-        return {"rule": "angle", "joint": self.coordinate, "angle_deg": math.degrees(self.angle), "when": self.when,
+        return {"rule": "angle", "joint": self.coordinate, "angle_rad": self.angle, "when": self.when,
                 "width_pct": 100.0 * self.width}
 
 
@@ -246,7 +246,7 @@ def rule_from_record(record: dict, field: str = "clutch") -> ClutchRule:
     if kind == "events":
         return EventWindow(record["engage_event"], record["release_event"], width)
     if kind == "angle":
-        return AngleWindow(record["joint"], math.radians(record["angle_deg"]), record["when"], width)
+        return AngleWindow(record["joint"], record["angle_rad"], record["when"], width)
     raise InputError(f"{field}.rule", kind, "'phase', 'events' or 'angle'")
 
 
