@@ -61,6 +61,11 @@ ALLOWED_KEYS = {
 CLUTCH_KEYS = {"engage", "release", "engage_pct", "release_pct", "joint", "angle_deg", "when", "width_pct"}
 
 
+def _key(field: str | None, key: str) -> str:
+    """``field.key``, or ``key`` alone without a prefix."""
+    return key if not field else f"{field}.{key}"
+
+
 def _number(field: str, value, low: float = -math.inf, high: float = math.inf, unit: str = "") -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
             or not (low <= value <= high):
@@ -86,63 +91,63 @@ def check_description(record, field: str = "devices[0]") -> dict:
     """
     if not isinstance(record, dict):
         raise InputError(field, record, "a [[devices]] table")
-    kind = _choice(f"{field}.kind", record.get("kind"), KINDS)
+    kind = _choice(_key(field, "kind"), record.get("kind"), KINDS)
     name = record.get("name")
     if not isinstance(name, str) or not name or not all(c.isalnum() or c in "_-" for c in name):
-        raise InputError(f"{field}.name", name, "a non-empty name of letters, digits, '_' and '-'")
+        raise InputError(_key(field, "name"), name, "a non-empty name of letters, digits, '_' and '-'")
     for key in record:
         if key not in ALLOWED_KEYS[kind]:
-            raise InputError(f"{field}.{key}", record[key],
+            raise InputError(_key(field, key), record[key],
                              f"not a key of a {kind}; keys allowed: {', '.join(sorted(ALLOWED_KEYS[kind]))}")
-    _choice(f"{field}.legs", record.get("legs", "both"), tuple(LEGS))
+    _choice(_key(field, "legs"), record.get("legs", "both"), tuple(LEGS))
     if kind in ("band", "clutched_band"):
         uv, body = _POINTS_UV & set(record), _POINTS_BODY & set(record)
         if uv and body or not (uv == _POINTS_UV or body == _POINTS_BODY):
             missing = sorted((_POINTS_UV if uv or not body else _POINTS_BODY) - set(record))
-            raise InputError(f"{field}.{missing[0] if missing else 'u1'}", "<missing>" if missing else sorted(body),
+            raise InputError(_key(field, f"{missing[0] if missing else 'u1'}"), "<missing>" if missing else sorted(body),
                              "the ends as u1, v1_m, u2, v2_m (design space) or as body1, point1_m, body2, point2_m, "
                              "not both")
         if uv:
             for key in ("u1", "u2"):
-                _number(f"{field}.{key}", record[key], 0.0, 1.0)
+                _number(_key(field, key), record[key], 0.0, 1.0)
             for key in ("v1_m", "v2_m"):
-                _number(f"{field}.{key}", record[key], -0.05, 0.05, " m")
+                _number(_key(field, key), record[key], -0.05, 0.05, " m")
         else:
             for key in ("point1_m", "point2_m"):
                 point = record[key]
                 if not isinstance(point, list) or len(point) != 2:
-                    raise InputError(f"{field}.{key}", point, "two numbers [x, y], m, in the body frame")
+                    raise InputError(_key(field, key), point, "two numbers [x, y], m, in the body frame")
                 for i, x in enumerate(point):
-                    _number(f"{field}.{key}[{i}]", x, -1.0, 1.0, " m")
+                    _number(_key(field, f"{key}[{i}]"), x, -1.0, 1.0, " m")
             for key in ("body1", "body2"):
                 if not isinstance(record[key], str):
-                    raise InputError(f"{field}.{key}", record[key], "a body name (right leg: thigh_r ...)")
-        _number(f"{field}.stiffness_N_per_m", _required(record, "stiffness_N_per_m", field), 0.0, 1e6, " N/m")
+                    raise InputError(_key(field, key), record[key], "a body name (right leg: thigh_r ...)")
+        _number(_key(field, "stiffness_N_per_m"), _required(record, "stiffness_N_per_m", field), 0.0, 1e6, " N/m")
     if kind == "band":
         if ("free_length_m" in record) == ("d_s" in record):
-            raise InputError(f"{field}.free_length_m", record.get("free_length_m", "<missing>"),
+            raise InputError(_key(field, "free_length_m"), record.get("free_length_m", "<missing>"),
                              "a free length in m, or d_s (paper Eq. 4), one of the two")
         if "free_length_m" in record:
-            _number(f"{field}.free_length_m", record["free_length_m"], 1e-3, 3.0, " m")
+            _number(_key(field, "free_length_m"), record["free_length_m"], 1e-3, 3.0, " m")
         else:
-            _number(f"{field}.d_s", record["d_s"], *D_S_RANGE)
+            _number(_key(field, "d_s"), record["d_s"], *D_S_RANGE)
     if kind == "clutched_band":
-        _check_clutch(_required(record, "clutch", field), f"{field}.clutch")
+        _check_clutch(_required(record, "clutch", field), _key(field, "clutch"))
     if kind == "rotary":
         joint = _required(record, "joint", field)
         if not isinstance(joint, str) or joint not in LEG_JOINTS + TRUNK_JOINTS:
-            raise InputError(f"{field}.joint", joint, f"one of {', '.join(LEG_JOINTS + TRUNK_JOINTS)} "
+            raise InputError(_key(field, "joint"), joint, f"one of {', '.join(LEG_JOINTS + TRUNK_JOINTS)} "
                              "(a leg joint is described on the right leg, mirrored by legs)")
-        _number(f"{field}.stiffness_N_m_per_rad", _required(record, "stiffness_N_m_per_rad", field), 0.0, 1e5,
+        _number(_key(field, "stiffness_N_m_per_rad"), _required(record, "stiffness_N_m_per_rad", field), 0.0, 1e5,
                 " N m/rad")
-        _choice(f"{field}.acts", record.get("acts", "both"), ACTS)
+        _choice(_key(field, "acts"), record.get("acts", "both"), ACTS)
         if "clutch" in record:
             if "rest_angle_deg" in record:
-                raise InputError(f"{field}.rest_angle_deg", record["rest_angle_deg"],
+                raise InputError(_key(field, "rest_angle_deg"), record["rest_angle_deg"],
                                  "no rest angle for a clutched spring (it locks the joint angle at engagement)")
-            _check_clutch(record["clutch"], f"{field}.clutch")
+            _check_clutch(record["clutch"], _key(field, "clutch"))
         else:
-            _number(f"{field}.rest_angle_deg", _required(record, "rest_angle_deg", field), -180.0, 180.0, " deg")
+            _number(_key(field, "rest_angle_deg"), _required(record, "rest_angle_deg", field), -180.0, 180.0, " deg")
     return record
 
 
@@ -154,7 +159,7 @@ def joint_in_clutch(record: dict) -> str | None:
 
 def _required(record: dict, key: str, field: str):
     if key not in record:
-        raise InputError(f"{field}.{key}", "<missing>", "a required key of this kind")
+        raise InputError(_key(field, key), "<missing>", "a required key of this kind")
     return record[key]
 
 
@@ -164,43 +169,37 @@ def _check_clutch(table, field: str) -> ClutchRule:
         raise InputError(field, table, "a table with engage/release (events), engage_pct/release_pct, or joint/angle_deg")
     for key in table:
         if key not in CLUTCH_KEYS:
-            raise InputError(f"{field}.{key}", table[key], f"one of {', '.join(sorted(CLUTCH_KEYS))}")
-    width = 0.01 * _number(f"{field}.width_pct", table.get("width_pct", 2.0), 0.01, 25.0, " % of the cycle")
+            raise InputError(_key(field, key), table[key], f"one of {', '.join(sorted(CLUTCH_KEYS))}")
+    width = 0.01 * _number(_key(field, "width_pct"), table.get("width_pct", 2.0), 0.01, 25.0, " % of the cycle")
     kinds = [k for k, keys in (("events", ("engage", "release")), ("phase", ("engage_pct", "release_pct")),
                                ("angle", ("joint", "angle_deg"))) if any(x in table for x in keys)]
     if len(kinds) != 1:
         raise InputError(field, sorted(table), "one rule: engage and release (gait events), engage_pct and "
                                                "release_pct (% of the cycle), or joint, angle_deg and when")
-    try:
-        if kinds[0] == "events":
-            for key in ("engage", "release"):
-                _choice(f"{field}.{key}", _required(table, key, field), EVENTS)
-            return EventWindow(table["engage"], table["release"], width)
-        if kinds[0] == "phase":
-            values = []
-            for key in ("engage_pct", "release_pct"):
-                value = _required(table, key, field)
-                if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 <= value < 100.0:
-                    raise InputError(f"{field}.{key}", value, "a phase in [0, 100) % of the gait cycle")
-                values.append(0.01 * value)
-            span = (values[1] - values[0]) % 1.0
-            if 2.0 * width > span:
-                raise InputError(f"{field}.width_pct", 100.0 * width, f"at most half the window ({100.0 * span:.3g} % "
-                                 "of the cycle from engage_pct to release_pct)")
-            return PhaseWindow(values[0], values[1], width)
-        joint = _required(table, "joint", field)
-        if joint not in LEG_JOINTS + TRUNK_JOINTS:
-            raise InputError(f"{field}.joint", joint, f"one of {', '.join(LEG_JOINTS + TRUNK_JOINTS)}")
-        angle = _number(f"{field}.angle_deg", _required(table, "angle_deg", field), -179.0, 179.0, " deg")
-        when = _choice(f"{field}.when", table.get("when", "above"), ("above", "below"))
-        return AngleWindow(joint + "_r" if joint in LEG_JOINTS else joint, math.radians(angle), when, width)
-    except InputError as error:
-        if error.field.startswith(field):
-            raise
-        # the rule's own check names its attribute (clutch.engage, clutch.width): name the table's key
-        key = {"clutch.engage": "engage_pct", "clutch.release": "release_pct", "clutch.width": "width_pct"}.get(
-            error.field, error.field.split(".")[-1])
-        raise InputError(f"{field}.{key}", error.value, error.allowed) from None
+    if kinds[0] == "events":
+        for key in ("engage", "release"):
+            _choice(_key(field, key), _required(table, key, field), EVENTS)
+        if table["engage"] == table["release"]:
+            raise InputError(_key(field, "release"), table["release"], "an event other than engage's")
+        return EventWindow(table["engage"], table["release"], width)
+    if kinds[0] == "phase":
+        values = []
+        for key in ("engage_pct", "release_pct"):
+            value = _required(table, key, field)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 <= value < 100.0:
+                raise InputError(_key(field, key), value, "a phase in [0, 100) % of the gait cycle")
+            values.append(0.01 * value)
+        span = (values[1] - values[0]) % 1.0
+        if 2.0 * width > span:
+            raise InputError(_key(field, "width_pct"), 100.0 * width, f"at most half the window ({100.0 * span:.3g} % "
+                             "of the cycle from engage_pct to release_pct)")
+        return PhaseWindow(values[0], values[1], width)
+    joint = _required(table, "joint", field)
+    if joint not in LEG_JOINTS + TRUNK_JOINTS:
+        raise InputError(_key(field, "joint"), joint, f"one of {', '.join(LEG_JOINTS + TRUNK_JOINTS)}")
+    angle = _number(_key(field, "angle_deg"), _required(table, "angle_deg", field), -179.0, 179.0, " deg")
+    when = _choice(_key(field, "when"), table.get("when", "above"), ("above", "below"))
+    return AngleWindow(joint + "_r" if joint in LEG_JOINTS else joint, math.radians(angle), when, width)
 
 
 def check_descriptions(records, field: str = "devices") -> list[dict]:
@@ -243,9 +242,9 @@ def build_devices(model, record: dict, gait=None, field: str = "devices[0]", sti
         joint = record["joint"]
         coordinate = joint + "_r" if joint in LEG_JOINTS else joint
         if coordinate not in model.coordinate_names:
-            raise InputError(f"{field}.joint", joint, f"a joint of this body ({', '.join(model.coordinate_names[3:])})")
+            raise InputError(_key(field, "joint"), joint, f"a joint of this body ({', '.join(model.coordinate_names[3:])})")
         k = record["stiffness_N_m_per_rad"] if stiffness is None else stiffness
-        clutch = _check_clutch(record["clutch"], f"{field}.clutch") if "clutch" in record else None
+        clutch = _check_clutch(record["clutch"], _key(field, "clutch")) if "clutch" in record else None
         rest = None if clutch is not None else math.radians(record["rest_angle_deg"])
         right = RotarySpring(f"{name}_r", coordinate, k, rest, record.get("acts", "both"), clutch,
                              None if joint in LEG_JOINTS else "r")
@@ -260,27 +259,27 @@ def build_devices(model, record: dict, gait=None, field: str = "devices[0]", sti
             for key, body in (("body1", body1), ("body2", body2)):
                 if body not in model.body_names or body.endswith("_l"):
                     right_bodies = [b for b in model.body_names if not b.endswith("_l")]
-                    raise InputError(f"{field}.{key}", body, f"one of {', '.join(right_bodies)} (the right leg's; "
+                    raise InputError(_key(field, key), body, f"one of {', '.join(right_bodies)} (the right leg's; "
                                      "mirrored by legs)")
         if body1 == body2:
-            raise InputError(f"{field}.body2", body2, "a body other than body1's (both ends on one body carry no load)")
+            raise InputError(_key(field, "body2"), body2, "a body other than body1's (both ends on one body carry no load)")
         k = record["stiffness_N_per_m"] if stiffness is None else stiffness
         if kind == "clutched_band":
-            clutch = _check_clutch(record["clutch"], f"{field}.clutch")
+            clutch = _check_clutch(record["clutch"], _key(field, "clutch"))
             right = ClutchedBand(f"{name}_r", body1, point1, body2, point2, k, clutch,
                                  leg=None if body1.endswith("_r") or body2.endswith("_r") else "r")
         else:
             if "free_length_m" in record:
                 rest = record["free_length_m"]
             elif gait is None:
-                raise InputError(f"{field}.d_s", record["d_s"], "a free_length_m instead, or a gait to take "
+                raise InputError(_key(field, "d_s"), record["d_s"], "a free_length_m instead, or a gait to take "
                                  "l_initial from (paper Eq. 4)")
             else:
                 rest = initial_length(gait, body1, point1, body2, point2, "r") * (1.0 + FREE_LENGTH_SCALE * record["d_s"])
             right = Spring(f"{name}_r", body1, point1, body2, point2, k, rest)
     joint = joint_in_clutch(record)
     if joint is not None and (joint + "_r" if joint in LEG_JOINTS else joint) not in model.coordinate_names:
-        raise InputError(f"{field}.clutch.joint", joint, f"a joint of this body ({', '.join(model.coordinate_names[3:])})")
+        raise InputError(_key(field, "clutch.joint"), joint, f"a joint of this body ({', '.join(model.coordinate_names[3:])})")
     left = right.mirror()
     if left.layout == right.layout:  # on the trunk or between pelvis and trunk: its own mirror
         return (replace(right, name=name),)

@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 from pydantic import (
+    AfterValidator,
     BaseModel,
     ConfigDict,
     Field,
@@ -29,6 +30,7 @@ from pydantic import (
     model_validator,
 )
 
+from ..device.describe import check_description
 from ..errors import InputError
 
 #: Name of the shipped default configuration inside this package.
@@ -255,6 +257,36 @@ class ReportConfig(_Section):
         return value
 
 
+def _device_description(record: dict) -> dict:
+    """One ``[[devices]]`` table, checked (:func:`walkassist.device.describe.check_description`)."""
+    return check_description(record, None)
+
+
+DeviceDescription = Annotated[dict, AfterValidator(_device_description)]
+
+
+class SweepConfig(_Section):
+    """A stiffness sweep with the gait re-predicted (``walkassist sweep``, :mod:`walkassist.study.sweep`)."""
+
+    device: str = Field(min_length=1, description="the name of a [[devices]] table: the device whose stiffness is swept")
+    stiffness: list[Annotated[float, Field(ge=0.0, le=1e6)]] = Field(
+        min_length=1, max_length=20, description="1-20 distinct stiffnesses >= 0 in the device's unit "
+                                                 "(N m/rad for a rotary spring, N/m for a band)")
+    speeds_m_s: list[Speed] = Field(min_length=1, max_length=12,
+                                    description="a list of 1-12 distinct speeds, each 0.7-1.8 m/s")
+    wear: list[str] = Field(max_length=10, description="names of further [[devices]] worn at their own stiffness "
+                                                       "(empty: none)")
+    measured: str = Field(description='a measured data set to overlay ("nuckols2020", "collins2015"), a CSV file '
+                                      'of that format (relative to this file), or "" for none')
+
+    @field_validator("stiffness", "speeds_m_s")
+    @classmethod
+    def _distinct(cls, value: list[float]) -> list[float]:
+        if len(set(value)) != len(value):
+            raise ValueError("distinct values")
+        return value
+
+
 class StudyConfig(_Section):
     """A whole study: body, gaits, placement (step 1), stiffness (step 2), report.
 
@@ -272,11 +304,30 @@ class StudyConfig(_Section):
     transfer: TransferConfig = Field(description="a [transfer] table")
     codesign: CodesignConfig = Field(description="a [codesign] table")
     report: ReportConfig = Field(description="a [report] table")
+    devices: list[DeviceDescription] = Field(
+        default_factory=list, max_length=20,
+        description="[[devices]] tables: kind, joint or points, stiffness, rest angle or free length, clutch "
+                    "(optional; walkassist.device.describe)")
+    sweep: SweepConfig | None = Field(None, description="a [sweep] table (optional; walkassist sweep)")
 
     @property
     def compares_with_normative(self) -> bool:
         """True when the study also designs on the normative gaits (``[transfer]`` on, predicted gaits)."""
         return self.transfer.enabled and self.gait.source == "predicted"
+
+    @model_validator(mode="after")
+    def _devices_named_once_and_swept_ones_described(self) -> "StudyConfig":
+        names = []
+        for i, record in enumerate(self.devices):
+            if record["name"] in names:
+                raise InputError(f"devices[{i}].name", record["name"], "a name no other [[devices]] table has")
+            names.append(record["name"])
+        if self.sweep is not None:
+            for key, name in [("sweep.device", self.sweep.device)] + [(f"sweep.wear[{i}]", n)
+                                                                     for i, n in enumerate(self.sweep.wear)]:
+                if name not in names:
+                    raise InputError(key, name, f"the name of a [[devices]] table ({', '.join(names) or 'none given'})")
+        return self
 
     @model_validator(mode="after")
     def _placement_speed_is_predicted(self) -> "StudyConfig":
@@ -373,6 +424,10 @@ def config_hash(config: StudyConfig, sections: tuple[str, ...] | None = None) ->
         formatting of the files they came from.
     """
     data = config.model_dump(mode="json")
+    # the optional sections, when absent, leave the hash of a configuration as it was without them
+    for name, absent in (("devices", []), ("sweep", None)):
+        if data.get(name) == absent and (sections is None or name not in sections):
+            data.pop(name)
     if sections is not None:
         data = {name: data[name] for name in sections}
     canonical = json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
@@ -402,7 +457,11 @@ def to_toml(config: StudyConfig) -> str:
                 table(f"{name}.{key}", element, "[[{}]]")
 
     for name, section in config.model_dump().items():
-        table(name, section)
+        if isinstance(section, list):  # a top-level array of tables ([[devices]])
+            for element in section:
+                table(name, element, "[[{}]]")
+        elif section is not None:
+            table(name, section)
     return "\n".join(lines)
 
 
