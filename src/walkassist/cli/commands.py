@@ -635,6 +635,64 @@ def codesign_command(speeds: str, height: float, mass: float, placement_file: Pa
     click.echo(f"-> {out / 'codesign.json'}")
 
 
+def _numbers(option: str, text: str | None, allowed: str) -> list[float] | None:
+    """Comma-separated numbers of an option, None if not given."""
+    from ..errors import InputError
+
+    if text is None:
+        return None
+    try:
+        return [float(v) for v in text.split(",")]
+    except ValueError:
+        raise InputError(option, text, allowed) from None
+
+
+@cli.command("sweep", short_help="A device's stiffness swept with the gait re-predicted, against measurements.")
+@click.option("--config", "config_file", type=click.Path(exists=True, dir_okay=False, path_type=Path), required=True,
+              help="Study configuration (TOML) with [[devices]] tables and usually a [sweep] table "
+                   "(examples/nuckols2020.toml).")
+@click.option("--device", default=None, metavar="NAME",
+              help="The [[devices]] table whose stiffness is swept (default: the [sweep] table's device).")
+@click.option("--stiffness", default=None, metavar="K1,K2,...",
+              help="Stiffnesses in the device's unit (N m/rad rotary, N/m band), e.g. 0,50,100,150,250.")
+@click.option("--speeds", default=None, metavar="V1,V2,...", help="Walking speeds, m/s, e.g. 1.25,1.5,1.75.")
+@click.option("--measured", default=None, metavar="NAME|FILE.csv",
+              help='Measured points to overlay: nuckols2020, collins2015, a CSV file of that format, or "".')
+@click.option("--nodes", type=click.IntRange(10, 400), default=None, metavar="N",
+              help="Mesh intervals per half cycle (default: the configuration's gait.nodes).")
+@click.option("--processes", type=click.IntRange(min=1), default=2, show_default=True,
+              help="Worker processes of the conditions.")
+@click.option("--quiet", is_flag=True, help="Print nothing but errors.")
+@_out("Directory for sweep.csv, sweep.json, the figure sweep.<format> and every condition's gait (gaits/).")
+def sweep_command(config_file: Path, device: str | None, stiffness: str | None, speeds: str | None,
+                  measured: str | None, nodes: int | None, processes: int, quiet: bool, out: Path) -> None:
+    """Re-predict the gait with a described device at every stiffness and speed (device in the loop) and
+    write the predicted changes of Eq. 2, the metabolic cost (muscle-driven body) and the biological joint
+    moments against stiffness, with the configuration's measured points (docs/devices.md)."""
+    from ..study import load_config
+    from ..study.sweep import run_sweep
+
+    values = _numbers("--stiffness", stiffness, "comma-separated stiffnesses >= 0, e.g. 0,50,100,150,250")
+    chosen = _numbers("--speeds", speeds, "comma-separated speeds in m/s, e.g. 1.25,1.5,1.75")
+    config = load_config(config_file)
+    _check_out(out, "sweep.json", "sweep folder")
+
+    def say(line: str) -> None:
+        if not quiet:
+            click.echo(line, err=True)
+
+    result = run_sweep(config, out, device=device, stiffness=values, speeds=chosen, measured=measured,
+                       config_dir=config_file.parent, nodes=nodes, processes=processes, progress=say)
+    if not quiet:
+        click.echo(result.table())
+        click.echo(f"-> {out / 'sweep.csv'}")
+    failed = [r for r in result.rows if r.status.startswith("failed")]
+    if failed:
+        click.echo(f"error: {len(failed)} of {len(result.rows)} conditions failed and have no values "
+                   f"(first: {failed[0].speed:g} m/s, stiffness {failed[0].stiffness:g}, {failed[0].status})", err=True)
+        return EXIT_SOLVER
+
+
 @cli.command("reproduce")
 @click.option("--config", "config_file", metavar="FILE", default=None,
               help="Study configuration (TOML); default: the paper's setup (`walkassist config --show`).")
