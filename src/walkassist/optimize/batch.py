@@ -46,6 +46,7 @@ from ..device.design_space import (
     joint_name,
     validate_scalar,
 )
+from ..device.objective import Objective
 from ..device.spring import SMOOTH_WIDTH_M
 from ..errors import InputError
 from ..model import JOINT_NAMES
@@ -117,6 +118,11 @@ class BatchObjective:
     ----------
     gait : walkassist.gait.Gait
         Any gait (time grid, q, qd, moments, model).
+    objective : Objective, optional
+        Another design objective than Eq. 2 (:mod:`walkassist.device.objective`), a positive power
+        or work of some joints with weights: :meth:`evaluate` and :meth:`value_and_gradient` then
+        return ``J f_0`` (``J`` the objective relative to the unassisted gait, ``f_0`` the unassisted
+        Eq. 2, W), so that ``1 - value / baseline`` stays the reduction; ``per_joint`` terms are Eq. 2's.
 
     Attributes
     ----------
@@ -128,7 +134,7 @@ class BatchObjective:
         Designs evaluated so far (every call of :meth:`evaluate` and :meth:`value_and_gradient`).
     """
 
-    def __init__(self, gait):
+    def __init__(self, gait, objective=None):
         self.gait = gait
         model = gait.model
         self.space = DesignSpace(model)
@@ -138,6 +144,11 @@ class BatchObjective:
         self.period = float(self.time[-1] - self.time[0])
         self.baseline_per_joint = positive_power(self.time, gait.powers)
         self.baseline = float(self.baseline_per_joint.sum())
+        # another objective than Eq. 2: weights on its per-joint terms, in W of Eq. 2 at the baseline
+        # (walkassist.device.objective), so that values and reductions keep their meaning
+        self.objective = Objective.of(objective)
+        self.joint_weights = None if self.objective.is_paper else \
+            self.baseline * self.objective.joint_weights(self.baseline_per_joint)
         self.evaluations = 0
         poses = model.body_poses(gait.q)
         tree = model.tree
@@ -272,7 +283,9 @@ class BatchObjective:
                 idx = group[start:start + _CHUNK]
                 out[idx] = self._group(a, b, plo[idx], phi[idx], d_s[idx], k[idx],
                                        None if free_length is None else lf[idx], width, out[idx])
-        return out if per_joint else out.sum(axis=1)
+        if per_joint:
+            return out
+        return out.sum(axis=1) if self.joint_weights is None else out @ self.joint_weights
 
     def __call__(self, x, stiffness, width: float | None = None) -> np.ndarray:
         """Eq. 2 for designs ``x`` shaped (N, 5) or (5, N) with rows/columns (u1, v1, u2, v2, d_s), W."""
@@ -406,12 +419,20 @@ class BatchObjective:
                     powers[col] = (powers[col][0] + term, powers[col][1] + dterm)
                 else:
                     powers[col] = (self.moment[leg, j] * rate + term, dterm)
-        value = self.baseline
+        if self.joint_weights is None:
+            value = self.baseline
+            grad = np.zeros(6)
+            for col, (power, dpower) in powers.items():
+                f, g = _positive_part_gradient(self.time, power)
+                value += f - self.baseline_per_joint[col]
+                grad += g @ dpower
+            return float(value), grad
+        value = float(self.joint_weights @ self.baseline_per_joint)
         grad = np.zeros(6)
         for col, (power, dpower) in powers.items():
             f, g = _positive_part_gradient(self.time, power)
-            value += f - self.baseline_per_joint[col]
-            grad += g @ dpower
+            value += self.joint_weights[col] * (f - self.baseline_per_joint[col])
+            grad += self.joint_weights[col] * (g @ dpower)
         return float(value), grad
 
 

@@ -473,8 +473,8 @@ def _search_pair(objective: BatchObjective, stiffness: float, pair: tuple[int, i
 
 def optimize_placement(gait, stiffness: float = DEFAULT_STIFFNESS_N_PER_M, *, resolution: int = DEFAULT_RESOLUTION,
                        starts: int = DEFAULT_STARTS, fixed: dict | None = None, refine: bool = True,
-                       width: float = SMOOTH_WIDTH_M, bands=None, seed=None, restarts=None, popsize=None,
-                       maxiter=None) -> PlacementResult:
+                       width: float = SMOOTH_WIDTH_M, bands=None, objective=None, seed=None, restarts=None,
+                       popsize=None, maxiter=None) -> PlacementResult:
     """Minimize Eq. 2 over (u1, v1, u2, v2, d_s) at a fixed stiffness (paper Eq. 3-4), globally.
 
     Parameters
@@ -497,6 +497,11 @@ def optimize_placement(gait, stiffness: float = DEFAULT_STIFFNESS_N_PER_M, *, re
         ``(b1, b2)``, distinct band indices 0-4 (foot, shank, thigh, pelvis, trunk): ``u1`` is
         searched in band ``b1`` only and ``u2`` in band ``b2`` (module notes, Band pairs). A fixed
         ``u`` must then lie in its band. None: every band pair.
+    objective : Objective or list of term records, optional
+        What the device should reduce (:mod:`walkassist.device.objective`; positive power or work of
+        chosen joints, with weights); default paper Eq. 2. The result's objective values are Eq. 2
+        of the design found; ``settings["objective"]`` records the objective and
+        ``settings["objective_reduction_pct"]`` its reduction.
     seed, restarts, popsize, maxiter
         Deprecated, no effect (the arguments of the former differential evolution): giving any
         of them issues a DeprecationWarning; they will be removed.
@@ -529,7 +534,7 @@ def optimize_placement(gait, stiffness: float = DEFAULT_STIFFNESS_N_PER_M, *, re
         bands = check_bands(bands)
     fixed = _check_fixed(fixed, bands)
     pairs = [bands] if bands is not None else _pairs_to_search(fixed)
-    objective = BatchObjective(gait)
+    objective = BatchObjective(gait, objective)
     start = _time.perf_counter()
     found = [optimum for pair in pairs
              for optimum in _search_pair(objective, stiffness, pair, fixed, resolution, starts, refine, width)]
@@ -541,6 +546,9 @@ def optimize_placement(gait, stiffness: float = DEFAULT_STIFFNESS_N_PER_M, *, re
                 "d_s_points": DEFAULT_D_S_POINTS, "tolerance": DEFAULT_TOLERANCE, "smooth_width_m": width,
                 "refine": refine, "fixed": fixed, "bands": None if bands is None else list(bands),
                 "pairs": [list(pair) for pair in pairs]}
+    if not objective.objective.is_paper:
+        settings["objective"] = objective.objective.records()
+        settings["objective_reduction_pct"] = 100.0 * (1.0 - best.objective_W / objective.baseline)
     return _result(gait, objective, best.x, stiffness, found, wall, settings)
 
 

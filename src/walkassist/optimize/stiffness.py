@@ -251,7 +251,7 @@ def _grid_then_simplex(func, grid: int, maxfev: int):
 
 
 def optimize_stiffness(gaits, placement, stiffness_bounds=STIFFNESS_BOUNDS_N_PER_M, grid: int = 81,
-                       maxfev: int = 400) -> StiffnessResult:
+                       maxfev: int = 400, objective=None) -> StiffnessResult:
     """Speed-specific and general (Eq. 5) stiffness and free length at a fixed placement.
 
     Parameters
@@ -268,6 +268,10 @@ def optimize_stiffness(gaits, placement, stiffness_bounds=STIFFNESS_BOUNDS_N_PER
         Grid points per variable of the global stage (>= 5).
     maxfev : int
         Evaluation limit of each Nelder-Mead refinement.
+    objective : Objective or list of term records, optional
+        What the device should reduce (:mod:`walkassist.device.objective`; positive power or work
+        of chosen joints, with weights); default paper Eq. 2. The designs' objective values are
+        Eq. 2 of the designs found; ``settings["objective"]`` records the objective.
 
     Returns
     -------
@@ -282,7 +286,14 @@ def optimize_stiffness(gaits, placement, stiffness_bounds=STIFFNESS_BOUNDS_N_PER
     if isinstance(grid, bool) or not isinstance(grid, (int, np.integer)) or grid < 5:
         raise InputError("grid", grid, "an integer >= 5")
     start = _time.perf_counter()
-    objectives = [BatchObjective(g) for g in gaits]
+    objectives = [BatchObjective(g, objective) for g in gaits]
+    paper = objectives[0].objective.is_paper
+
+    def eq2(obj, *design, **options) -> float:
+        """Eq. 2 of one design (the objective's value itself for Eq. 2)."""
+        if paper:
+            return float(obj.evaluate(*design, **options)[0])
+        return float(obj.evaluate(*design, per_joint=True, **options).sum())
     u = (x.u1, x.v1, x.u2, x.v2)
     space = DesignSpace(gaits[0].model)
     l_init = []
@@ -300,6 +311,7 @@ def optimize_stiffness(gaits, placement, stiffness_bounds=STIFFNESS_BOUNDS_N_PER
             return obj.evaluate(*u, D_S_RANGE[0] + (D_S_RANGE[1] - D_S_RANGE[0]) * b, stiffness_of(a))
         (a, b), value = _grid_then_simplex(f, grid, maxfev)
         d_s = D_S_RANGE[0] + (D_S_RANGE[1] - D_S_RANGE[0]) * b
+        value = value if paper else eq2(obj, *u, d_s, stiffness_of(a))
         specific.append(SpeedDesign(float(g.speed), float(stiffness_of(a)), float(d_s),
                                     float(lr * (1 + FREE_LENGTH_SCALE * d_s)), float(ll * (1 + FREE_LENGTH_SCALE * d_s)),
                                     float(obj.baseline), value, float(g.model.mass)))
@@ -316,11 +328,13 @@ def optimize_stiffness(gaits, placement, stiffness_bounds=STIFFNESS_BOUNDS_N_PER
     length = float(l_low + (l_high - l_low) * b)
     general = []
     for g, obj, (lr, ll) in zip(gaits, objectives, l_init):
-        value = float(obj.evaluate(*u, 0.0, k_general, free_length=length)[0])
+        value = eq2(obj, *u, 0.0, k_general, free_length=length)
         general.append(SpeedDesign(float(g.speed), k_general, float((length / lr - 1.0) / FREE_LENGTH_SCALE),
                                    length, length, float(obj.baseline), value, float(g.model.mass)))
     settings = {"method": "grid + Nelder-Mead (exact law)", "grid": grid, "maxfev": maxfev,
                 "stiffness_bounds_N_per_m": [low, high], "general_free_length_bounds_m": [l_low, l_high]}
+    if not paper:
+        settings["objective"] = objectives[0].objective.records()
     return StiffnessResult(x, specific, k_general, length, general, sum(o.evaluations for o in objectives),
                            _time.perf_counter() - start, settings, model=gaits[0].model)
 

@@ -201,9 +201,9 @@ def _measured(ax, result: SweepResult, quantity: str, colors, label_prefix: str 
     0 (no significant reduction reported), a dashed line with a band for a value without a stiffness."""
     labelled = set()
     for m in result.measured:
-        if m.quantity != quantity or m.relation == "reference":
+        if m.quantity != quantity or m.relation == "reference" or m.speed not in colors:
             continue
-        color = colors.get(m.speed, "0.3")
+        color = colors[m.speed]
         label = f"{label_prefix} {m.study}, {m.speed:.2f} m/s"
         if m.stiffness is None and m.value is not None:
             ax.axhline(m.value, color=color, linestyle="--", linewidth=1.2,
@@ -247,7 +247,7 @@ def sweep_figure(result: SweepResult) -> Figure:
         _measured(ax, result, f"{joint}_peak_moment_change_pct", colors)
     for ax in axes.ravel():
         if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=7)
+            ax.legend(fontsize=6)
     fig.suptitle(f"{result.device}: stiffness sweep with the gait re-predicted ({result.settings.get('actuation', '')})")
     return fig
 

@@ -38,6 +38,7 @@ from ..data.speeds import distinct_speeds, gait_per_speed
 from ..nlp.cache import NLPCache, body_key
 from ..nlp.collocation import HalfCycleProblem
 from ..nlp.coupled import CoupledProblems
+from ..nlp.objectives import REFERENCE_PARAMETER, objective_references
 from .predict import check_prediction, prediction_objective, prior_targets
 from .settings import PredictSettings
 from .starts import resample
@@ -147,6 +148,9 @@ def predict_codesign(model: HumanModel, speed: float, start_springs, design: Spr
                                                                   NLPCache() if cache is None else cache)
     guess = resample(initial_guess, settings.collocation.nodes, speed)
     guess.design = start_design
+    if not settings.objective.is_paper:
+        parameters[REFERENCE_PARAMETER] = objective_references(problem, problem.design_objective_terms, guess,
+                                                               parameters)
     trajectory, info = problem.solve(objective, guess, f"co-design of gait and springs at {speed:g} m/s", parameters)
     share = problem.evaluate(regularization, trajectory, parameters).item() / info["objective_nlp"]
     springs = springs_at([s.name for s in start_springs], bodies, design.values(trajectory.design))
@@ -234,6 +238,9 @@ def predict_codesign_shared(model: HumanModel, speeds, start_springs, design: Sp
     """
     speeds = distinct_speeds(speeds)
     settings = _with_mu_init(check_prediction(model, speeds[0], settings)[1])
+    if not settings.objective.is_paper:
+        raise InputError("settings.objective", settings.objective.records(),
+                         "paper Eq. 2 for one device co-designed for all speeds (other objectives: per speed)")
     guesses = gait_per_speed("initial_guesses", initial_guesses, speeds)
     bodies, start_design = _checked_design(model, start_springs, design, start_design)
     coupled, objective, terms, parameters = shared_codesign_nlp(model, speeds, settings, bodies, design,

@@ -64,6 +64,7 @@ from ..data.speeds import check_speed
 from ..nlp.cache import NLPCache, body_key
 from ..nlp.collocation import HalfCycleProblem, check_flag
 from ..nlp.devices import LOCK_VARIABLES
+from ..nlp.objectives import REFERENCE_PARAMETER, objective_main_term, objective_references
 from ..nlp.terms import PositivePower, regularization, weights_record
 from .settings import FOOT_FLAT_PHASE, PRIOR_OPTION_DEFAULTS, PredictSettings
 from .starts import NORMATIVE_STARTS, normative_start, resample, start_label
@@ -130,6 +131,11 @@ def solve_prediction(model: HumanModel, speed: float, initial_guess: Gait | str,
     guess = resample(initial_guess, settings.collocation.nodes, speed)
     problem, objective, regularization_value, parameters = prediction(model, speed, settings, cache, bodies)
     rounds = []
+    if not settings.objective.is_paper:
+        if bodies:
+            parameters["springs"] = numbers
+        parameters[REFERENCE_PARAMETER] = objective_references(problem, problem.design_objective_terms, guess,
+                                                               parameters)
     while True:
         if bodies:
             parameters["springs"] = numbers
@@ -200,10 +206,13 @@ def _worn(devices, numbers, trajectory) -> tuple:
 def settings_record(settings: PredictSettings) -> dict:
     """The settings of a prediction as ``Gait.solver["settings"]`` records them: the mesh, every
     term's weight, the support bound, the tolerance and the prior's options that are not default."""
-    return {"nodes": settings.collocation.nodes, **weights_record(settings.terms()),
-            "min_support_BW": settings.collocation.min_support, "tolerance": settings.collocation.tolerance,
-            **{name: getattr(settings, name) for name, default in PRIOR_OPTION_DEFAULTS.items()
-               if getattr(settings, name) != default}}
+    record = {"nodes": settings.collocation.nodes, **weights_record(settings.terms()),
+              "min_support_BW": settings.collocation.min_support, "tolerance": settings.collocation.tolerance,
+              **{name: getattr(settings, name) for name, default in PRIOR_OPTION_DEFAULTS.items()
+                 if getattr(settings, name) != default}}
+    if not settings.objective.is_paper:
+        record["objective"] = settings.objective.records()
+    return record
 
 
 def check_prediction(model, speed, settings) -> tuple[float, PredictSettings]:
@@ -268,9 +277,13 @@ def prediction_nlp(model: HumanModel, speed: float, settings: PredictSettings, p
 
 def prediction_objective(problem: HalfCycleProblem, settings: PredictSettings, prior: tuple[str, ...]):
     """``(problem, objective, regularization)``: the objective of the module Notes on ``problem``,
-    Eq. 2 (:class:`~..nlp.terms.PositivePower`) plus ``settings``' terms (the prior's curves for the
-    coordinates ``prior`` its parameter ``"prior"``)."""
-    power = PositivePower().expression(problem)
+    Eq. 2 (:class:`~..nlp.terms.PositivePower`; or ``settings.objective``'s main term,
+    :mod:`..nlp.objectives`, whose terms are then ``problem.design_objective_terms``) plus
+    ``settings``' terms (the prior's curves for the coordinates ``prior`` its parameter ``"prior"``)."""
+    if settings.objective.is_paper:
+        power = PositivePower().expression(problem)
+    else:
+        power, problem.design_objective_terms = objective_main_term(problem, settings.objective)
     regularization_value = regularization(problem, settings.terms(prior))
     return problem, power + regularization_value, regularization_value
 

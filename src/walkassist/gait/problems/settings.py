@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ...device.objective import Objective
 from ...errors import InputError
 from ..nlp.collocation import CollocationSettings
 from ..nlp.terms import (
@@ -62,6 +63,10 @@ class PredictSettings:
         Zero of the prior's ankle curve: ``"initial_contact"`` (Bovi's dorsiflexion re-zeroed at
         initial contact) or ``"foot_flat"`` (shifted so that the prior's foot ground angle, pelvis
         tilt + hip + knee + ankle, averages 0, the sole level, over 10-30 % of the cycle).
+    objective : Objective
+        The main term (:mod:`walkassist.device.objective`): paper Eq. 2 by default; another
+        objective enters relative to its value on the start (:mod:`walkassist.gait.nlp.objectives`).
+        Term records (``[{"kind": "positive_power", "joints": ["ankle_angle"]}]``) are accepted.
     """
 
     collocation: CollocationSettings = field(default_factory=CollocationSettings)
@@ -75,8 +80,10 @@ class PredictSettings:
     prior_pelvis_offset_deg: float = 0.0
     trunk_lean_deg: float = 0.0
     prior_ankle_zero: str = "initial_contact"
+    objective: Objective = field(default_factory=Objective)
 
     def __post_init__(self):
+        object.__setattr__(self, "objective", Objective.of(self.objective, "settings.objective"))
         if not isinstance(self.collocation, CollocationSettings):
             raise InputError("settings.collocation", self.collocation, "a walkassist.gait.CollocationSettings")
         self.terms()  # validates the weights
