@@ -138,9 +138,13 @@ class SweepResult:
         return keys
 
     def as_dict(self) -> dict:
-        return {"device": self.device, "stiffness_unit": self.unit, "description": self.description,
-                "worn": self.worn, "settings": self.settings, "wall_time_s": self.wall_time_s,
-                "conditions": [asdict(r) for r in self.rows], "measured": [asdict(m) for m in self.measured]}
+        record = {"device": self.device, "stiffness_unit": self.unit, "description": self.description,
+                  "worn": self.worn, "settings": self.settings, "wall_time_s": self.wall_time_s,
+                  "conditions": [asdict(r) for r in self.rows], "measured": [asdict(m) for m in self.measured]}
+        if self.measured and all(not r.status.startswith("failed") for r in self.rows):
+            record["comparison"] = {key: measured_comparison(self, key)
+                                    for key in ("metabolic_change_pct", "eq2_change_pct")}
+        return record
 
     def csv_text(self) -> str:
         """``sweep.csv``: one row per condition, units in the column names."""
@@ -173,6 +177,71 @@ class SweepResult:
         (folder / SWEEP_FILE).write_text(json.dumps(self.as_dict(), indent=1, allow_nan=False) + "\n", encoding="utf-8")
         (folder / SWEEP_TABLE).write_text(self.csv_text(), encoding="utf-8")
         save_figure(sweep_figure(self), folder, "sweep", formats)
+
+
+#: A predicted change within this band (%) counts as "no change": the sign of a condition whose
+#: measured change is not a significant reduction (about the standard error of a metabolic
+#: measurement on a treadmill).
+NO_CHANGE_PCT = 1.0
+
+
+def measured_comparison(result: SweepResult, key: str = "metabolic_change_pct") -> dict:
+    """The prediction ``key`` (a change in %) against the measured metabolic changes: per condition
+    with a measured point, whether the signs agree (a measured reduction: predicted below
+    ``-NO_CHANGE_PCT``; no significant reduction: predicted above it; the reference: 0), per speed the
+    best tested stiffness predicted and measured and the predicted saving at the measured best.
+
+    Returns
+    -------
+    dict
+        ``conditions`` (speed, stiffness, measured relation and value, predicted, agree),
+        ``agree`` and ``compared`` counts, ``speeds`` (best measured and predicted, neighbours in
+        the tested list, the ratio of the savings at the measured best), ``best_springs`` (a measured
+        best saving without its stiffness against the best predicted one), ``quantity``.
+    """
+    stiffnesses = result.stiffnesses
+    conditions, speeds = [], {}
+    for m in result.measured:
+        if m.quantity != "metabolic_change_pct" or m.stiffness is None or m.speed not in result.speeds \
+                or m.stiffness not in stiffnesses:
+            continue
+        row = result.row(m.speed, m.stiffness)
+        predicted = row.values.get(key)
+        if m.relation == "reference":
+            agree = predicted is not None and abs(predicted) <= NO_CHANGE_PCT
+        elif m.relation == "measured":
+            agree = predicted is not None and (predicted < -NO_CHANGE_PCT if m.value < 0 else predicted > -NO_CHANGE_PCT)
+        else:
+            agree = predicted is not None and predicted >= -NO_CHANGE_PCT
+        conditions.append({"speed_m_s": m.speed, "stiffness": m.stiffness, "measured": m.relation,
+                           "measured_value": m.value, "predicted": predicted, "agree": bool(agree)})
+    for v in result.speeds:
+        measured = {c["stiffness"]: (c["measured_value"] if c["measured"] == "measured" else 0.0)
+                    for c in conditions if c["speed_m_s"] == v}
+        predicted = {k: result.row(v, k).values.get(key) for k in stiffnesses}
+        if not measured or any(p is None for p in predicted.values()):
+            continue
+        best_measured = min(measured, key=lambda k: (measured[k], k))
+        best_predicted = min(predicted, key=lambda k: (predicted[k], k))
+        i, j = stiffnesses.index(best_measured), stiffnesses.index(best_predicted)
+        saving = measured[best_measured]
+        speeds[f"{v:.2f}"] = {"best_measured": best_measured, "best_predicted": best_predicted,
+                              "best_within_neighbour": abs(i - j) <= 1,
+                              "predicted_at_measured_best": predicted[best_measured],
+                              "ratio_at_measured_best": (predicted[best_measured] / saving if saving < 0 else None)}
+    best_springs = []
+    for m in result.measured:  # a best spring whose stiffness is not known here: the savings alone
+        if m.quantity == "metabolic_change_pct" and m.stiffness is None and m.value is not None \
+                and m.speed in result.speeds:
+            predicted = {k: result.row(m.speed, k).values.get(key) for k in stiffnesses}
+            if all(p is not None for p in predicted.values()):
+                best = min(predicted, key=lambda k: (predicted[k], k))
+                best_springs.append({"study": m.study, "speed_m_s": m.speed, "measured": m.value, "sd": m.sd,
+                                     "best_predicted": best, "predicted_at_best": predicted[best],
+                                     "ratio": predicted[best] / m.value if m.value < 0 else None})
+    return {"quantity": key, "no_change_band_pct": NO_CHANGE_PCT, "conditions": conditions,
+            "agree": sum(c["agree"] for c in conditions), "compared": len(conditions), "speeds": speeds,
+            "best_springs": best_springs}
 
 
 def _unit_key(unit: str) -> str:
