@@ -146,6 +146,14 @@ class SweepResult:
                                     for key in ("metabolic_change_pct", "eq2_change_pct")}
         return record
 
+    @classmethod
+    def from_dict(cls, record: dict) -> "SweepResult":
+        """The result of its :meth:`as_dict` record (``sweep.json``)."""
+        rows = [SweepRow(c["speed"], c["stiffness"], c["status"], c["values"], c["info"]) for c in record["conditions"]]
+        measured = [MeasuredPoint(**m) for m in record["measured"]]
+        return cls(record["device"], record["stiffness_unit"], record["description"], record["worn"], rows, measured,
+                   record["settings"], record["wall_time_s"])
+
     def csv_text(self) -> str:
         """``sweep.csv``: one row per condition, units in the column names."""
         buffer = io.StringIO()
@@ -157,8 +165,8 @@ class SweepResult:
                              *("" if r.values.get(k) is None else f"{r.values[k]:.6g}" for k in keys)])
         return buffer.getvalue()
 
-    def table(self, keys=("eq2_change_pct", "metabolic_change_pct", "ankle_peak_moment_change_pct",
-                          "device_peak_load_per_kg")) -> str:
+    def table(self, keys=("eq2_change_pct", "eq2_change_same_basin_pct", "metabolic_change_pct",
+                          "ankle_peak_moment_change_pct", "device_peak_load_per_kg")) -> str:
         """A text table of the main quantities (for the terminal)."""
         header = f"{'speed':>6} {'k (' + self.unit + ')':>12} " + " ".join(f"{k:>28}" for k in keys)
         lines = [header]
@@ -244,18 +252,27 @@ def measured_comparison(result: SweepResult, key: str = "metabolic_change_pct") 
             "best_springs": best_springs}
 
 
+def load_sweep(folder) -> SweepResult:
+    """The sweep result of a sweep folder (its ``sweep.json``)."""
+    return SweepResult.from_dict(json.loads((Path(folder) / SWEEP_FILE).read_text(encoding="utf-8")))
+
+
 def _unit_key(unit: str) -> str:
     return unit.replace(" ", "_").replace("/", "_per_")
 
 
-def _panel(ax, result: SweepResult, key: str, title: str, ylabel: str, colors) -> bool:
-    """One quantity against stiffness per speed; False if no condition has it."""
+def _panel(ax, result: SweepResult, key: str, title: str, ylabel: str, colors, style: str = "-o",
+           label: str = "predicted", zero: bool = True) -> bool:
+    """One quantity against stiffness per speed; False if no condition has it. With ``zero``, the
+    unassisted condition's 0 starts every line (a quantity the unassisted gait has not)."""
     drawn = False
     for v in result.speeds:
         points = [(r.stiffness, r.values.get(key)) for r in result.rows if r.speed == v and r.values.get(key) is not None]
+        if zero and points and all(r.stiffness != 0.0 for r in result.rows if r.speed == v and r.values.get(key) is not None):
+            points = [(0.0, 0.0)] + points
         if points:
             k, y = zip(*points)
-            ax.plot(k, y, "-o", color=colors[v], markersize=4, label=f"{v:.2f} m/s predicted")
+            ax.plot(k, y, style, color=colors[v], markersize=4, label=f"{v:.2f} m/s {label}")
             drawn = True
     ax.set_title(title, fontsize=10)
     ax.set_xlabel(f"stiffness ({result.unit})")
@@ -297,6 +314,8 @@ def sweep_figure(result: SweepResult) -> Figure:
     fig = Figure(figsize=(15, 8.5), constrained_layout=True)
     axes = fig.subplots(2, 3)
     _panel(axes[0, 0], result, "eq2_change_pct", "Eq. 2 (positive joint power), predicted", "change (%)", colors)
+    _panel(axes[0, 0], result, "eq2_change_same_basin_pct", "Eq. 2 (positive joint power), predicted", "change (%)",
+           colors, ":", "against the unassisted optimum of the same basin")
     _measured(axes[0, 0], result, "metabolic_change_pct", colors, "measured metabolic change,")
     if _panel(axes[0, 1], result, "metabolic_change_pct", "metabolic cost, predicted", "change (%)", colors):
         _measured(axes[0, 1], result, "metabolic_change_pct", colors)

@@ -16,7 +16,13 @@ Method
    this process and the conditions are solved in ``processes`` forked workers that inherit it
    (:func:`walkassist.core.workers.map_in_workers`). A condition that fails from the unassisted gait
    is solved again from the solved condition of the nearest stiffness at its speed; if that fails
-   too it is reported as failed, without values.
+   too it is reported as failed, without values. Then the unassisted gait is predicted again from
+   every solved condition's gait (the device taken off): the problem has several optima, and a
+   device's solve can leave the unassisted gait's basin for a better one. If one of these has a
+   lower NLP objective than the speed's unassisted gait, it becomes that speed's unassisted gait and
+   the speed's conditions are solved again from it (at most :data:`BASELINE_ROUNDS` rounds). Each
+   condition also reports its Eq. 2 change against the unassisted optimum of its own basin
+   (``eq2_change_same_basin_pct``): the device's effect without the change of optimum.
 4. Per condition, on the human's share of the moments with the devices as worn (exact laws,
    :func:`walkassist.device.assist`): Eq. 2 (W, W/kg, change), its per-joint terms, the right leg's
    biological peak hip, knee and ankle moments, the swept device's peak torque or force per kg, the
@@ -102,12 +108,51 @@ def _devices(model, config: StudyConfig, plan: dict, stiffness: float, gait=None
     return devices
 
 
+#: Rounds of the sweep's solves (module Method, 3.): a better unassisted gait found in a round
+#: re-solves its speed's conditions from it in the next, at most this many rounds in all.
+BASELINE_ROUNDS = 2
+#: Relative decrease of the NLP objective ``J`` below which an unassisted gait re-solved from a
+#: condition's gait does not replace the speed's unassisted gait (the solver's tolerance, not an optimum).
+BASELINE_MARGIN = 1e-6
+
+
 def _condition(cache, model, speed, settings, start, devices):
     """One condition's re-predicted gait, or the SolverError of its failed solve."""
     try:
         return predict(model, speed, settings=settings, initial_guess=start, device=devices, cache=cache)
     except SolverError as error:
         return error
+
+
+def _device_round(cache, model, settings, baselines, worn, todo, processes, say) -> dict:
+    """The conditions ``todo`` re-predicted with their devices from their speeds' unassisted gaits, in
+    workers sharing one built device NLP; a failed one again from the nearest solved stiffness."""
+    first = todo[0]
+    prepare_solver(model, first[0], settings, cache, worn[first])
+    jobs = [(model, v, settings, baselines[v], worn[(v, k)]) for v, k in todo]
+    outcomes = dict(zip(todo, map_in_workers(_condition, jobs, processes, cache)))
+    for v, k in todo:
+        if isinstance(outcomes[(v, k)], SolverError):
+            solved = [s for (w, s), o in outcomes.items() if w == v and isinstance(o, Gait)]
+            if solved:
+                nearest = min(solved, key=lambda s: (abs(s - k), s))
+                say(f"{speed_label(v)} m/s, stiffness {k:g}: again from the solution at stiffness {nearest:g}")
+                retry = _condition(cache, model, v, settings, outcomes[(v, nearest)], worn[(v, k)])
+                if isinstance(retry, Gait):
+                    retry.solver["sweep_start"] = f"condition at stiffness {nearest:g}"
+                outcomes[(v, k)] = retry
+    return outcomes
+
+
+def _unassisted_round(cache, model, settings, starts: dict, processes) -> dict:
+    """The unassisted prediction from each condition's gait (the device taken off), in workers sharing
+    one built NLP: the unassisted optimum in the basin each condition's gait lies in."""
+    if not starts:
+        return {}
+    keys = list(starts)
+    prepare_solver(model, keys[0][0], settings, cache)
+    jobs = [(model, v, settings, starts[(v, k)], ()) for v, k in keys]
+    return dict(zip(keys, map_in_workers(_condition, jobs, processes, cache)))
 
 
 def run_sweep(config: StudyConfig, out, *, device: str | None = None, stiffness=None, speeds=None,
@@ -164,41 +209,59 @@ def run_sweep(config: StudyConfig, out, *, device: str | None = None, stiffness=
     say(f"unassisted gaits at {', '.join(speed_label(v) for v in plan['speeds'])} m/s")
     baselines = predict_speeds(model, plan["speeds"], settings=settings, processes=processes, cache=cache)
     conditions = [(v, k) for v in plan["speeds"] for k in plan["stiffness"] if k > 0.0]
-    worn = {(v, k): _devices(model, config, plan, k, baselines[v]) for v, k in conditions}
     outcomes: dict = {}
-    if conditions:
-        say(f"{len(conditions)} conditions with the device on, in {min(processes, len(conditions))} processes")
-        first = worn[conditions[0]]
-        prepare_solver(model, conditions[0][0], settings, cache, first)
-        jobs = [(model, v, settings, baselines[v], worn[(v, k)]) for v, k in conditions]
-        outcomes = dict(zip(conditions, map_in_workers(_condition, jobs, processes, cache)))
-        for v, k in conditions:
-            if isinstance(outcomes[(v, k)], SolverError):
-                solved = [s for (w, s), o in outcomes.items() if w == v and isinstance(o, Gait)]
-                if solved:
-                    nearest = min(solved, key=lambda s: (abs(s - k), s))
-                    say(f"{speed_label(v)} m/s, stiffness {k:g}: again from the solution at stiffness {nearest:g}")
-                    retry = _condition(cache, model, v, settings, outcomes[(v, nearest)], worn[(v, k)])
-                    if isinstance(retry, Gait):
-                        retry.solver["sweep_start"] = f"condition at stiffness {nearest:g}"
-                    outcomes[(v, k)] = retry
+    unassisted: dict = {}
+    improved: dict = {}
+    todo = list(conditions)
+    for round_ in range(1, BASELINE_ROUNDS + 1):
+        if not todo:
+            break
+        worn = {(v, k): _devices(model, config, plan, k, baselines[v]) for v, k in todo}
+        say(f"{len(todo)} conditions with the device on, in {min(processes, len(todo))} processes")
+        outcomes.update(_device_round(cache, model, settings, baselines, worn, todo, processes, say))
+        solved = [c for c in todo if isinstance(outcomes[c], Gait)]
+        say(f"the unassisted gait again from each of the {len(solved)} solved conditions")
+        unassisted.update(_unassisted_round(cache, model, settings, {c: outcomes[c] for c in solved}, processes))
+        todo = []
+        for v in plan["speeds"]:
+            found = [(o.solver["objective_nlp"], k) for (w, k), o in unassisted.items()
+                     if w == v and isinstance(o, Gait)]
+            if found and min(found)[0] < baselines[v].solver["objective_nlp"] * (1.0 - BASELINE_MARGIN):
+                best_k = min(found)[1]
+                improved.setdefault(v, []).append({
+                    "round": round_, "from_stiffness": best_k, "objective_nlp_before": baselines[v].solver["objective_nlp"],
+                    "objective_nlp_after": unassisted[(v, best_k)].solver["objective_nlp"]})
+                baselines[v] = unassisted[(v, best_k)]
+                baselines[v].solver["sweep_start"] = f"unassisted gait re-solved from the condition at stiffness {best_k:g}"
+                if round_ < BASELINE_ROUNDS:
+                    todo += [(v, k) for k in plan["stiffness"] if k > 0.0]
+                    say(f"{speed_label(v)} m/s: a better unassisted gait (J {min(found)[0]:.5g}) from the solution "
+                        f"at stiffness {best_k:g}; its conditions again from it")
     rows = []
     for v in plan["speeds"]:
         for k in plan["stiffness"]:
             if k == 0.0:
                 rows.append(SweepRow(v, k, "unassisted", condition_values(baselines[v], baselines[v], None, plan),
-                                     {"iterations": baselines[v].solver.get("iterations")}))
+                                     {"iterations": baselines[v].solver.get("iterations"),
+                                      "start": baselines[v].solver.get("sweep_start", "the study's gait prediction"),
+                                      "improved": improved.get(v, [])}))
                 continue
             outcome = outcomes[(v, k)]
             if isinstance(outcome, SolverError):
                 rows.append(SweepRow(v, k, f"failed: {outcome.status}", {}, {"error": str(outcome)}))
                 continue
             swept = springs_from_record(outcome.solver["device"])
-            rows.append(SweepRow(v, k, "solved", condition_values(outcome, baselines[v], swept, plan),
+            values = condition_values(outcome, baselines[v], swept, plan)
+            other = unassisted.get((v, k))
+            values["eq2_change_same_basin_pct"] = (finite(100.0 * (values["eq2_W"] / other.objective - 1.0))
+                                                   if isinstance(other, Gait) else None)
+            rows.append(SweepRow(v, k, "solved", values,
                                  {"iterations": outcome.solver.get("iterations"),
                                   "time_s": outcome.solver.get("time_s"),
                                   "start": outcome.solver.get("sweep_start", "unassisted gait"),
                                   "clutch_window_changes": outcome.solver.get("clutch_window_changes", []),
+                                  "unassisted_from_here_objective_nlp": (other.solver["objective_nlp"]
+                                                                         if isinstance(other, Gait) else None),
                                   "devices": outcome.solver["device"]}))
     description = _description(config, plan["device"])
     result = SweepResult(plan["device"], stiffness_unit(description), description,
