@@ -280,8 +280,8 @@ def _runs(phase: np.ndarray, signal: np.ndarray) -> list[tuple[float, float]]:
         later = downs[downs > start]
         end = later[0] if len(later) else (downs[0] + 1.0 if len(downs) else start + 1.0)
         runs.append((float(start), float(end)))
-    if not len(ups):  # loaded at the cycle's start and end only: one run through the end
-        runs.append((float(downs[-1]) - 1.0, float(downs[0])))
+    if not len(ups):  # loaded from the cycle's start (its upward crossing on the last sample) to the first down
+        runs.append((0.0, float(downs[0])))
     return runs
 
 

@@ -28,7 +28,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..model import PointForce
-from .clutch import ClutchRule, PhaseWindow, engagement, leg_offset, value_at_phase
+from .clutch import ClutchRule, PhaseWindow, engagement, leg_offset, rule_from_record, value_at_phase
 from .protocol import Device, DeviceState, Layout, frame_phase, mirrored_name, state_from_share
 from .rotary import CLUTCH_PARAMETERS, leg_of
 from .spring import SMOOTH_WIDTH_M, spring_geometry, tension
@@ -197,6 +197,12 @@ class ClutchedBand(Device):
         force = worn._engagement(gait) * tension(length - worn.lock_length, worn.stiffness)
         f = force[:, None] * d / length[:, None]
         return [PointForce(worn.body1, worn.point1, f), PointForce(worn.body2, worn.point2, -f)]
+
+    @classmethod
+    def from_record(cls, record: dict, field: str = "device") -> "ClutchedBand":
+        return cls(record["name"], record["body1"], tuple(record["point1_m"]), record["body2"],
+                   tuple(record["point2_m"]), record["stiffness_N_per_m"],
+                   rule_from_record(record["clutch"], f"{field}.clutch"), record["lock_length_m"], record.get("leg"))
 
     def record(self) -> dict:
         return {"kind": self.kind, "name": self.name, "body1": self.body1, "point1_m": list(self.point1),

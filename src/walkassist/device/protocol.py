@@ -134,6 +134,10 @@ class DeviceState:
     generalized_forces: np.ndarray
 
 
+#: Every kind of device by its ``kind`` (filled as the kinds' classes are defined): what a record is read with.
+DEVICE_KINDS: dict[str, type] = {}
+
+
 class Device(ABC):
     """A passive device worn during a gait (module Notes). Subclasses are frozen dataclasses with a
     ``name`` and their numbers.
@@ -149,6 +153,15 @@ class Device(ABC):
     """
 
     kind: ClassVar[str]
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        DEVICE_KINDS[cls.kind] = cls
+
+    @classmethod
+    @abstractmethod
+    def from_record(cls, record: dict, field: str = "device") -> "Device":
+        """The device of its :meth:`record` (``clutch`` rules read by :func:`.clutch.rule_from_record`)."""
 
     @property
     @abstractmethod

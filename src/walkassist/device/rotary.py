@@ -40,7 +40,7 @@ import numpy as np
 from ..errors import InputError
 from ..model import PointForce
 from ..model.opensim import fmt
-from .clutch import ClutchRule, PhaseWindow, engagement, leg_offset, value_at_phase
+from .clutch import ClutchRule, PhaseWindow, engagement, leg_offset, rule_from_record, value_at_phase
 from .protocol import Device, DeviceState, Layout, frame_phase, mirrored_name, state_from_share
 from .spring import tension
 
@@ -241,6 +241,12 @@ class RotarySpring(Device):
         moment = child.axis_sign * torque
         zero = np.zeros((len(angle), 2))
         return [PointForce(child.name, (0.0, 0.0), zero, moment), PointForce(parent.name, (0.0, 0.0), zero, -moment)]
+
+    @classmethod
+    def from_record(cls, record: dict, field: str = "device") -> "RotarySpring":
+        clutch = None if record.get("clutch") is None else rule_from_record(record["clutch"], f"{field}.clutch")
+        return cls(record["name"], record["joint"], record["stiffness_N_m_per_rad"], record["rest_angle_rad"],
+                   record["acts"], clutch, record.get("leg"))
 
     def record(self) -> dict:
         return {"kind": self.kind, "name": self.name, "joint": self.coordinate,

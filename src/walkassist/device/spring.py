@@ -155,6 +155,11 @@ class Spring(Device):
         f = tension(length - self.resting_length, self.stiffness)[:, None] * d / length[:, None]
         return [PointForce(self.body1, self.point1, f), PointForce(self.body2, self.point2, -f)]
 
+    @classmethod
+    def from_record(cls, record: dict, field: str = "device") -> "Spring":
+        return cls(record["name"], record["body1"], tuple(record["point1_m"]), record["body2"],
+                   tuple(record["point2_m"]), record["stiffness_N_per_m"], record["free_length_m"])
+
     def record(self) -> dict:
         return {"kind": self.kind, "name": self.name, "body1": self.body1, "point1_m": [float(x) for x in self.point1],
                 "body2": self.body2, "point2_m": [float(x) for x in self.point2],

@@ -29,12 +29,11 @@ import numpy as np
 
 from ..errors import InputError
 from ..model import HumanModel
-from .clutch import rule_from_record
-from .clutched import ClutchedBand
+from .clutched import ClutchedBand  # noqa: F401 (defines the kind: DEVICE_KINDS)
 from .design import FREE_LENGTH_SCALE
 from .design_space import BAND_WIDTH, DesignSpace, band_of, body_name
-from .protocol import Device, Layout
-from .rotary import RotarySpring
+from .protocol import DEVICE_KINDS, Device, Layout
+from .rotary import RotarySpring  # noqa: F401 (defines the kind: DEVICE_KINDS)
 from .spring import SPRING_PARAMETERS, BandLayout, Spring
 
 #: Design variables of the band spring in the NLP (module Notes).
@@ -214,20 +213,12 @@ def device_record(springs) -> list[dict]:
 
 
 def device_from_record(record: dict, field: str = "device") -> Device:
-    """The device of a :meth:`Device.record` (a band's record without ``kind`` is a band's)."""
+    """The device of a :meth:`Device.record` (a band's record without ``kind`` is a band's), read by
+    its kind's class (:data:`~walkassist.device.protocol.DEVICE_KINDS`)."""
     kind = record.get("kind", "band")
-    if kind == "band":
-        return Spring(record["name"], record["body1"], tuple(record["point1_m"]), record["body2"],
-                      tuple(record["point2_m"]), record["stiffness_N_per_m"], record["free_length_m"])
-    clutch = None if record.get("clutch") is None else rule_from_record(record["clutch"], f"{field}.clutch")
-    if kind == "rotary":
-        return RotarySpring(record["name"], record["joint"], record["stiffness_N_m_per_rad"], record["rest_angle_rad"],
-                            record["acts"], clutch, record.get("leg"))
-    if kind == "clutched_band":
-        return ClutchedBand(record["name"], record["body1"], tuple(record["point1_m"]), record["body2"],
-                            tuple(record["point2_m"]), record["stiffness_N_per_m"], clutch, record["lock_length_m"],
-                            record.get("leg"))
-    raise InputError(f"{field}.kind", kind, "'band', 'clutched_band' or 'rotary'")
+    if kind not in DEVICE_KINDS:
+        raise InputError(f"{field}.kind", kind, f"one of {', '.join(sorted(DEVICE_KINDS))}")
+    return DEVICE_KINDS[kind].from_record(record, field)
 
 
 def springs_from_record(record) -> tuple[Device, ...]:

@@ -8,7 +8,8 @@ Method
    output folder is checked.
 2. At every speed the unassisted gait is predicted (:func:`walkassist.gait.predict_speeds`, the
    study's gait); it is also the condition of stiffness 0 (a device of zero stiffness changes
-   nothing: ``tests/test_devices.py``).
+   nothing: ``tests/test_devices.py``), unless other devices are worn with the swept one (``wear``),
+   when stiffness 0 is a condition like the others.
 3. Every other condition (speed, stiffness) wears the swept device at that stiffness, mirrored on
    both legs, with the ``wear`` devices at their own stiffness, and re-predicts the gait from the
    unassisted one (:func:`walkassist.gait.predict` with ``device=``; a clutch timed by gait events is
@@ -208,7 +209,8 @@ def run_sweep(config: StudyConfig, out, *, device: str | None = None, stiffness=
     cache = NLPCache()
     say(f"unassisted gaits at {', '.join(speed_label(v) for v in plan['speeds'])} m/s")
     baselines = predict_speeds(model, plan["speeds"], settings=settings, processes=processes, cache=cache)
-    conditions = [(v, k) for v in plan["speeds"] for k in plan["stiffness"] if k > 0.0]
+    # stiffness 0 is the unassisted gait itself, unless other devices are worn with the swept one
+    conditions = [(v, k) for v in plan["speeds"] for k in plan["stiffness"] if k > 0.0 or plan["wear"]]
     outcomes: dict = {}
     unassisted: dict = {}
     improved: dict = {}
@@ -234,13 +236,13 @@ def run_sweep(config: StudyConfig, out, *, device: str | None = None, stiffness=
                 baselines[v] = unassisted[(v, best_k)]
                 baselines[v].solver["sweep_start"] = f"unassisted gait re-solved from the condition at stiffness {best_k:g}"
                 if round_ < BASELINE_ROUNDS:
-                    todo += [(v, k) for k in plan["stiffness"] if k > 0.0]
+                    todo += [c for c in conditions if c[0] == v]
                     say(f"{speed_label(v)} m/s: a better unassisted gait (J {min(found)[0]:.5g}) from the solution "
                         f"at stiffness {best_k:g}; its conditions again from it")
     rows = []
     for v in plan["speeds"]:
         for k in plan["stiffness"]:
-            if k == 0.0:
+            if (v, k) not in outcomes:  # stiffness 0 without other devices: the unassisted gait
                 rows.append(SweepRow(v, k, "unassisted", condition_values(baselines[v], baselines[v], None, plan),
                                      {"iterations": baselines[v].solver.get("iterations"),
                                       "start": baselines[v].solver.get("sweep_start", "the study's gait prediction"),
