@@ -8,15 +8,16 @@ import numpy as np
 
 from ...errors import InputError
 from ...model import JOINT_NAMES, HumanModel
+from ...model.contact import CONTACT_THRESHOLD_N
 from ...model.muscles import cost_of_transport
 from ...model.power import positive_power
 from .storage import CONTACT_MODEL_SOURCES, MUSCLE_STATES, SOURCES, read_gait_fields, save_gait
 
-#: Vertical contact force above which a foot counts as on the ground, N.
-CONTACT_THRESHOLD_N = 20.0
 #: The metabolic scalars of :meth:`Gait.scalars` (None for a gait without muscle states).
 METABOLIC_SCALARS = ("cost_of_transport_J_per_kg_m", "net_cost_of_transport_J_per_kg_m", "metabolic_power_W_per_kg",
                      "net_metabolic_power_W_per_kg")
+
+__all__ = ["CONTACT_THRESHOLD_N", "METABOLIC_SCALARS", "Gait"]
 
 
 @dataclass

@@ -11,8 +11,9 @@ forked after that inherit it.
 
 from __future__ import annotations
 
+
 from ...core.workers import map_in_workers
-from ...device.variables import spring_layout
+from ...device.variables import check_devices, spring_layout
 from ...errors import InputError, SolverError
 from ...model import HumanModel
 from ..data.result import Gait
@@ -238,7 +239,9 @@ def predict_best(model: HumanModel, speed: float, starts=DEFAULT_STARTS, *, fall
     check_integer("restarts", restarts, 0, 100)
     check_integer("fallback_restarts", fallback_restarts, 0, 100)
     check_flag("second_order", second_order)
-    spring_layout(model, device)  # a bad device is an InputError before any solve
+    device = check_devices(model, device)  # a bad device is an InputError before any solve
+    if all(getattr(d, "resolved", True) for d in device):
+        spring_layout(model, device)
     cache = NLPCache() if cache is None else cache
     outcomes = _solve_starts(model, speed, settings, starts, processes, second_order, device, cache)
     labels = [start_label(g) for g in starts]

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ...device.objective import Objective
 from ...errors import InputError
 from ..nlp.collocation import CollocationSettings
 from ..nlp.terms import (
@@ -69,9 +70,15 @@ class PredictSettings:
         initial contact) or ``"foot_flat"`` (shifted so that the prior's foot ground angle, pelvis
         tilt + hip + knee + ankle, averages 0, the sole level, over 10-30 % of the cycle).
     objective : str
-        The main term: ``"eq2"`` (paper Eq. 2 in W/kg, the net joint moments' positive power; any
-        body) or ``"metabolic"`` (metabolic energy per distance, J/(kg m); a muscle-driven body,
-        ``HumanModel(actuation="muscles")``).
+        The human's cost, the main term: ``"eq2"`` (paper Eq. 2 in W/kg, the net joint moments'
+        positive power; any body) or ``"metabolic"`` (metabolic energy per distance, J/(kg m); a
+        muscle-driven body, ``HumanModel(actuation="muscles")``).
+    design_objective : Objective
+        A device design objective (:mod:`walkassist.device.objective`) in place of the main term:
+        paper Eq. 2 by default (the main term is then ``objective``'s); another design objective
+        enters relative to its value on the start (:mod:`walkassist.gait.nlp.objectives`), with
+        ``objective="eq2"``. Term records (``[{"kind": "positive_power", "joints":
+        ["ankle_angle"]}]``) are accepted.
     activation_weight : float
         ``w_act``: weight of the mean cubed muscle activation (muscle-driven bodies only).
     muscle_rate_weight : float
@@ -94,6 +101,7 @@ class PredictSettings:
     trunk_lean_deg: float = 0.0
     prior_ankle_zero: str = "initial_contact"
     objective: str = "eq2"
+    design_objective: Objective = field(default_factory=Objective)
     activation_weight: float = 1.0
     muscle_rate_weight: float = 1e-3
 
@@ -104,6 +112,7 @@ class PredictSettings:
         return cls(**{**MUSCLE_DEFAULTS, **fields})
 
     def __post_init__(self):
+        object.__setattr__(self, "design_objective", Objective.of(self.design_objective, "settings.design_objective"))
         if not isinstance(self.collocation, CollocationSettings):
             raise InputError("settings.collocation", self.collocation, "a walkassist.gait.CollocationSettings")
         self.terms(actuation="muscles")  # validates the weights
@@ -115,7 +124,10 @@ class PredictSettings:
             raise InputError("settings.prior_ankle_zero", self.prior_ankle_zero, f"one of {PRIOR_ANKLE_ZEROS}")
         if self.objective not in OBJECTIVES:
             raise InputError("settings.objective", self.objective, f"one of {', '.join(OBJECTIVES)}")
-
+        if self.objective != "eq2" and not self.design_objective.is_paper:
+            raise InputError("settings.design_objective", self.design_objective.records(),
+                             f"paper Eq. 2 with objective={self.objective!r} (a design objective replaces "
+                             "the main term: give it with objective='eq2')")
 
     def terms(self, prior: tuple = (), actuation: str = "torques") -> tuple:
         """The regularization terms of prediction in the order they enter the objective
