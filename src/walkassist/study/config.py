@@ -468,7 +468,7 @@ def config_hash(config: StudyConfig, sections: tuple[str, ...] | None = None) ->
     data = config.model_dump(mode="json")
     # the optional sections, when absent, leave the hash of a configuration as it was without them
     for name, absent in (("devices", []), ("sweep", None)):
-        if data.get(name) == absent and (sections is None or name not in sections):
+        if name in data and data[name] == absent and (sections is None or name not in sections):
             data.pop(name)
     if sections is not None:
         data = {name: data[name] for name in sections}

@@ -13,7 +13,7 @@ from walkassist.errors import InputError
 from walkassist.study import load_config
 from walkassist.study.measured import measured_points, measured_studies
 
-EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
 def _run(*args):

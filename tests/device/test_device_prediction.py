@@ -7,7 +7,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from test_gait import NODES, SPEED, solved
+from tests.gait.test_gait import NODES, SPEED, solved
 
 from walkassist.device import Attachment, Design, assist, springs_for_design
 from walkassist.device.clutch import EventWindow, gait_events, value_at_phase
