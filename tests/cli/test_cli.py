@@ -155,7 +155,8 @@ def test_gait_second_order_flag_checks_and_reports_the_kept_optimum(tmp_path, mo
         return gait
 
     monkeypatch.setattr(walkassist.gait, "predict", checked_predict)
-    result = invoke("gait", "--speed", "1.3", "--second-order", "--out", str(tmp_path / "g"))
+    # the synthetic gait is no walking motion: --allow-invalid keeps the exit status on the check's report
+    result = invoke("gait", "--speed", "1.3", "--second-order", "--allow-invalid", "--out", str(tmp_path / "g"))
     assert result.exit_code == 0, result.output
     assert asked["second_order"] is True
     verdict = result.stdout.splitlines()[1]
@@ -390,10 +391,12 @@ def test_track_saves_and_prints_the_validation_and_says_what_its_kinetics_are(tm
     angles = tmp_path / "angles.csv"
     angles.write_text("time,hip_flexion_r\n0,0\n1,0\n")
     result = invoke("track", str(angles), "--speed", "1.3", "--out", str(tmp_path / "t"))
+    assert result.exit_code == 3 and "fails the motion validation" in result.stderr  # a synthetic gait
+    result = invoke("track", str(angles), "--speed", "1.3", "--allow-invalid", "--out", str(tmp_path / "t2"))
     assert result.exit_code == 0, result.output
-    saved = json.loads((tmp_path / "t" / "validation.json").read_text())
-    assert saved == validate(Gait.load(tmp_path / "t")).as_dict()
-    assert (tmp_path / "t" / "validation.txt").read_text().strip() in result.stdout
+    saved = json.loads((tmp_path / "t2" / "validation.json").read_text())
+    assert saved == validate(Gait.load(tmp_path / "t2")).as_dict()
+    assert (tmp_path / "t2" / "validation.txt").read_text().strip() in result.stdout
     assert "largest RMS knee_angle_r 1.25 deg" in result.stdout
     assert result.stderr.startswith("note: kinetics the model's") and "--from-data" in result.stderr
 

@@ -579,9 +579,8 @@ def _data_lines(gait) -> list[str]:
 @_HEIGHT
 @_MASS
 @click.option("--allow-invalid", is_flag=True,
-              help="Predicted only: exit with status 0 when the gait fails the motion validation against Bovi et al. "
-                   "(2011) (it is written either way; without this flag the status is 3; a measured gait that "
-                   "fails it is a warning).")
+              help="Exit with status 0 when the tracked gait fails the motion validation against Bovi et al. (2011) "
+                   "(it is written either way; without this flag the status is 3).")
 @_out("Directory for the gait files.")
 def track_command(data: Path, speed: float | None, height: float, mass: float, allow_invalid: bool, out: Path) -> int:
     """Find the dynamically consistent gait closest to joint angles in DATA (CSV or OpenSim .mot).
