@@ -204,6 +204,7 @@ def test_reproduce_runs_resumes_and_is_quiet(tmp_path, monkeypatch):
     assert quiet.exit_code == 0 and quiet.stdout == "" and quiet.stderr == ""
 
 
+@pytest.mark.slow
 def test_subprocess_exit_codes_and_no_traceback(tmp_path):
     bad = walkassist_process("model", "--height", "0.5", "--out", str(tmp_path / "m"))
     assert bad.returncode == 2 and bad.stderr.startswith("error: height = 0.5") and len(bad.stderr.splitlines()) == 1
@@ -286,6 +287,7 @@ def test_interrupted_gait_prediction_stops_its_workers_and_writes_nothing(tmp_pa
         time.sleep(0.1)
 
 
+@pytest.mark.slow
 def test_optimize_placement_then_stiffness_on_a_saved_gait(tmp_path):
     """The two device commands chain through their files (on a seeded synthetic gait, not a prediction)."""
     synthetic = pytest.importorskip("walkassist.gait.data.synthetic")

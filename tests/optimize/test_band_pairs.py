@@ -50,6 +50,7 @@ def test_band_bounds_stay_in_their_band():
             assert band_of((band + 1) * BAND_WIDTH) == band + 1
 
 
+@pytest.mark.slow
 def test_every_pair_is_ranked_once_and_its_optimum_lies_in_its_bands(gait, ranking):
     assert sorted(e.bands for e in ranking) == sorted(BAND_PAIRS) and len(BAND_PAIRS) == 10
     assert [e.objective_W for e in ranking] == sorted(e.objective_W for e in ranking)
@@ -68,6 +69,7 @@ def test_every_pair_is_ranked_once_and_its_optimum_lies_in_its_bands(gait, ranki
     assert len(table.splitlines()) == 11 and "-".join(ranking[0].stems) in table.splitlines()[1]
 
 
+@pytest.mark.slow
 def test_no_pair_beats_step_1_and_the_best_pair_is_step_1(unrestricted, ranking):
     """Each pair's search space is part of step 1's, so none ends below step 1's optimum; the best
     pair is the bands of step 1's optimum, with the same Eq. 2 and design."""

@@ -187,6 +187,7 @@ def _assert_error(result, *needles):
     assert all(n in lines[0] for n in needles), lines[0]
 
 
+@pytest.mark.slow
 def test_cli_writes_the_placement_folder(tmp_path):
     synthetic_gait(HumanModel(), 1.3, frames=21, seed=0).save(tmp_path / "g")
     result = _cli("optimize-placement", "--gait", str(tmp_path / "g"), "--out", str(tmp_path / "p"))

@@ -67,6 +67,7 @@ def test_zero_stiffness_gives_zero_reduction(gait):
     assert evaluation.as_dict()["per_joint_assisted_W"] == gait.objective_per_joint
 
 
+@pytest.mark.slow
 def test_step1_optimum_on_its_own_gait_is_the_placement_result(gait, placement, files):
     for design in (placement, load_placement(files / "placement")):
         evaluation = evaluate_design(gait, design)
@@ -91,6 +92,7 @@ def test_agrees_with_the_batched_objective_and_assist(gait):
         assert evaluation.objective_assisted == assist(gait, springs_for_design(gait, design)).objective
 
 
+@pytest.mark.slow
 def test_uv_design_worn_by_a_smaller_body(gait, small_gait, placement):
     worn = evaluate_design(small_gait, placement)
     assert worn.design_body == "different" and worn.free_length_rule == "d_s"
@@ -107,6 +109,7 @@ def test_uv_design_worn_by_a_smaller_body(gait, small_gait, placement):
     assert worn.as_dict()["height_m"] == 1.5
 
 
+@pytest.mark.slow
 def test_stiffness_designs_keep_metres_on_the_same_body(gait, placement, stiffness, files):
     loaded = load_stiffness(files / "stiffness")
     with_model = stiffness_with_placement(loaded, load_placement(files / "placement"))
@@ -121,6 +124,7 @@ def test_stiffness_designs_keep_metres_on_the_same_body(gait, placement, stiffne
         assert general.objective_assisted == pytest.approx(stiffness.general[1].objective, rel=1e-9)
 
 
+@pytest.mark.slow
 def test_stiffness_designs_on_another_body_keep_d_s(small_gait, stiffness, files):
     design = stiffness_with_placement(load_stiffness(files / "stiffness"), load_placement(files / "placement"))
     specific = evaluate_design(small_gait, design, design_kind="speed_specific")
@@ -133,6 +137,7 @@ def test_stiffness_designs_on_another_body_keep_d_s(small_gait, stiffness, files
     assert evaluate_design(between, design, design_kind="general").d_s == pytest.approx((halfway,) * 2, abs=1e-12)
 
 
+@pytest.mark.slow
 def test_a_pair_of_springs_is_worn_as_given(gait, placement):
     evaluation = evaluate_design(gait, placement.springs())
     assert evaluation.springs == placement.springs() and evaluation.uv is None
@@ -142,6 +147,7 @@ def test_a_pair_of_springs_is_worn_as_given(gait, placement):
     json.dumps(evaluation.as_dict(), allow_nan=False)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("make, field", [
     (lambda g, p, s: evaluate_design({"gait": 1}, p), "gait"),
     (lambda g, p, s: evaluate_design(g, 42), "design"),
@@ -162,6 +168,7 @@ def test_bad_input_names_the_field(gait, placement, stiffness, make, field):
     assert err.value.field == field
 
 
+@pytest.mark.slow
 def test_a_stiffness_file_with_a_negative_stiffness_is_rejected_naming_it(stiffness, tmp_path):
     record = {"format": "walkassist stiffness", "format_version": 1, **stiffness.as_dict()}
     record["general"]["stiffness_N_per_m"] = -1.0
@@ -171,11 +178,13 @@ def test_a_stiffness_file_with_a_negative_stiffness_is_rejected_naming_it(stiffn
     assert err.value.field == f"{tmp_path / 'stiffness.json'}: general.stiffness_N_per_m"
 
 
+@pytest.mark.slow
 def test_the_missing_speed_lists_the_record_speeds(stiffness):
     with pytest.raises(InputError, match=r"\[1.1, 1.3\]"):
         evaluate_design(synthetic_gait(HumanModel(), 1.2, frames=41), stiffness, design_kind="speed_specific")
 
 
+@pytest.mark.slow
 def test_cli_prints_the_table_and_writes_evaluation_json(files, gait, stiffness):
     result = invoke("evaluate", "--gait", str(files / "gait"), "--placement", str(files / "placement"))
     assert result.exit_code == 0, result.output
@@ -189,6 +198,7 @@ def test_cli_prints_the_table_and_writes_evaluation_json(files, gait, stiffness)
     assert record["objective_assisted_W"] == pytest.approx(stiffness.general[1].objective, rel=1e-9)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case, needles", [
     ("placement not json", ["placement.json line 1", "valid JSON"]),
     ("stiffness value", ["speed_specific[0].stiffness_N_per_m", "-5"]),

@@ -57,6 +57,7 @@ def test_stiffness_and_free_length_agree_with_a_brute_force_grid(problem):
     np.testing.assert_allclose(found.design[:4], start[:4])
 
 
+@pytest.mark.slow
 def test_the_joint_design_is_never_worse_than_its_starts_and_gains_over_the_two_step_start(problem):
     gait, names, bodies, design, start = problem
     other = np.clip(start + np.array([0.3, -0.5, 0.2, 0.4, 1.0, 0.02]), design.lower, design.upper)

@@ -28,6 +28,7 @@ def landscape(gait):
     return placement_landscape(gait, STIFFNESS, resolution=RESOLUTION)
 
 
+@pytest.mark.slow
 def test_best_design_is_the_step1_optimum(gait, landscape):
     """The landscape's cells at resolution 20 are the cells of step 1's coarse stage (the same
     cell search), which step 1 then refines: its optimum is at least as good as the best cell and
@@ -50,6 +51,7 @@ def _brute_force(objective, u1_cell, u2_cell):
     return objective.evaluate(u1, v1, u2, v2, d_s, STIFFNESS).min()
 
 
+@pytest.mark.slow
 def test_cells_match_a_brute_force(gait, landscape):
     objective = BatchObjective(gait)
     edges = landscape.edges
@@ -71,6 +73,7 @@ def test_swapping_the_ends_changes_nothing(gait):
                                objective.evaluate(x[:, 2], x[:, 3], x[:, 0], x[:, 1], x[:, 4], STIFFNESS), rtol=1e-12)
 
 
+@pytest.mark.slow
 def test_grid_layout_and_record(landscape):
     below = np.tril_indices(RESOLUTION)
     assert np.all(np.isnan(landscape.reduction_pct[below]))
@@ -81,6 +84,7 @@ def test_grid_layout_and_record(landscape):
     assert record["reduction_pct"][3][1] is None and len(record["edges"]) == RESOLUTION + 1
 
 
+@pytest.mark.slow
 def test_figure_renders(landscape):
     fig = fig_landscape(landscape)
     fig.savefig(io.BytesIO(), format="png")

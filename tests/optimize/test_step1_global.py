@@ -52,6 +52,7 @@ def _value(objective, result) -> float:
     return float(objective.evaluate(result.u1, result.v1, result.u2, result.v2, result.d_s, STIFFNESS)[0])
 
 
+@pytest.mark.slow
 def test_no_point_of_a_brute_force_over_the_whole_design_space_beats_step_1(gait, objective, step1):
     """Every band pair on a grid finer than step 1's coarse grid in v (1.67 cm) and d_s (0.05) (u
     every 1/30), 10^6 designs; then Nelder-Mead on the exact objective from the best grid
@@ -76,6 +77,7 @@ def test_no_point_of_a_brute_force_over_the_whole_design_space_beats_step_1(gait
         assert found <= polish.fun + SAME_MINIMUM_W
 
 
+@pytest.mark.slow
 def test_a_slice_matches_a_fine_grid(gait, objective, step1):
     """With both offsets held at +5 cm (the ends stay interchangeable: 10 pairs), a grid of u
     every 0.0125 and d_s every 0.025 over every pair: step 1 on the slice is never above it and

@@ -32,6 +32,7 @@ def source(tmp_path_factory):
     return gaits, (load_placement(folder / "placement"), load_stiffness(folder / "stiffness" / "stiffness.json"))
 
 
+@pytest.mark.slow
 def test_a_source_transfers_to_itself_completely(source):
     """Worn on its own gaits, a source's designs reach exactly their own reductions: 100 %."""
     gaits, designs = source
@@ -45,6 +46,7 @@ def test_a_source_transfers_to_itself_completely(source):
         designs[0].reduction_pct, rel=1e-9)
 
 
+@pytest.mark.slow
 def test_swapped_ends_are_the_same_bodies(source):
     """Swapping a spring's two ends is the same spring: the bodies and v signs still match."""
     gaits, (placement, stiffness) = source
@@ -64,6 +66,7 @@ def test_swapped_ends_are_the_same_bodies(source):
     assert table["step1"]["same_bodies"] and not table["step1"]["same_v_signs"]
 
 
+@pytest.mark.slow
 def test_bad_inputs_are_named(source):
     gaits, designs = source
     with pytest.raises(InputError, match="gaits"):

@@ -43,6 +43,7 @@ def written(results, tmp_path_factory):
     return out, findings
 
 
+@pytest.mark.slow
 def test_every_figure_is_written_in_every_format(written, results):
     out, _ = written
     names = ["fig2_joint_angles", "fig4_placement", "fig5_hip_speeds", "fig6_energy", "fig7_force_displacement",
@@ -54,6 +55,7 @@ def test_every_figure_is_written_in_every_format(written, results):
     assert (out / "walking.gif").read_bytes()[:6] in (b"GIF89a", b"GIF87a")
 
 
+@pytest.mark.slow
 def test_report_embeds_existing_figures_and_has_every_finding_row(written):
     out, findings = written
     text = (out / "report.md").read_text(encoding="utf-8")
@@ -74,6 +76,7 @@ def test_report_embeds_existing_figures_and_has_every_finding_row(written):
     assert {f["verdict"] for f in stored} <= VERDICTS
 
 
+@pytest.mark.slow
 def test_numbers_in_findings_come_from_the_results(results):
     findings = {f.id: f for f in compare_findings(results)}
     assert findings["reduction_8_8"].values["reduction_pct"] == results.placement.reduction_pct
@@ -91,6 +94,7 @@ def test_numbers_in_findings_come_from_the_results(results):
             assert results.assisted_gait(v, design).objective == pytest.approx(results.objective(v, design), rel=1e-12)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("u1, u2, verdict", [(0.7, 0.5, "agree"), (0.7, 0.3, "partly"), (0.1, 0.3, "differ"),
                                               (0.9, 0.5, "partly")])
 def test_placement_verdict_follows_the_joints_spanned(results, u1, u2, verdict):
@@ -109,6 +113,7 @@ def test_window_integral_is_exact_for_piecewise_linear_curves():
         window_integral(pct, y, (20.0, 55.0), "both")
 
 
+@pytest.mark.slow
 def test_figure_sign_conventions_match_validation_and_bovi(results):
     gait = results.gaits[1.3]
     names = gait.model.coordinate_names
@@ -123,6 +128,7 @@ def test_figure_sign_conventions_match_validation_and_bovi(results):
     assert np.array_equal(joint_moment(m, gait.model, "ankle"), -m[:, names.index("ankle_angle_r")])
 
 
+@pytest.mark.slow
 def test_inconsistent_results_are_rejected(results):
     with pytest.raises(InputError, match="placement.speed_m_s"):
         dataclasses.replace(results, placement=dataclasses.replace(results.placement, speed=1.1))
@@ -130,6 +136,7 @@ def test_inconsistent_results_are_rejected(results):
         dataclasses.replace(results, validation={1.3: results.validation[1.3]})
 
 
+@pytest.mark.slow
 def test_a_stiffness_on_its_search_bound_is_flagged_in_the_report(results):
     """A step-2 stiffness within 0.1 % of the range of a bound is listed, per design, and the report
     says so next to the step-2 table; designs inside the range are not."""
@@ -163,6 +170,7 @@ def test_a_stiffness_on_its_search_bound_is_flagged_in_the_report(results):
     assert ("**On the search bound**" in unflagged) == bool(results.stiffness.on_search_bound)
 
 
+@pytest.mark.slow
 def test_a_step_1_optimum_on_a_bound_or_band_edge_is_flagged_in_the_report(results):
     """The step-1 section names every variable on its search bound or a band edge, of the fixed
     stiffness's optimum and of the sensitivity rows; an optimum inside has no note."""

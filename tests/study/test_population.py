@@ -308,6 +308,7 @@ def test_bad_config_exits_2_in_one_line_and_writes_nothing(tmp_path, capsys, old
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_an_unreachable_scheduler_is_named_and_nothing_is_written(tmp_path, capsys):
     out = tmp_path / "out"
     address = "tcp://127.0.0.1:9"

@@ -258,6 +258,7 @@ def _interrupt_mid_stage(script: Path, out: Path, flag: Path, signum: int, preex
     return subprocess.CompletedProcess(process.args, process.returncode, stdout, stderr)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_real_interruption_resumes_to_the_uninterrupted_result(tmp_path, signum, interruptible, jobs):
     script = tmp_path / "pipeline.py"
