@@ -189,6 +189,30 @@ def test_metabolic_cost_gradient_equals_finite_differences(small_problem):
         assert numeric == pytest.approx(exact[j], rel=1e-5, abs=1e-7 * np.abs(exact).max())
 
 
+def test_design_objective_muscle_terms_on_the_nlp(small_problem):
+    """The muscle terms of a design objective (Muscles.objective_term): the metabolic rate of every
+    unit is the metabolic cost of transport times the speed, a muscle's term is the sum of its two
+    units', and an unknown muscle is an error naming it."""
+    problem, _, parameters = small_problem
+    actuation = problem.actuation
+    x, p = problem.variables(), problem._parameter_vector()
+    xv, pv, _ = random_point(problem, parameters, 11)
+
+    def value(expression):
+        return ca.Function("value", [x, p], [problem._expand(expression)[0]])(xv, pv).full().item()
+
+    rate = value(actuation.objective_term(problem, "metabolic", ()))
+    cost_times_speed = value(MetabolicCost().expression(problem) * problem.speed_parameter)
+    assert rate == pytest.approx(cost_times_speed, rel=1e-12)
+    for kind in ("muscle_force", "muscle_activation", "metabolic"):
+        both = value(actuation.objective_term(problem, kind, ("soleus",)))
+        units = [value(actuation.objective_term(problem, kind, (u,))) for u in ("soleus_r", "soleus_l")]
+        assert both == pytest.approx(sum(units), rel=1e-12) and both > 0.0
+    with pytest.raises(InputError) as caught:
+        actuation.objective_term(problem, "muscle_force", ("biceps",))
+    assert caught.value.field == "objective.muscles[0]"
+
+
 def test_muscle_bounds_and_variables_are_declared(small_problem):
     problem, _, _ = small_problem
     muscles = problem.model.muscles

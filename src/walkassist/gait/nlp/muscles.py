@@ -48,6 +48,7 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import lsq_linear
 
+from ...errors import InputError
 from ...model import HumanModel
 from ...model.muscles import MuscleActuation
 from ...model.muscles.passive import passive_moment
@@ -87,6 +88,8 @@ class MuscleExpressions:
     ----------
     activation, excitation, tendon_force_rate, activation_rate : casadi.SX
         Units x nodes (0..N), physical units.
+    tendon_force : casadi.SX
+        Units x nodes (0..N), normalized by each unit's maximum isometric force.
     metabolic_power : casadi.SX
         Units x N (nodes 0..N-1; node N mirrors node 0), W.
     basal_power : float
@@ -99,6 +102,7 @@ class MuscleExpressions:
     activation_rate: ca.SX
     metabolic_power: ca.SX
     basal_power: float
+    tendon_force: ca.SX
 
 
 class Muscles(Actuation):
@@ -177,7 +181,54 @@ class Muscles(Actuation):
             passive = passive_moment(c[:-2], problem.q[j, nodes], problem.v[j, nodes], m.settings.joint_damping)
             problem.add_constraint((problem.tau[j, nodes] - moments[c] - passive) / unit_moment, 0.0, 0.0)
         self.expressions = MuscleExpressions(a, e, df, da, ca.vertcat(*metabolic),
-                                             m.settings.basal_coefficient * m.body_mass)
+                                             m.settings.basal_coefficient * m.body_mass, f)
+
+    def objective_term(self, problem, kind: str, muscles: tuple) -> ca.SX:
+        """A muscle term of a design objective (:mod:`walkassist.device.objective`) on ``problem``.
+
+        Parameters
+        ----------
+        problem : HalfCycleProblem
+            After :meth:`add_to`.
+        kind : str
+            ``"metabolic"``: the metabolic rate, W/kg (of the units of ``muscles``; of every unit
+            and the basal rate when ``muscles`` is empty); ``"muscle_force"``: the sum over the
+            units of their mean tendon force, N; ``"muscle_activation"``: the sum over the units
+            of their mean squared activation.
+        muscles : tuple of str
+            Muscle names (``"soleus"``: both legs' units) or units (``"soleus_r"``).
+
+        Notes
+        -----
+        Means over the half cycle, which by symmetry are those over the cycle:
+        ``(1/N) sum_{k<N} P_mk`` for the metabolic power (node N mirrors node 0) and the
+        trapezoidal mean over nodes 0..N for the others.
+        """
+        x = self.expressions
+        rows = self._rows(muscles)
+        if kind == "metabolic":
+            power = ca.sum2(ca.sum1(x.metabolic_power[rows, :])) / x.metabolic_power.shape[1]
+            return (power + (x.basal_power if not muscles else 0.0)) / problem.model.mass
+        if kind == "muscle_force":
+            strength = ca.DM([self.muscles.parameters[i].max_isometric_force for i in rows]).T
+            return problem.trapezoid_mean(ca.mtimes(strength, x.tendon_force[rows, :]))
+        if kind == "muscle_activation":
+            return problem.trapezoid_mean(ca.sum1(x.activation[rows, :] ** 2))
+        raise InputError("objective.kind", kind, "metabolic, muscle_force or muscle_activation")
+
+    def _rows(self, muscles: tuple) -> list[int]:
+        """The unit rows of ``muscles`` (names of both legs' units, or units; empty: all)."""
+        names = self.muscles.muscle_names
+        if not muscles:
+            return list(range(len(names)))
+        rows = []
+        for i, name in enumerate(muscles):
+            units = [name] if name in names else [u for u in (f"{name}_r", f"{name}_l") if u in names]
+            if not units:
+                kinds = sorted({u[:-2] for u in names})
+                raise InputError(f"objective.muscles[{i}]", name, f"a muscle ({', '.join(kinds)}) or one of its units")
+            rows += [names.index(u) for u in units if names.index(u) not in rows]
+        return rows
 
     def initial_values(self, problem, trajectory) -> dict[str, np.ndarray]:
         if all(name in trajectory.extra for name in MUSCLE_VARIABLES):
