@@ -27,9 +27,10 @@ Method
 4. Per condition, on the human's share of the moments with the devices as worn (exact laws,
    :func:`walkassist.device.assist`): Eq. 2 (W, W/kg, change), its per-joint terms, the right leg's
    biological peak hip, knee and ankle moments, the swept device's peak torque or force per kg, the
-   stride time, and the metabolic rate when the prediction is muscle-driven (recorded by it in
-   ``Gait.solver["metabolic_rate_W_per_kg"]``; None otherwise). Changes are in % of the unassisted
-   gait at the same speed.
+   stride time, and the net metabolic rate (the muscles' mean metabolic power over the cycle,
+   basal rate removed, as the experiments subtract standing, W/kg: :meth:`Gait.metabolic_scalars`)
+   when the prediction is muscle-driven (None otherwise). Changes are in % of the unassisted gait
+   at the same speed.
 """
 
 from __future__ import annotations
@@ -298,8 +299,8 @@ def condition_values(gait: Gait, baseline: Gait, devices, plan: dict) -> dict:
     eq2 = assisted.objective if assisted is not None else gait.objective
     mass = gait.model.mass
     values = {"eq2_W": eq2, "eq2_W_per_kg": eq2 / mass, "eq2_change_pct": 100.0 * (eq2 / baseline.objective - 1.0)}
-    metabolic = gait.solver.get("metabolic_rate_W_per_kg")
-    base_metabolic = baseline.solver.get("metabolic_rate_W_per_kg")
+    metabolic = gait.metabolic_scalars()["net_metabolic_power_W_per_kg"]
+    base_metabolic = baseline.metabolic_scalars()["net_metabolic_power_W_per_kg"]
     values["metabolic_W_per_kg"] = finite(metabolic)
     values["metabolic_change_pct"] = (None if metabolic is None or base_metabolic is None
                                       else 100.0 * (metabolic / base_metabolic - 1.0))
