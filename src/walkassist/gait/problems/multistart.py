@@ -4,13 +4,21 @@ optimum is kept (:func:`predict`, the gait of ``walkassist gait`` and of a study
 The problem has several local optima (docs/gait.md), and which one IPOPT reaches depends on the
 start. :func:`predict_best` solves the normative starts (and a fallback start, and perturbed
 restarts, when the kept gait fails the motion validation) and keeps the lowest objective;
-:func:`predict_speeds` does so at several speeds. Every solve of one run shares one
+:func:`predict_optima` solves the same starts and returns every distinct optimum they reached
+(:class:`Optima`); :func:`predict_speeds` does the former at several speeds. Every solve of one run shares one
 :class:`~..nlp.cache.NLPCache`: the solver is built once, in this process, and worker processes
 forked after that inherit it.
 """
 
 from __future__ import annotations
 
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ...core.atomic import atomic_write_text
 from ...core.workers import map_in_workers
 from ...device.variables import spring_layout
 from ...errors import InputError, SolverError
@@ -19,7 +27,7 @@ from ..data.result import Gait
 from ..data.speeds import check_speed
 from ..data.validation import validate
 from ..nlp.cache import NLPCache
-from ...core.checks import check_flag, check_integer
+from ...core.checks import check_flag, check_integer, finite_number
 from .predict import check_prediction, prepare_solver, solve_prediction
 from .settings import PredictSettings
 from .starts import (
@@ -39,6 +47,22 @@ from .starts import (
 FALLBACK_RESTARTS = 4
 #: The speed at which a continuation starts (the paper's step-1 speed), m/s.
 CONTINUATION_START_M_S = 1.3
+#: Default J margin of :func:`predict_optima` and of the study's ``[gait] optima_margin_pct``, % of
+#: the best ``J``: the neighbouring optima of docs/gait.md ("How many optima") lie within 2 % of
+#: each other in ``J`` while their Eq. 2 differs by up to 6 %.
+DEFAULT_OPTIMA_MARGIN_PCT = 2.0
+#: Two converged solutions are the same optimum when their NLP objectives differ by at most this
+#: relative amount *and* their angles by at most :data:`SAME_OPTIMUM_ANGLE_RMS_DEG`.
+SAME_OPTIMUM_J_RELATIVE = 1e-6
+#: RMS difference of the angles (pelvis tilt and every joint, over the cycle at equal phase), deg.
+SAME_OPTIMUM_ANGLE_RMS_DEG = 0.1
+#: The file :meth:`Optima.save` writes beside the best gait, and the folder of the other optima.
+OPTIMA_FILE = "optima.json"
+OPTIMA_FOLDER = "optima"
+#: The rule of :func:`same_optimum`, as the outputs state it.
+DISTINCT_RULE = (f"two converged solutions are the same optimum when their NLP objectives J differ by at most a "
+                 f"relative {SAME_OPTIMUM_J_RELATIVE:g} and their angles (pelvis tilt and joints) by at most "
+                 f"{SAME_OPTIMUM_ANGLE_RMS_DEG:g} deg RMS over the cycle at equal phase; otherwise distinct")
 
 
 
@@ -227,6 +251,49 @@ def predict_best(model: HumanModel, speed: float, starts=DEFAULT_STARTS, *, fall
     SolverError
         If no start converges (the first start's error).
     """
+    return select_best(*_solve_every_start(model, speed, starts, fallback, settings, processes, restarts,
+                                           fallback_restarts, second_order, device, cache))
+
+
+def predict_optima(model: HumanModel, speed: float, starts=DEFAULT_STARTS, *, margin_pct: float | None = None,
+                   fallback=FALLBACK_STARTS, settings: PredictSettings | None = None, processes: int = 2,
+                   restarts: int = 0, fallback_restarts: int = FALLBACK_RESTARTS, second_order: bool = False,
+                   device=None, cache: NLPCache | None = None) -> "Optima":
+    """Every distinct optimum that :func:`predict_best` reaches from its starts (and fallback, and restarts).
+
+    The same solves as :func:`predict_best` with the same arguments (nothing is solved twice), and
+    ``predict_optima(...).best`` is the gait :func:`predict_best` returns; the other optima are
+    those the starts reached too (:func:`select_optima`).
+
+    Parameters
+    ----------
+    model, speed, starts, fallback, settings, processes, restarts, fallback_restarts, second_order, device, cache
+        As :func:`predict_best`.
+    margin_pct : float, optional
+        Keep only the optima whose NLP objective lies within this many % of the best's
+        (0-100; 0 keeps only the best); None (the default): every distinct optimum.
+
+    Returns
+    -------
+    Optima
+        The best first, then the other distinct optima that pass :func:`~walkassist.gait.validate`, in
+        increasing ``J``; the converged solutions left out and why in ``dropped``.
+
+    Raises
+    ------
+    SolverError
+        If no start converges (the first start's error).
+    """
+    if margin_pct is not None:
+        finite_number("margin_pct", margin_pct, 0.0, 100.0, "a number in 0-100 (% of the best J) or None")
+    return select_optima(*_solve_every_start(model, speed, starts, fallback, settings, processes, restarts,
+                                             fallback_restarts, second_order, device, cache), margin_pct=margin_pct)
+
+
+def _solve_every_start(model, speed, starts, fallback, settings, processes, restarts, fallback_restarts, second_order,
+                       device, cache) -> tuple[list, list[str]]:
+    """The solves of :func:`predict_best`: ``(outcomes, labels)``, one Gait or SolverError and one
+    distinct label per start, in the order solved (the starts, any fallback, any restarts)."""
     starts, fallback = list(starts), list(fallback)
     if not starts:
         raise InputError("starts", starts, "at least one start (a Gait, a key of NORMATIVE_STARTS or None)")
@@ -253,7 +320,7 @@ def predict_best(model: HumanModel, speed: float, starts=DEFAULT_STARTS, *, fall
         outcomes += _solve_starts(model, speed, settings, [perturbed_start(outcomes[best], k) for k in seeds],
                                   processes, second_order, device, cache)
         labels += [f"restart {k} from {labels[best]}" for k in seeds]
-    return select_best(outcomes, _distinct(labels))
+    return outcomes, _distinct(labels)
 
 
 def _distinct(labels) -> list[str]:
@@ -328,6 +395,206 @@ def select_best(outcomes, labels) -> Gait:
         best.solver["start_second_order"] = checked
     best.solver["start"] = labels[index]
     return best
+
+
+@dataclass(frozen=True)
+class Optimum:
+    """One distinct optimum of a gait prediction (:func:`select_optima`).
+
+    Attributes
+    ----------
+    gait : Gait
+        The solution (of the first start that reached it); ``solver["start"]`` is that start's label.
+    reached_from : tuple of str
+        The labels of every start that reached this optimum, its own first.
+    objective_gap_pct : float
+        ``100 (J - J_best) / |J_best|``, % (0 for the best).
+    validation_passed : bool
+        Whether the gait passes :func:`~walkassist.gait.validate` (a gait outside the reference's
+        range of speed and height counts as passing). Only the best may fail it.
+    """
+
+    gait: Gait
+    reached_from: tuple
+    objective_gap_pct: float
+    validation_passed: bool
+
+    @property
+    def start(self) -> str:
+        """The label of the start whose solution :attr:`gait` is."""
+        return self.reached_from[0]
+
+    @property
+    def objective_nlp(self) -> float:
+        """The NLP objective ``J`` (Eq. 2 per kg plus the regularization)."""
+        return float(self.gait.solver["objective_nlp"])
+
+    def as_record(self) -> dict:
+        """JSON-ready: the start, every start that reached it, ``J``, its gap, Eq. 2 and validation."""
+        return {"start": self.start, "reached_from": list(self.reached_from), "objective_nlp": self.objective_nlp,
+                "objective_gap_pct": self.objective_gap_pct, "objective_W": self.gait.objective,
+                "objective_W_per_kg": self.gait.objective_per_kg, "validation_passed": self.validation_passed}
+
+
+@dataclass(frozen=True)
+class Optima:
+    """The distinct optima of one speed's starts (:func:`predict_optima`).
+
+    Attributes
+    ----------
+    optima : tuple of Optimum
+        The best (the gait :func:`predict_best` keeps, whatever its validation) first, then the
+        other distinct optima that pass the validation, in increasing ``J`` (ties in start order).
+    dropped : dict of str to str
+        Every solved start whose solution is not in ``optima`` under its own label -> why:
+        ``"failed: <IPOPT status>"``, ``"fails validation"``, ``"J +x % above the best"`` (beyond the
+        margin) or ``"same optimum as <label>"``.
+    """
+
+    optima: tuple
+    dropped: dict
+
+    @property
+    def best(self) -> Gait:
+        """The optimum with the lowest ``J``: :func:`predict_best`'s gait."""
+        return self.optima[0].gait
+
+    def within(self, margin_pct: float) -> tuple:
+        """The optima whose ``J`` lies within ``margin_pct`` % of the best's (:func:`within_margin`)."""
+        return tuple(o for o in self.optima if within_margin(o.objective_gap_pct, margin_pct))
+
+    def as_dict(self) -> dict:
+        """JSON-ready: the distinct-optimum rule, each optimum's record (with the ``folder``
+        :meth:`save` writes it to) and the dropped starts."""
+        return {"distinct_rule": DISTINCT_RULE,
+                "optima": [{"optimum": k, "folder": optimum_folder(k), **o.as_record()}
+                           for k, o in enumerate(self.optima)],
+                "dropped": dict(self.dropped)}
+
+    def save(self, directory) -> Path:
+        """Write the optima as gait folders: the best into ``directory`` itself, optimum ``k >= 1``
+        into ``directory/optima/<k>/`` (each ``Gait.save`` plus ``validation.json`` and
+        ``validation.txt``), then ``directory/optima.json`` (:meth:`as_dict`). Read back by
+        :func:`load_optima`."""
+        directory = Path(directory)
+        for k, optimum in enumerate(self.optima):
+            folder = directory / optimum_folder(k)
+            optimum.gait.save(folder)
+            validate(optimum.gait).write(folder)
+        atomic_write_text(directory / OPTIMA_FILE, json.dumps(self.as_dict(), indent=2, allow_nan=False) + "\n")
+        return directory
+
+
+def optimum_folder(k: int) -> str:
+    """Where :meth:`Optima.save` puts optimum ``k``, relative to the best gait's folder."""
+    return "." if k == 0 else f"{OPTIMA_FOLDER}/{k}"
+
+
+def load_optima(directory) -> Optima:
+    """The :class:`Optima` saved by :meth:`Optima.save` in ``directory`` (a gait folder with ``optima.json``).
+
+    Raises
+    ------
+    InputError
+        If ``directory`` holds no ``optima.json`` or a gait folder it names is missing or invalid.
+    """
+    directory = Path(directory)
+    path = directory / OPTIMA_FILE
+    if not path.is_file():
+        raise InputError("directory", str(directory), f"a gait folder with {OPTIMA_FILE} (Optima.save)")
+    data = json.loads(path.read_text(encoding="utf-8"))
+    optima = tuple(Optimum(Gait.load(directory / record["folder"]), tuple(record["reached_from"]),
+                           float(record["objective_gap_pct"]), bool(record["validation_passed"]))
+                   for record in data["optima"])
+    return Optima(optima, dict(data["dropped"]))
+
+
+def within_margin(objective_gap_pct: float, margin_pct: float) -> bool:
+    """Whether an optimum ``objective_gap_pct`` % above the best ``J`` lies within ``margin_pct`` % (inclusive)."""
+    return objective_gap_pct <= margin_pct
+
+
+def objective_gap_pct(gait: Gait, best: Gait) -> float:
+    """``100 (J - J_best) / |J_best|`` of two converged solutions, %."""
+    j, j_best = float(gait.solver["objective_nlp"]), float(best.solver["objective_nlp"])
+    return 100.0 * (j - j_best) / abs(j_best) if j_best != 0.0 else (0.0 if j == j_best else np.inf)
+
+
+def angle_rms_difference_deg(a: Gait, b: Gait) -> float:
+    """RMS difference of the angles (every coordinate but the pelvis translations) of two gaits over
+    the cycle, at equal phase ``t / T`` (``b`` interpolated onto ``a``'s frames), deg."""
+    names = [n for n in a.model.coordinate_names if n not in ("pelvis_tx", "pelvis_ty")]
+    phase_a, phase_b = a.time / a.stride_time, b.time / b.stride_time
+    columns = [a.model.coordinate_names.index(n) for n in names]
+    diff = np.column_stack([a.q[:, k] - np.interp(phase_a, phase_b, b.q[:, k]) for k in columns])
+    return float(np.degrees(np.sqrt(np.mean(diff ** 2))))
+
+
+def same_optimum(a: Gait, b: Gait) -> bool:
+    """Whether two converged solutions of one problem are the same optimum (:data:`DISTINCT_RULE`).
+
+    Notes
+    -----
+    Same iff ``|J_a - J_b| <= 1e-6 max(|J_a|, |J_b|)`` (:data:`SAME_OPTIMUM_J_RELATIVE`) and
+    ``sqrt(mean_{t, i} (q_a,i - q_b,i)^2) <= 0.1 deg`` over the pelvis tilt and the joints at equal
+    phase (:data:`SAME_OPTIMUM_ANGLE_RMS_DEG`, :func:`angle_rms_difference_deg`).
+    """
+    j_a, j_b = float(a.solver["objective_nlp"]), float(b.solver["objective_nlp"])
+    if abs(j_a - j_b) > SAME_OPTIMUM_J_RELATIVE * max(abs(j_a), abs(j_b)):
+        return False
+    return angle_rms_difference_deg(a, b) <= SAME_OPTIMUM_ANGLE_RMS_DEG
+
+
+def select_optima(outcomes, labels, margin_pct: float | None = None) -> Optima:
+    """The distinct optima among the outcomes of several starts.
+
+    Parameters
+    ----------
+    outcomes : sequence of Gait or SolverError
+        One per start, in start order.
+    labels : sequence of str
+        The starts' distinct names.
+    margin_pct : float, optional
+        Leave out the optima whose ``J`` exceeds the best's by more than this many % (None: no limit).
+
+    Returns
+    -------
+    Optima
+        ``optima[0]`` is :func:`select_best`'s gait (with its ``solver`` annotations). Then, in
+        increasing ``J`` (ties in start order), each converged solution that is not the same optimum
+        (:func:`same_optimum`) as one already kept, lies within the margin and passes
+        :func:`~walkassist.gait.validate`; a solution that is the same optimum as a kept one
+        adds its label to that one's ``reached_from``.
+
+    Raises
+    ------
+    SolverError
+        If no outcome converged (the first outcome's error).
+    """
+    outcomes, labels = list(outcomes), list(labels)
+    best = select_best(outcomes, labels)
+    first = next(k for k, o in enumerate(outcomes) if o is best)
+    dropped = {label: f"failed: {o.status}" for label, o in zip(labels, outcomes) if not isinstance(o, Gait)}
+    kept = [(best, [labels[first]], 0.0, not _fails_validation(best))]
+    solved = sorted((o.solver["objective_nlp"], k) for k, o in enumerate(outcomes) if isinstance(o, Gait))
+    for _, k in solved:
+        gait, label = outcomes[k], labels[k]
+        if k == first:
+            continue
+        twin = next((entry for entry in kept if same_optimum(entry[0], gait)), None)
+        gap = objective_gap_pct(gait, best)
+        if twin is not None:
+            twin[1].append(label)
+            dropped[label] = f"same optimum as {twin[1][0]}"
+        elif margin_pct is not None and not within_margin(gap, margin_pct):
+            dropped[label] = f"J {gap:+.3g} % above the best"
+        elif _fails_validation(gait):
+            dropped[label] = "fails validation"
+        else:
+            gait.solver["start"] = label
+            kept.append((gait, [label], gap, True))
+    optima = tuple(Optimum(g, tuple(reached), gap, passed) for g, reached, gap, passed in kept)
+    return Optima(optima, {label: dropped[label] for label in labels if label in dropped})
 
 
 def _best_or_error(cache: NLPCache, model, speed, starts, settings, processes=1):
