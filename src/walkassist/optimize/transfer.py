@@ -34,9 +34,25 @@ def _ratio(value: float, own: float) -> float | None:
     return 100.0 * value / own if own > 0.0 and math.isfinite(value) else None
 
 
-def _pair(gaits_b, design_a, design_b, kind: str | None) -> dict:
-    worn = evaluate_design(gaits_b, design_a, design_kind=kind).reduction_pct
-    own = evaluate_design(gaits_b, design_b, design_kind=kind).reduction_pct
+def transfer_entry(gait_b, design_a, design_b, kind: str | None) -> dict:
+    """``design_a`` worn on ``gait_b`` against ``gait_b``'s own ``design_b`` (module Notes).
+
+    Parameters
+    ----------
+    gait_b : walkassist.gait.Gait
+    design_a, design_b
+        Designs :func:`~.evaluate.evaluate_design` takes (the same kind).
+    kind : {"speed_specific", "general"} or None
+        Which design of step-2 results; None for step-1 results.
+
+    Returns
+    -------
+    dict
+        ``reduction_pct`` (of ``design_a`` on ``gait_b``), ``own_reduction_pct`` (of ``design_b``)
+        and ``transfer_pct`` (``100 x reduction / own``; None if ``own <= 0``).
+    """
+    worn = evaluate_design(gait_b, design_a, design_kind=kind).reduction_pct
+    own = evaluate_design(gait_b, design_b, design_kind=kind).reduction_pct
     return {"reduction_pct": worn, "own_reduction_pct": own, "transfer_pct": _ratio(worn, own)}
 
 
@@ -75,7 +91,8 @@ def transfer_table(gaits: Mapping[str, Mapping[float, object]], designs: Mapping
     stiffness = {s: stiffness_with_placement(designs[s][1], designs[s][0]) for s in SOURCES}
     directions = (("predicted_on_normative", "predicted", "normative"),
                   ("normative_on_predicted", "normative", "predicted"))
-    step1 = {name: _pair(gaits[b][placement_speed], placements[a], placements[b], None) for name, a, b in directions}
+    step1 = {name: transfer_entry(gaits[b][placement_speed], placements[a], placements[b], None)
+             for name, a, b in directions}
     ends = {source: {placements[source].body1: placements[source].v1, placements[source].body2: placements[source].v2}
             for source in SOURCES}
     same_bodies = sorted(ends["predicted"]) == sorted(ends["normative"])
@@ -89,6 +106,7 @@ def transfer_table(gaits: Mapping[str, Mapping[float, object]], designs: Mapping
                            "(reduction of this gait's own design), Eq. 2, exact spring law",
              "step1": step1}
     for kind in ("speed_specific", "general"):
-        table[kind] = {speed_key(v): {name: _pair(gaits[b][v], stiffness[a], stiffness[b], kind) for name, a, b in directions}
+        table[kind] = {speed_key(v): {name: transfer_entry(gaits[b][v], stiffness[a], stiffness[b], kind)
+                                      for name, a, b in directions}
                        for v in speeds}
     return table

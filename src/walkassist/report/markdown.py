@@ -477,6 +477,9 @@ def render_report(results: StudyResults, findings: list[Finding], files: dict, v
         out += [f"- Transfer to human kinetics (section 4): the step-1 design worn by the normative adult gives "
                 f"**{_percent(t['step1']['predicted_on_normative']['transfer_pct'])} %** of what the design found on "
                 f"the normative gait gives; the speed-specific designs at least **{_percent(lowest)} %**."]
+    if results.design_spread is not None:
+        out += [f"- The design over the gait optima (section \"The design over the gait optima\"): "
+                f"{spread_verdict(results.design_spread)}."]
     out += [""]
 
     out += ["## 1. Predicted gaits", "",
@@ -563,6 +566,9 @@ def render_report(results: StudyResults, findings: list[Finding], files: dict, v
     if results.normative is not None and results.transfer is not None:
         out += normative_section(results, findings, files)
         section = 5
+    if results.design_spread is not None:
+        out += spread_section(results.design_spread, section)
+        section += 1
     out += [f"## {section}. The paper's findings and ours", "",
             "Thresholds for the paper's qualitative words are given in the last column; hip windows are in % of "
             "the right leg's cycle; the paper's \"negative hip moment\" is a flexor moment (internal, extension "
@@ -653,3 +659,93 @@ def write_report(results: StudyResults, directory, formats=("png", "pdf"), anima
     (directory / "findings.json").write_text(
         json.dumps([asdict(f) for f in findings], indent=2, allow_nan=False) + "\n", encoding="utf-8")
     return findings
+
+
+# ------------------------------------------------------------------------ the design over the gait optima
+# The section on the ``design_spread`` record of a study (docs/outputs.md; walkassist.study.spread): the kept
+# optima of every speed with their designs, each step-1 design worn on every optimum, the recommended design.
+
+def _spread_transfer(entry) -> str:
+    transfer = entry.get("transfer")
+    return "-" if transfer is None or transfer["transfer_pct"] is None else f"{transfer['transfer_pct']:.0f}"
+
+
+def _spread_ends(design) -> str:
+    return (f"{design['body1']} (u1 {design['u1']:.3f}, v1 {100 * design['v1_m']:+.1f} cm) - {design['body2']} "
+            f"(u2 {design['u2']:.3f}, v2 {100 * design['v2_m']:+.1f} cm)")
+
+
+def _spread_placement_record(spread: dict) -> dict:
+    return spread["speeds"][next(k for k, r in spread["speeds"].items() if "step1_reductions_pct" in r)]
+
+
+def spread_verdict(spread: dict) -> str:
+    """One sentence: whether the step-1 design depends on the gait optimum, and the recommendation."""
+    kept = _spread_placement_record(spread)["optima"]
+    speed = spread["placement_speed_m_s"]
+    recommended = spread["recommended"]
+    if len(kept) == 1:
+        head = (f"one gait optimum within {spread['optima_margin_pct']:g} % of the best J at {speed:g} m/s: "
+                "no other optimum to design on")
+    elif spread["design_changes"]:
+        head = (f"**the design depends on the optimum**: step 1 on {spread['optima_changing_bodies']} of the "
+                f"{len(kept) - 1} other kept optima at {speed:g} m/s puts the spring on other bodies")
+    else:
+        head = f"step 1 puts the spring on the same bodies on all {len(kept)} kept optima at {speed:g} m/s"
+    which = ("the single-optimum design" if recommended["single_optimum_design"]
+             else f"not the single-optimum design (that one's worst case: "
+                  f"{_p2(recommended['single_optimum_worst_case_reduction_pct'])} %)")
+    return (f"{head}; recommended: the design of optimum {recommended['optimum']}, "
+            f"worst case {_p2(recommended['worst_case_reduction_pct'])} % over the kept optima, {which}")
+
+
+def spread_section(spread: dict, number: int) -> list[str]:
+    """Lines of the report section ``number`` on the design over the gait optima."""
+    speed0 = spread["placement_speed_m_s"]
+    recommended = spread["recommended"]
+    rows = []
+    for key, record in spread["speeds"].items():
+        for entry in record["optima"]:
+            step1 = entry.get("step1")
+            specific = entry["speed_specific"]
+            rows.append((key, entry["optimum"], entry["start"], f"{entry['objective_nlp']:.4f}",
+                         f"{entry['objective_gap_pct']:+.2f}", f"{entry['objective_W_per_kg']:.3f}",
+                         "pass" if entry["validation_passed"] else "FAIL",
+                         _spread_ends(step1) if step1 else "-", _p2(step1["reduction_pct"]) if step1 else "-",
+                         _spread_transfer(step1) if step1 else "-", f"{specific['stiffness_N_per_m'] / 1000:.2f}",
+                         _p2(specific["reduction_pct"]), _p2(specific["worst_case_reduction_pct"]),
+                         _spread_transfer(specific)))
+    r1 = _spread_placement_record(spread)["step1_reductions_pct"]
+    out = [f"## {number}. The design over the gait optima", "",
+           "The gait problem has several local optima (docs/gait.md, \"How many optima\") and the study keeps the one "
+           f"with the lowest objective J. Here every distinct optimum that the starts "
+           f"({spread['restarts']} restart{'s' if spread['restarts'] != 1 else ''} per speed) reached, that passes the "
+           f"validation and whose J lies within {spread['optima_margin_pct']:g} % of the best is kept; step 1 runs on "
+           f"each at {speed0:g} m/s, step 2 (speed-specific, with the study's placement) at every speed, and every "
+           "design is worn on every kept optimum of its speed with the motion fixed. Rule of distinct optima: "
+           f"{spread['distinct_rule']}.", "",
+           f"- Verdict: {spread_verdict(spread)}.",
+           f"- Recommended design ({recommended['rule']}): {_spread_ends(recommended)}, "
+           f"d_s {recommended['d_s']:+.3f}; Eq. 2 reduction over the kept optima at {speed0:g} m/s: worst "
+           f"{_p2(recommended['worst_case_reduction_pct'])} %, mean {_p2(recommended['mean_reduction_pct'])} %.", "",
+           "Kept optima (J gap: % above the best J; reductions of Eq. 2 in %, each design on the optimum it was "
+           "made on; worst: the design's lowest reduction over the kept optima of its speed; transfer: % of what "
+           "the normative adult's own design gives it):", "",
+           _table(("speed (m/s)", "optimum", "start", "J", "J gap (%)", "Eq. 2 (W/kg)", "validation", "step-1 ends",
+                   "step 1", "step-1 transfer", "speed-specific k (kN/m)", "speed-specific", "worst",
+                   "transfer"), rows), "",
+           f"Step-1 designs (rows: made on optimum i) worn on the kept optima (columns) at {speed0:g} m/s, Eq. 2 "
+           "reduction (%):", "",
+           _table(("design", *(f"optimum {j}" for j in range(len(r1))), "worst", "mean"),
+                  [(f"optimum {i}", *(_p2(x) for x in row), _p2(min(row)), _p2(sum(row) / len(row)))
+                   for i, row in enumerate(r1)]), ""]
+    if not recommended["single_optimum_design"]:
+        out += ["Step 2 of the recommended placement on the study's gaits, worn on every kept optimum (Eq. 2 "
+                "reduction, %):", "",
+                _table(("speed (m/s)", "speed-specific k (kN/m)", "free length (cm)", "on the optima",
+                        "general design"),
+                       [(key, f"{entry['stiffness_N_per_m'] / 1000:.2f}", f"{100 * entry['free_length_m']:.2f}",
+                         ", ".join(_p2(x) for x in entry["reductions_on_optima_pct"]),
+                         ", ".join(_p2(x) for x in recommended["general"]["reductions_on_optima_pct"][key]))
+                        for key, entry in recommended["speed_specific"].items()]), ""]
+    return out

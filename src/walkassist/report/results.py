@@ -51,6 +51,9 @@ class StudyResults:
     landscapes : dict of str to dict
         Gait source (``"predicted"``, ``"normative"``) -> step-1 design landscape
         (``PlacementLandscape.as_dict()``), where computed.
+    design_spread : dict, optional
+        The design over the gait optima (``design_spread/spread.json``, :mod:`walkassist.study.spread`),
+        when the study ran it.
     """
 
     gaits: dict
@@ -64,6 +67,7 @@ class StudyResults:
     normative: "StudyResults | None" = None
     transfer: dict | None = None
     landscapes: dict = field(default_factory=dict)
+    design_spread: dict | None = None
 
     def __post_init__(self):
         if not self.gaits:

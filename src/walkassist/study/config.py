@@ -2,7 +2,9 @@
 
 The shipped default (``default.toml`` in this package, printed by ``walkassist config --show``) is
 the setup of Guzelbulut, Shimono & Suzuki (2023). Every key is required, so a study file is
-self-describing; the only optional keys are the ``[model.contact]`` overrides of the contact law.
+self-describing; the only optional keys are the ``[model.contact]`` overrides of the contact law and
+the keys of :data:`HASH_NEUTRAL_DEFAULTS` (added later, each with the default that a file written
+before them means).
 Keys carry their SI unit in the name (``height_m``, ``stiffness_N_per_m``).
 
 Any problem with a file becomes one :class:`ConfigError` (an :class:`~walkassist.errors.InputError`)
@@ -32,6 +34,7 @@ from pydantic import (
 )
 
 from ..errors import InputError
+from ..gait.problems.multistart import DEFAULT_OPTIMA_MARGIN_PCT
 from ..model import ContactParameters, HumanModel
 from ..model.human import TOE_MODEL_CONTACT_POINTS
 
@@ -166,6 +169,10 @@ class GaitConfig(ConfigSection):
                                    description="a number >= 0 (pelvis residuals between the collocation nodes)")
     tracking_weight: float = Field(ge=0.0, le=1e6,
                                    description="a number >= 0 (normative-kinematics prior; 0 = pure prediction)")
+    optima_margin_pct: float = Field(DEFAULT_OPTIMA_MARGIN_PCT, ge=0.0, le=100.0,
+                                     description="a number in 0-100 (% of the best J: the gait optima the design "
+                                                 "spread keeps; 0 = only the best)")
+    restarts: int = Field(0, ge=0, le=100, description="an integer in 0-100 (perturbed restarts per speed)")
 
     @field_validator("speeds_m_s")
     @classmethod
@@ -364,6 +371,11 @@ def default_config() -> StudyConfig:
     return parse_config(default_config_text(), f"walkassist/study/{DEFAULT_CONFIG_NAME}")
 
 
+#: Keys added after study files were first written, and the default a file without them means: at that
+#: value they are left out of :func:`config_hash`, so such a file keeps its hash.
+HASH_NEUTRAL_DEFAULTS = {"gait": {"optima_margin_pct": DEFAULT_OPTIMA_MARGIN_PCT, "restarts": 0}}
+
+
 def config_hash(config: StudyConfig, sections: tuple[str, ...] | None = None) -> str:
     """SHA-256 of the configuration's canonical JSON (or of some sections), for caching.
 
@@ -377,9 +389,14 @@ def config_hash(config: StudyConfig, sections: tuple[str, ...] | None = None) ->
     -------
     str
         64 hex digits; equal configurations give equal hashes whatever the key order or
-        formatting of the files they came from.
+        formatting of the files they came from. A key of :data:`HASH_NEUTRAL_DEFAULTS` at its
+        default is left out, so a file written before that key existed keeps its hash.
     """
     data = config.model_dump(mode="json")
+    for section, defaults in HASH_NEUTRAL_DEFAULTS.items():
+        for key, default in defaults.items():
+            if data[section][key] == default:
+                del data[section][key]
     if sections is not None:
         data = {name: data[name] for name in sections}
     canonical = json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)

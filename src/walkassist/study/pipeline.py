@@ -43,7 +43,7 @@ from ..device import assist
 from ..errors import InputError
 from ..formats import write_table
 from ..formats.tables import TRANSLATIONS
-from ..gait import CollocationSettings, Gait, PredictSettings, normative, predict_best, validate
+from ..gait import CollocationSettings, Gait, PredictSettings, normative, predict_best, predict_optima, validate
 from ..gait.problems.multistart import continuation_plan
 from ..gait.problems.starts import DEFAULT_STARTS
 from ..optimize import (load_placement, load_stiffness, optimize_placement, optimize_stiffness, placement_table,
@@ -56,6 +56,8 @@ from ..report.codesign import write_codesign_report
 from ..report.figures import fig_landscape, save_figure, stick_animation
 from .codesign import codesign, prior_sweep
 from .results import load_study_results
+from .spread import (DESIGN_SPREAD, SPREAD_FILE, SPREAD_PLACEMENT, design_spread_stage, design_spread_summary,
+                     spread_placement_stage)
 from .stages import Stage, StageContext, read_marker
 
 #: Stiffness factors of the step-1 sensitivity study (half and double the fixed stiffness).
@@ -63,7 +65,7 @@ SENSITIVITY_FACTORS = (0.5, 2.0)
 #: The initial-guess parameter of a gait stage that has only its normative starts.
 NORMATIVE = "normative (Bovi 2011 tracking)"
 #: ``[gait]`` keys that shape the study rather than each solve (not PredictSettings fields).
-STUDY_ONLY_GAIT_KEYS = ("speeds_m_s", "continuation", "source")
+STUDY_ONLY_GAIT_KEYS = ("speeds_m_s", "continuation", "source", "optima_margin_pct", "restarts")
 DESIGNS = ("speed_specific", "general")
 #: The stage holding the normative adult's gait at every study speed (one sub-folder per speed).
 NORMATIVE_GAITS = "normative_gaits"
@@ -129,7 +131,12 @@ def _gait_stage(context: StageContext) -> None:
     starts = list(DEFAULT_STARTS) if source == NORMATIVE else [Gait.load(context.upstream[source]), *DEFAULT_STARTS]
     # predict(model, speed)'s solves (predict_best's defaults) with any continuation start first; one
     # process: the starts share the prediction NLP (built once); the study runs speeds in parallel
-    gait = predict_best(config.model.human_model(), speed, starts, settings=predict_settings(config.gait), processes=1,
+    model, settings = config.model.human_model(), predict_settings(config.gait)
+    if context.params.get("optima"):  # the same solves; every distinct optimum saved for the design spread
+        predict_optima(model, speed, starts, settings=settings, processes=1, restarts=config.gait.restarts,
+                       cache=context.cache).save(context.out)
+        return
+    gait = predict_best(model, speed, starts, settings=settings, processes=1, restarts=config.gait.restarts,
                         cache=context.cache)
     gait.save(context.out)
     validate(gait).write(context.out)
@@ -172,7 +179,8 @@ def gait_stages(config) -> list[Stage]:
                       params={"speeds_m_s": [v], "per_speed_folders": False},
                       label=f"normative gait {speed_label(v)} m/s (Bovi 2011)", summarize=_gait_summary)
                 for v in sorted(config.gait.speeds_m_s)]
-    sections = ("model", "gait.source", *_gait_keys(config))
+    sections = ("model", "gait.source", *_gait_keys(config), "gait.restarts")
+    optima = {"optima": True} if spreads_design(config) else {}
     stages = []
     for speed, source in study_plan(config):
         upstream, label = ("model",), f"gait {speed_label(speed)} m/s (two normative starts)"
@@ -181,9 +189,16 @@ def gait_stages(config) -> list[Stage]:
             label = f"gait {speed_label(speed)} m/s (two normative starts and the gait at {speed_label(source)} m/s)"
         stages.append(Stage(
             gait_stage_name(speed), _gait_stage, sections=sections, upstream=upstream,
-            params={"speed_m_s": speed, "initial_guess": NORMATIVE if source is None else gait_stage_name(source)},
+            params={"speed_m_s": speed, "initial_guess": NORMATIVE if source is None else gait_stage_name(source),
+                    **optima},
             label=label, summarize=_gait_summary))
     return stages
+
+
+def spreads_design(config) -> bool:
+    """Whether the study designs on several gait optima (predicted gaits, ``[gait] optima_margin_pct`` > 0;
+    :mod:`.spread`): each gait stage then also saves every distinct optimum (``optima.json``)."""
+    return config.gait.source == "predicted" and config.gait.optima_margin_pct > 0
 
 
 def gait_folder(context: StageContext, speed: float) -> Path:
@@ -396,6 +411,35 @@ def _transfer_summary(directory: Path) -> dict:
     return {"transfer": _read_json(directory / "transfer.json")}
 
 
+# ------------------------------------------------------------------------------- the design spread
+def spread_placement_stages(config) -> list[Stage]:
+    """With :func:`spreads_design`: step 1 on the other kept optima at the placement speed,
+    ``design_spread_placement/`` (:func:`.spread.spread_placement_stage`)."""
+    if not spreads_design(config):
+        return []
+    speed = config.placement.speed_m_s
+    return [Stage(SPREAD_PLACEMENT, spread_placement_stage, sections=("placement", "gait.optima_margin_pct"),
+                  upstream=(gait_stage_name(speed),), params={"gait": gait_stage_name(speed)},
+                  label=f"step 1 on the other gait optima at {speed_label(speed)} m/s")]
+
+
+def design_spread_stages(config) -> list[Stage]:
+    """With :func:`spreads_design`: every design worn on every kept optimum, step 2 on each and the
+    recommended design, ``design_spread/spread.json`` (:func:`.spread.design_spread_stage`)."""
+    if not spreads_design(config):
+        return []
+    speeds = sorted(config.gait.speeds_m_s)
+    upstream = (*(gait_stage_name(v) for v, _ in study_plan(config)), "placement", "stiffness", SPREAD_PLACEMENT)
+    normative_gaits = []
+    if config.compares_with_normative:
+        upstream += (NORMATIVE_GAITS, "normative_placement", "normative_stiffness")
+        normative_gaits = [[v, NORMATIVE_GAITS, gait_stage_name(v)] for v in speeds]
+    return [Stage(DESIGN_SPREAD, design_spread_stage, sections=("gait.optima_margin_pct", "gait.restarts", "stiffness"),
+                  upstream=upstream, params={"gaits": [[v, gait_stage_name(v)] for v in speeds],
+                                             "normative_gaits": normative_gaits},
+                  label="the design over the gait optima", summarize=design_spread_summary)]
+
+
 # ------------------------------------------------------------------------------- device in the loop
 def _codesign_stage(context: StageContext) -> None:
 
@@ -467,6 +511,8 @@ def _report_stage(context: StageContext) -> None:
         results.transfer = _read_json(up["transfer"] / "transfer.json")
     landscapes = {source: up[name] for source, name in (("predicted", "landscape"), ("normative", "normative_landscape"))
                   if name in up}
+    if DESIGN_SPREAD in up:
+        results.design_spread = _read_json(up[DESIGN_SPREAD] / SPREAD_FILE)
     write_report(results, context.out, formats=tuple(config.report.formats),
                  animation=context.upstream["animation"] / "walking.gif", landscapes=landscapes)
 
@@ -483,7 +529,8 @@ def report_stages(config) -> list[Stage]:
     speed = config.placement.speed_m_s
     upstream = ("model", *(gait_stage_name(v) for v, _ in study_plan(config)),
                 "placement", "stiffness", "animation")
-    upstream += tuple(stage.name for stage in (*normative_stages(config), *landscape_stages(config)))
+    upstream += tuple(stage.name for stage in (*normative_stages(config), *landscape_stages(config),
+                                               *design_spread_stages(config)))
     return [Stage("animation", _animation_stage, upstream=(gait_stage_name(speed), "placement"),
                   label=f"stick-figure animation at {speed_label(speed)} m/s"),
             Stage("report", _report_stage, sections=("report",), upstream=upstream, label="report",
@@ -491,5 +538,5 @@ def report_stages(config) -> list[Stage]:
 
 
 #: Builders after the body-model stage, in pipeline order.
-PIPELINE_BUILDERS = (gait_stages, placement_stages, landscape_stages, stiffness_stages, normative_stages,
-                     codesign_stages, report_stages)
+PIPELINE_BUILDERS = (gait_stages, placement_stages, spread_placement_stages, landscape_stages, stiffness_stages,
+                     normative_stages, design_spread_stages, codesign_stages, report_stages)
