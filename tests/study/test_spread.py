@@ -106,6 +106,10 @@ def test_zero_margin_leaves_the_stages_of_a_single_optimum():
     assert "design_spread" not in stages and "design_spread_placement" not in stages
     assert "design_spread" not in stages["report"].upstream
     assert stages["gait_1.30"].params == {"speed_m_s": 1.3, "initial_guess": "normative (Bovi 2011 tracking)"}
+    assert not any(key.startswith("gait.optima") or key == "gait.restarts" for key in stages["gait_1.30"].sections)
+    data["gait"]["restarts"] = 1
+    assert "gait.restarts" in {s.name: s for s in build_stages(validate_config(data))}["gait_1.30"].sections
+    data["gait"]["restarts"] = 0
     spread = {s.name: s for s in build_stages(default_config())}
     assert spread["gait_1.30"].params["optima"] is True
     assert spread["design_spread_placement"].upstream == ("gait_1.30",)

@@ -179,7 +179,9 @@ def gait_stages(config) -> list[Stage]:
                       params={"speeds_m_s": [v], "per_speed_folders": False},
                       label=f"normative gait {speed_label(v)} m/s (Bovi 2011)", summarize=_gait_summary)
                 for v in sorted(config.gait.speeds_m_s)]
-    sections = ("model", "gait.source", *_gait_keys(config), "gait.restarts")
+    # restarts at 0 stay out of the fingerprint: a study without the key keeps its stages (config_hash)
+    restarts = ("gait.restarts",) if config.gait.restarts else ()
+    sections = ("model", "gait.source", *_gait_keys(config), *restarts)
     optima = {"optima": True} if spreads_design(config) else {}
     stages = []
     for speed, source in study_plan(config):
