@@ -34,8 +34,9 @@ from walkassist.study import (
 from walkassist.study.stages import MARKER, fingerprint, read_marker
 
 #: The coarsest setting found to converge at both speeds (IPOPT Solve_Succeeded) in about 40 s;
-#: with continuation, so that the end-to-end run covers both kinds of gait stage.
-COARSE = {"speeds_m_s": [1.3, 1.5], "nodes": 25, "continuation": True}
+#: with continuation, so that the end-to-end run covers both kinds of gait stage; a single optimum per
+#: speed (the design over the optima has its own study in test_spread.py).
+COARSE = {"speeds_m_s": [1.3, 1.5], "nodes": 25, "continuation": True, "optima_margin_pct": 0.0}
 
 
 def coarse_config(**gait):
@@ -71,9 +72,10 @@ def test_continuation_starts_nearest_1_3_and_continues_from_nearest_solved():
 def test_stage_graph_of_the_default_study():
     config = default_config()
     stages = {s.name: s for s in build_stages(config)}
-    assert list(stages) == ["model", "gait_1.30", "gait_1.10", "gait_1.50", "gait_0.90", "placement", "landscape",
-                            "stiffness", "normative_gaits", "normative_placement", "normative_stiffness", "transfer",
-                            "normative_landscape", "animation", "report"]
+    assert list(stages) == ["model", "gait_1.30", "gait_1.10", "gait_1.50", "gait_0.90", "placement",
+                            "design_spread_placement", "landscape", "stiffness", "normative_gaits",
+                            "normative_placement", "normative_stiffness", "transfer", "normative_landscape",
+                            "design_spread", "animation", "report"]
     assert all(stages[f"gait_{v}"].upstream == ("model",) for v in ("1.30", "1.10", "1.50", "0.90"))
     assert stages["placement"].upstream == ("gait_1.30",)
     assert stages["gait_0.90"].label == "gait 0.90 m/s (two normative starts)"
@@ -95,8 +97,8 @@ def test_the_transfer_stages_follow_the_gait_source_and_the_switch():
     data["transfer"]["enabled"] = False
     data["placement"]["landscape_resolution"] = 0
     names = [s.name for s in build_stages(validate_config(data))]
-    assert names == ["model", "gait_1.30", "gait_1.10", "gait_1.50", "gait_0.90", "placement", "stiffness",
-                     "animation", "report"]
+    assert names == ["model", "gait_1.30", "gait_1.10", "gait_1.50", "gait_0.90", "placement",
+                     "design_spread_placement", "stiffness", "design_spread", "animation", "report"]
     # one text per speed: summary keys, stage labels and folders
     assert speed_key(1.3) == "1.30" and speed_key(1) == "1.00" and speed_key(1.255) == "1.255"
     assert gait_stage_name(0.9) == "gait_0.90" and gait_stage_name(1.25) == "gait_1.25"
@@ -130,8 +132,9 @@ def test_fingerprints_follow_the_inputs_each_stage_reads():
     data = default_config().model_dump(mode="json")
     data["placement"]["stiffness_N_per_m"] = 6000.0
     stiffness = fingerprints(validate_config(data))
-    assert [n for n in base if stiffness[n] != base[n]] == ["placement", "landscape", "stiffness", "normative_placement",
-                                                       "normative_stiffness", "transfer", "normative_landscape",
+    assert [n for n in base if stiffness[n] != base[n]] == ["placement", "design_spread_placement", "landscape",
+                                                       "stiffness", "normative_placement", "normative_stiffness",
+                                                       "transfer", "normative_landscape", "design_spread",
                                                        "animation", "report"]
 
     # adding a speed leaves the gaits already solved (and their chain) unchanged
