@@ -11,9 +11,11 @@ import shutil
 import numpy as np
 import pytest
 
+from walkassist import HumanModel
 from walkassist.errors import InputError
-from walkassist.gait.problems.multistart import load_optima
-from walkassist.optimize import load_placement
+from walkassist.gait.data.synthetic import synthetic_gait
+from walkassist.gait.problems.multistart import Optimum, load_optima
+from walkassist.optimize import load_placement, optimize_placement, optimize_stiffness
 from walkassist.optimize.evaluate import evaluate_design
 from walkassist.study import (
     ConfigError,
@@ -26,7 +28,7 @@ from walkassist.study import (
     validate_config,
 )
 from walkassist.study.config import HASH_NEUTRAL_DEFAULTS
-from walkassist.study.spread import robust_choice
+from walkassist.study.spread import design_spread, robust_choice
 
 
 # ------------------------------------------------------------------------------ the rule
@@ -61,6 +63,55 @@ def test_ties_go_to_the_best_mean_then_to_the_lower_optimum():
     for bad in ([], [[]], [1.0, 2.0], [[1.0, np.nan]]):
         with pytest.raises(InputError, match="reductions"):
             robust_choice(bad)
+
+
+# ------------------------------------------------------------------------------ on stand-in optima
+@pytest.fixture(scope="module")
+def stand_ins():
+    """Seeded Fourier-series gaits as the optima: two at 1.3 m/s, one at 1.5 m/s; step 1 on the second
+    1.3 m/s gait restricted to the shank and pelvis bands, so that its design lies on other bodies."""
+    model = HumanModel(1.70, 70.0)
+    gaits = {1.3: [synthetic_gait(model, speed=1.3, seed=s) for s in (1, 2)], 1.5: [synthetic_gait(model, 1.5, seed=3)]}
+    for k, gait in enumerate(gaits[1.3] + gaits[1.5]):
+        gait.solver.update({"objective_nlp": 3.0 + 0.01 * k, "start": f"start {k}"})
+    optima = {v: [Optimum(g, (g.solver["start"],), 0.5 * k, True) for k, g in enumerate(gs)] for v, gs in gaits.items()}
+    placements = [optimize_placement(gaits[1.3][0], stiffness=5000.0, resolution=5, refine=False),
+                  optimize_placement(gaits[1.3][1], stiffness=5000.0, resolution=5, refine=False, bands=(1, 3))]
+    stiffness = optimize_stiffness([gaits[1.3][0], gaits[1.5][0]], placements[0], grid=9, maxfev=40)
+    spread = design_spread(optima, placements, stiffness, stiffness_bounds=(1000.0, 50000.0))
+    return gaits, placements, stiffness, spread
+
+
+def test_the_spread_wears_every_design_on_every_optimum(stand_ins):
+    gaits, placements, stiffness, spread = stand_ins
+    json.dumps(spread, allow_nan=False)
+    record = spread["speeds"]["1.30"]
+    r1 = record["step1_reductions_pct"]
+    assert r1 == [[evaluate_design(g, p).reduction_pct for g in gaits[1.3]] for p in placements]
+    assert [e["step1"]["reduction_pct"] for e in record["optima"]] == [r1[0][0], r1[1][1]]
+    assert [e["step1"]["worst_case_reduction_pct"] for e in record["optima"]] == [min(r1[0]), min(r1[1])]
+    # optimum 0's step 2 is the study's; the other optimum's is step 2 on it alone, with the study's placement
+    ss = record["optima"][0]["speed_specific"]
+    assert ss["stiffness_N_per_m"] == next(d.stiffness for d in stiffness.speed_specific if d.speed == 1.3)
+    r2 = record["speed_specific_reductions_pct"]
+    assert r2[0] == [evaluate_design(g, stiffness, design_kind="speed_specific").reduction_pct for g in gaits[1.3]]
+    assert r2[1][1] == record["optima"][1]["speed_specific"]["reduction_pct"] >= r2[0][1] - 1e-9
+    # one optimum at 1.5 m/s: a 1 x 1 matrix and no step 1 (only at the placement speed); no normative gaits
+    single = spread["speeds"]["1.50"]
+    assert len(single["speed_specific_reductions_pct"]) == 1 and "step1_reductions_pct" not in single
+    assert all(e["speed_specific"]["transfer"] is None for r in spread["speeds"].values() for e in r["optima"])
+    # the second design is on other bodies: the design changes, and the recommendation follows the rule
+    assert {placements[0].body1, placements[0].body2} != {placements[1].body1, placements[1].body2}
+    assert spread["design_changes"] and spread["optima_changing_bodies"] == 1
+    assert record["optima"][1]["step1"]["same_bodies_as_optimum_0"] is False
+    choice, worst, _ = robust_choice(r1)
+    recommended = spread["recommended"]
+    assert (recommended["optimum"], recommended["worst_case_reduction_pct"]) == (choice, worst)
+    assert recommended["body1"] == placements[choice].body1 and recommended["single_optimum_design"] == (choice == 0)
+    assert recommended["single_optimum_worst_case_reduction_pct"] == min(r1[0])
+    with pytest.raises(InputError, match="placements"):
+        design_spread({1.3: [Optimum(gaits[1.3][0], ("a",), 0.0, True)]}, placements, stiffness,
+                      stiffness_bounds=(1000.0, 50000.0))
 
 
 # ------------------------------------------------------------------------------ configuration
