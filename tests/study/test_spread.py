@@ -134,6 +134,18 @@ def test_a_configuration_without_the_spread_keys_keeps_its_hash():
         assert config_hash(validate_config(changed)) != config_hash(default_config())
 
 
+def test_a_population_task_does_not_depend_on_the_spread_keys():
+    """A population task solves one gait with predict: the spread keys leave its fingerprint alone."""
+    from walkassist.study.population import population_bodies, task_fingerprint
+    from walkassist.study.population_config import default_population_config, validate_population_config
+
+    config = default_population_config()
+    data = config.model_dump(mode="json")
+    data["gait"].update({"optima_margin_pct": 0.0, "restarts": 3})
+    body = population_bodies(config)[0]
+    assert task_fingerprint(validate_population_config(data), body, 1.1, "v") == task_fingerprint(config, body, 1.1, "v")
+
+
 @pytest.mark.parametrize("line, key", [("optima_margin_pct = -1.0", "gait.optima_margin_pct"),
                                        ("optima_margin_pct = 150", "gait.optima_margin_pct"),
                                        ('optima_margin_pct = "2"', "gait.optima_margin_pct"),

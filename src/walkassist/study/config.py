@@ -374,6 +374,8 @@ def default_config() -> StudyConfig:
 #: Keys added after study files were first written, and the default a file without them means: at that
 #: value they are left out of :func:`config_hash`, so such a file keeps its hash.
 HASH_NEUTRAL_DEFAULTS = {"gait": {"optima_margin_pct": DEFAULT_OPTIMA_MARGIN_PCT, "restarts": 0}}
+#: The ``[gait]`` keys of the design over the gait optima (walkassist.study.spread).
+SPREAD_GAIT_KEYS = tuple(HASH_NEUTRAL_DEFAULTS["gait"])
 
 
 def config_hash(config: StudyConfig, sections: tuple[str, ...] | None = None) -> str:

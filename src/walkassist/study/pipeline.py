@@ -55,6 +55,7 @@ from ..report import write_report
 from ..report.codesign import write_codesign_report
 from ..report.figures import fig_landscape, save_figure, stick_animation
 from .codesign import codesign, prior_sweep
+from .config import SPREAD_GAIT_KEYS
 from .results import load_study_results
 from .spread import (DESIGN_SPREAD, SPREAD_FILE, SPREAD_PLACEMENT, design_spread_stage, design_spread_summary,
                      spread_placement_stage)
@@ -65,7 +66,7 @@ SENSITIVITY_FACTORS = (0.5, 2.0)
 #: The initial-guess parameter of a gait stage that has only its normative starts.
 NORMATIVE = "normative (Bovi 2011 tracking)"
 #: ``[gait]`` keys that shape the study rather than each solve (not PredictSettings fields).
-STUDY_ONLY_GAIT_KEYS = ("speeds_m_s", "continuation", "source", "optima_margin_pct", "restarts")
+STUDY_ONLY_GAIT_KEYS = ("speeds_m_s", "continuation", "source", *SPREAD_GAIT_KEYS)
 DESIGNS = ("speed_specific", "general")
 #: The stage holding the normative adult's gait at every study speed (one sub-folder per speed).
 NORMATIVE_GAITS = "normative_gaits"

@@ -66,7 +66,7 @@ from ..optimize.population import LocalShards, optimize_population_design, shard
 from ..optimize.population_objective import PopulationObjective
 from ..optimize.stiffness import optimize_stiffness
 from ..report.population import write_population_report
-from .config import GaitConfig, to_toml
+from .config import SPREAD_GAIT_KEYS, GaitConfig, to_toml
 from .lock import output_lock
 from .pipeline import predict_settings
 from .population_config import PopulationModelConfig, PopulationStudyConfig, load_population_config
@@ -212,6 +212,8 @@ def task_fingerprint(config: PopulationStudyConfig, body: Body, speed: float, ve
     data = {"height_m": body.height_m, "mass_kg": body.mass_kg, "speed_m_s": speed, "version": version,
             **task_tables(config)}
     data["gait"].pop("speeds_m_s")
+    for key in SPREAD_GAIT_KEYS:  # the study's design spread; a task solves one gait with predict
+        data["gait"].pop(key)
     return hashlib.sha256(json.dumps(data, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
 
 
