@@ -3,10 +3,12 @@
 The shipped default (``default.toml`` in this package, printed by ``walkassist config --show``) is
 the setup of Guzelbulut, Shimono & Suzuki (2023). Every key is required, so a study file is
 self-describing; the only optional keys are the ``[model.contact]`` overrides of the contact law and
-the keys of the muscle-driven body (``[model] actuation``, ``[gait] objective``,
-``activation_weight``, ``muscle_rate_weight``), whose defaults are the paper's torque-driven body.
-``muscles.toml`` (``walkassist config --show --muscles``) is the same study on the muscle-driven
-body with the metabolic objective.
+the keys of :data:`HASH_NEUTRAL_DEFAULTS` (added later, each with the default that a file written
+before them means): the keys of the muscle-driven body (``[model] actuation``, ``[gait]
+objective``, ``activation_weight``, ``muscle_rate_weight``), whose defaults are the paper's
+torque-driven body, and those of the design over the gait optima. ``muscles.toml`` (``walkassist
+config --show --muscles``) is the same study on the muscle-driven body with the metabolic
+objective.
 Keys carry their SI unit in the name (``height_m``, ``stiffness_N_per_m``).
 
 Any problem with a file becomes one :class:`ConfigError` (an :class:`~walkassist.errors.InputError`)
@@ -38,6 +40,7 @@ from pydantic import (
 
 from ..device.describe import check_description
 from ..errors import InputError
+from ..gait.problems.multistart import DEFAULT_OPTIMA_MARGIN_PCT
 from ..model import ContactParameters, HumanModel
 from ..model.human import TOE_MODEL_CONTACT_POINTS
 
@@ -185,6 +188,10 @@ class GaitConfig(ConfigSection):
     muscle_rate_weight: float = Field(1e-3, ge=0.0, le=1e6,
                                       description="a number >= 0 (activation and tendon-force rates; muscles only); "
                                                   "optional")
+    optima_margin_pct: float = Field(DEFAULT_OPTIMA_MARGIN_PCT, ge=0.0, le=100.0,
+                                     description="a number in 0-100 (% of the best J: the gait optima the design "
+                                                 "spread keeps; 0 = only the best)")
+    restarts: int = Field(0, ge=0, le=100, description="an integer in 0-100 (perturbed restarts per speed)")
 
     @field_validator("speeds_m_s")
     @classmethod
@@ -448,6 +455,13 @@ def muscle_config_text() -> str:
 def muscle_config() -> StudyConfig:
     """The shipped muscle-driven study configuration, parsed and validated."""
     return parse_config(muscle_config_text(), f"walkassist/study/{MUSCLE_CONFIG_NAME}")
+#: Keys added after study files were first written, and the default a file without them means: at that
+#: value they are left out of :func:`config_hash`, so such a file keeps its hash.
+HASH_NEUTRAL_DEFAULTS = {"model": {"actuation": "torques"},
+                         "gait": {"objective": "eq2", "activation_weight": 1.0, "muscle_rate_weight": 1e-3,
+                                  "optima_margin_pct": DEFAULT_OPTIMA_MARGIN_PCT, "restarts": 0}}
+#: The ``[gait]`` keys of the design over the gait optima (walkassist.study.spread).
+SPREAD_GAIT_KEYS = ("optima_margin_pct", "restarts")
 
 
 def config_hash(config: StudyConfig, sections: tuple[str, ...] | None = None) -> str:
@@ -463,13 +477,18 @@ def config_hash(config: StudyConfig, sections: tuple[str, ...] | None = None) ->
     -------
     str
         64 hex digits; equal configurations give equal hashes whatever the key order or
-        formatting of the files they came from.
+        formatting of the files they came from. A key of :data:`HASH_NEUTRAL_DEFAULTS` at its
+        default is left out, so a file written before that key existed keeps its hash.
     """
     data = config.model_dump(mode="json")
     # the optional sections, when absent, leave the hash of a configuration as it was without them
     for name, absent in (("devices", []), ("sweep", None)):
         if name in data and data[name] == absent and (sections is None or name not in sections):
             data.pop(name)
+    for section, defaults in HASH_NEUTRAL_DEFAULTS.items():
+        for key, default in defaults.items():
+            if section in data and data[section].get(key, object()) == default:
+                del data[section][key]
     if sections is not None:
         data = {name: data[name] for name in sections}
     canonical = json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
