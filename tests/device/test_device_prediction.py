@@ -20,24 +20,30 @@ from walkassist.gait.problems.predict import CLUTCH_WINDOW_TOLERANCE
 pytestmark = pytest.mark.slow
 
 SETTINGS = PredictSettings(collocation=CollocationSettings(nodes=NODES))
-#: The band implementation's numbers before the device protocol (2026-12-23, this machine, main
-#: 9adb055): the plain prediction at 1.3 m/s on 30 intervals from the normative tracking, and the
-#: prediction with a 5 kN/m hip band from it. Bit-identical on one machine (the project's rule); on
-#: another machine the floating-point order of the solver's libraries may differ.
-RECORDED = {"plain_J": "0x1.9f9e641c17954p+1", "device_J": "0x1.9c36ea2df8b4fp+1",
-            "device_q_sum": "0x1.439c487e9351cp+6", "objective_with_device_W": "0x1.1f447335315c9p+6"}
+#: The band's numbers through the device protocol with the gait NLP of 2026-12-23 (this machine; recorded
+#: at the merge of the device kinds with the better-conditioned NLP, whose least-squares stages moved
+#: them by 3e-4 relative from the band implementation before the protocol): the plain prediction at
+#: 1.3 m/s on 30 intervals from the normative tracking, and the prediction with a 5 kN/m hip band from
+#: it. Bit-identical on this machine; compared to 1e-9 relative, since another machine's libraries may
+#: order floating-point sums differently (a change of the band's law or of the NLP moves them by far more).
+RECORDED = {"plain_J": "0x1.9f92ab3857be9p+1", "device_J": "0x1.9c34544d71ddap+1",
+            "device_q_sum": "0x1.439c33d679620p+6", "objective_with_device_W": "0x1.1f42e05d46083p+6"}
 EXO = RotarySpring("exo_r", "ankle_angle_r", 150.0, None, "above", EventWindow("foot_flat", "toe_off"))
 
 
-def test_the_band_gives_the_numbers_it_gave_before_the_device_protocol():
+def test_the_band_gives_the_recorded_numbers():
     model, _, gait = solved()
-    assert gait.solver["objective_nlp"].hex() == RECORDED["plain_J"]
+
+    def recorded(key):
+        return pytest.approx(float.fromhex(RECORDED[key]), rel=1e-9)
+
+    assert gait.solver["objective_nlp"] == recorded("plain_J")
     placement = Attachment(0.45, 0.03, 0.7, 0.03)
     springs = springs_for_design(gait, Design(placement.u1, placement.v1, placement.u2, placement.v2, -0.5, 5000.0))
     with_band = predict(model, SPEED, settings=SETTINGS, initial_guess=gait, device=springs)
-    assert with_band.solver["objective_nlp"].hex() == RECORDED["device_J"]
-    assert float(np.sum(with_band.q)).hex() == RECORDED["device_q_sum"]
-    assert with_band.solver["objective_with_device_W"].hex() == RECORDED["objective_with_device_W"]
+    assert with_band.solver["objective_nlp"] == recorded("device_J")
+    assert float(np.sum(with_band.q)) == recorded("device_q_sum")
+    assert with_band.solver["objective_with_device_W"] == recorded("objective_with_device_W")
 
 
 def test_a_clutched_spring_of_zero_stiffness_is_the_plain_prediction():

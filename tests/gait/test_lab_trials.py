@@ -154,7 +154,7 @@ def test_the_push_off_off_the_plates_is_completed_from_the_next_stride(tmp_path)
     assert measured.objective == pytest.approx(reference.objective, rel=0.01)
     rms = lambda g: np.sqrt(np.mean(g.moments[:, :2] ** 2, axis=0)) / weight  # noqa: E731
     assert np.all(np.abs(rms(measured) - rms(reference)) < 0.01)
-    import walkassist.gait.data as data
+    import walkassist.gait.data.lab as data
 
     def no_completion(loads, events, t0, period, stride, only_leg, weight):
         return loads, []

@@ -19,7 +19,7 @@ from walkassist.device import Attachment, Design, assist, springs_for_design
 from walkassist.device.spring import SMOOTH_WIDTH_M
 from walkassist.device.variables import design_map, design_values
 from walkassist.errors import InputError
-from walkassist.gait import CollocationSettings, PredictSettings, predict
+from walkassist.gait import CollocationSettings, NLPCache, PredictSettings, predict
 from walkassist.gait.nlp.collocation import HalfCycleProblem, Trajectory
 from walkassist.gait.problems.codesign import codesign_nlp
 from walkassist.model import PointForce
@@ -119,7 +119,8 @@ def test_derivatives_with_respect_to_the_design_variables_match_finite_differenc
     design = design_map(model, PLACEMENT, (0.0, 5e4), l0)
     start = design_values(PLACEMENT, 5000.0, 0.95 * l0, l0)
     problem, objective, _, parameters = codesign_nlp(model, SPEED, SETTINGS, ((right.body1, right.body2),
-                                                                              ("thigh_l", "pelvis")), design)
+                                                                              ("thigh_l", "pelvis")), design,
+                                                     NLPCache())
     solver = problem.prepare(objective)
     x0 = problem.initial_point(_half(gait, start))
     p = problem.parameter_values(parameters)
@@ -288,7 +289,7 @@ def test_with_the_design_held_fixed_each_coupled_gait_is_its_own_speeds_predicti
     model, gaits = two_speeds()
     design, start, springs = _fixed_design(gaits)
     fixed = replace(design, lower=tuple(start), upper=tuple(start))
-    tight = replace(SETTINGS, collocation=replace(SETTINGS.collocation, tolerance=1e-8))
+    tight = replace(SETTINGS, collocation=replace(SETTINGS.collocation, tolerance=1e-7))
     own = {v: predict(model, v, settings=tight, initial_guess=gait, device=springs) for v, gait in gaits.items()}
     coupled, _ = predict_codesign_shared(model, sorted(gaits), springs, fixed, start, initial_guesses=own,
                                          settings=tight)
@@ -308,7 +309,8 @@ def test_coupled_derivatives_in_the_design_directions_match_finite_differences()
     model, gaits = two_speeds()
     design, start, springs = _fixed_design(gaits)
     bodies = tuple((s.body1, s.body2) for s in springs)
-    coupled, objective, _, parameters = shared_codesign_nlp(model, sorted(gaits), SETTINGS, bodies, design)
+    cache = NLPCache()
+    coupled, objective, _, parameters = shared_codesign_nlp(model, sorted(gaits), SETTINGS, bodies, design, cache)
     assert isinstance(coupled, CoupledProblems)
     solver = coupled.prepare(objective)
     n_d = len(start)
@@ -326,7 +328,7 @@ def test_coupled_derivatives_in_the_design_directions_match_finite_differences()
                                                                                              abs=1e-8)
     own = []
     for v in sorted(gaits):
-        problem, single, _, values = codesign_nlp(model, v, SETTINGS, bodies, design)
+        problem, single, _, values = codesign_nlp(model, v, SETTINGS, bodies, design, cache)
         one = problem.prepare(single)
         point = problem.initial_point(_half(gaits[v], start), values)
         own.append(np.asarray(one.get_function("nlp_grad_f")(point, problem.parameter_values(values))[1]).ravel()[-n_d:])
@@ -383,7 +385,7 @@ def test_band_pair_search_codesigns_in_the_next_best_pair_and_keeps_the_lowest_p
     assert [e["objective_assisted_W"] for e in ranking] == sorted(e["objective_assisted_W"] for e in ranking)
     given = {int(band_of(PLACEMENT.u1)), int(band_of(PLACEMENT.u2))}
     expected = next(e for e in ranking if set(e["bands"]) != given)
-    (label, (placement, rows)), = result.band_search["pairs"].items()
+    (label, (placement, _, rows)), = result.band_search["pairs"].items()
     assert label == "-".join(expected["bodies"])
     assert placement["u1"] == pytest.approx(expected["placement"]["u1"])
     row = rows[SPEED]
@@ -458,8 +460,8 @@ def test_prior_sweep_records_every_weight_and_each_keeps_the_codesign_at_or_belo
 
 # ---------------------------------------------------------------------------- study stage
 def test_the_codesign_stage_is_off_by_default_and_runs_on_the_studys_gaits(tmp_path):
-    import json
 
+    from walkassist.optimize import optimize_placement
     from walkassist.study import build_stages, default_config, validate_config
     from walkassist.study.pipeline import _codesign_stage, _codesign_summary
     from walkassist.study.stages import StageContext
@@ -475,9 +477,10 @@ def test_the_codesign_stage_is_off_by_default_and_runs_on_the_studys_gaits(tmp_p
     assert set(stages["codesign"].upstream) == {"gait_1.30", "placement"}
     _, _, gait = solved()
     gait.save(tmp_path / "gait_1.30")
-    (tmp_path / "placement").mkdir()
-    (tmp_path / "placement" / "placement.json").write_text(json.dumps(
-        PLACEMENT.as_record()))
+    # step 1's file with the attachment points held at PLACEMENT (only d_s free): the stage reads the
+    # placement the study's step 1 writes
+    held = {"u1": PLACEMENT.u1, "v1": PLACEMENT.v1, "u2": PLACEMENT.u2, "v2": PLACEMENT.v2}
+    optimize_placement(gait, fixed=held).save(tmp_path / "placement")
     (tmp_path / "codesign").mkdir()
     _codesign_stage(StageContext("codesign", tmp_path / "codesign", config,
                                  {"gait_1.30": tmp_path / "gait_1.30", "placement": tmp_path / "placement"}, {}))

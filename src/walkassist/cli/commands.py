@@ -778,7 +778,8 @@ def codesign_command(speeds: str, height: float, mass: float, placement_file: Pa
     from .. import HumanModel
     from ..errors import InputError
     from ..gait import PredictSettings
-    from ..optimize import codesign, load_placement
+    from ..optimize import load_placement
+    from ..study.codesign import codesign
     from ..study.codesign import prior_sweep
     from ..report.codesign import write_codesign_report
 
