@@ -113,6 +113,8 @@ def _devices(model, config: StudyConfig, plan: dict, stiffness: float, gait=None
 #: Rounds of the sweep's solves (module Method, 3.): a better unassisted gait found in a round
 #: re-solves its speed's conditions from it in the next, at most this many rounds in all.
 BASELINE_ROUNDS = 2
+#: The words of the human's cost in ``sweep.json``'s settings.
+MAIN_TERMS = {"eq2": "paper Eq. 2", "metabolic": "metabolic energy per distance"}
 #: Relative decrease of the NLP objective ``J`` below which an unassisted gait re-solved from a
 #: condition's gait does not replace the speed's unassisted gait (the solver's tolerance, not an optimum).
 BASELINE_MARGIN = 1e-6
@@ -270,7 +272,8 @@ def run_sweep(config: StudyConfig, out, *, device: str | None = None, stiffness=
     result = SweepResult(plan["device"], stiffness_unit(description), description,
                          [_description(config, n) for n in plan["wear"]], rows, points,
                          {"height_m": model.height, "mass_kg": model.mass, "nodes": settings.collocation.nodes,
-                          "actuation": model.actuation, "objective": "paper Eq. 2 + the prediction's regularization",
+                          "actuation": model.actuation,
+                          "objective": (f"{MAIN_TERMS[settings.objective]} + the prediction's regularization"),
                           "processes": processes, "measured": plan["measured"]},
                          _time.perf_counter() - start_time)
 
