@@ -283,7 +283,9 @@ def test_with_the_design_held_fixed_each_coupled_gait_is_its_own_speeds_predicti
     speed's prediction with those springs is an optimum of the coupled NLP, which started there
     stays there. At IPOPT's default tolerance (1e-6) the coupled solve ends 5e-5 apart in J at
     1.1 m/s, as far as that tolerance leaves J itself undetermined (2e-5 between tolerances 1e-6
-    and 1e-8, measured 2026-12-17); at 1e-8 the two agree to 2e-7, hence 1e-6 here."""
+    and 1e-8, measured 2026-12-17); both are solved at 1e-7 (at 1e-8 the NLP without IPOPT's
+    gradient scaling stops at IPOPT's acceptable level, 2026-12-23), where they agree within the
+    1e-6 asserted here."""
     from walkassist.gait.problems.codesign import predict_codesign_shared
 
     model, gaits = two_speeds()
@@ -387,7 +389,7 @@ def test_band_pair_search_codesigns_in_the_next_best_pair_and_keeps_the_lowest_p
     expected = next(e for e in ranking if set(e["bands"]) != given)
     (label, (placement, _, rows)), = result.band_search["pairs"].items()
     assert label == "-".join(expected["bodies"])
-    assert placement["u1"] == pytest.approx(expected["placement"]["u1"])
+    assert placement.u1 == pytest.approx(expected["placement"]["u1"])
     row = rows[SPEED]
     assert row.codesigned.solver["objective_nlp"] <= row.repredicted.solver["objective_nlp"]
     # the co-design stays in the pair's bands
