@@ -36,6 +36,7 @@ def _percent(value: float, digits: int = 1) -> str:
 
 
 def _range(values) -> str:
+    values = list(values)
     low, high = min(values), max(values)
     return f"{low:.0f}–{high:.0f} %"
 
