@@ -5,7 +5,7 @@ Run: ``python benchmarks/bench_band_pairs.py [--gait DIR | --synthetic SEED] [--
 
 Predicts the gait once (:func:`walkassist.gait.predict` on the default body, ``--nodes`` mesh
 intervals), unless ``--gait`` names a saved gait folder or ``--synthetic SEED`` asks for the
-seeded synthetic gait of :mod:`walkassist.device.synthetic` (81 frames, 1.3 m/s, the gait of
+seeded synthetic gait of :mod:`walkassist.gait.data.synthetic` (81 frames, 1.3 m/s, the gait of
 ``tests/optimize/test_band_pairs.py`` for seed 1). One thread. Prints:
 
 * step 1 (:func:`walkassist.optimize.optimize_placement`, defaults, 5 kN/m): wall and CPU time,

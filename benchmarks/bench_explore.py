@@ -3,15 +3,14 @@
 Run: ``python benchmarks/bench_explore.py [RUN ...] [--clients 4] [--updates 500] [--gait ID]``.
 
 Starts ``walkassist explore RUN --no-browser`` (default RUN: a synthetic study made in a temporary
-folder, two seeded Fourier-series gaits of :mod:`walkassist.device.synthetic` at 1.1 and 1.3 m/s
+folder, two seeded Fourier-series gaits of :mod:`walkassist.gait.data.synthetic` at 1.1 and 1.3 m/s
 with 101 frames, as a study lays them out) on 127.0.0.1 and a free port, and sends ``--updates``
 design updates in all (``POST /api/evaluate``, the request the page sends for every slider move
 and drag step; every fourth one a drag) from ``--clients`` threads, each on its own keep-alive
 connection as a browser tab has, with seeded random designs over the whole design space. After
 a warm-up of 10 updates per client it prints the median, 95th percentile and largest latency,
 the server's CPU time per update (what the latency is made of when the machine is busy with other
-work), the failed requests and the server's resident memory before and after. Targets (issue:
-``walkassist explore``): median < 50 ms, 95th percentile < 150 ms, no failed request, memory flat.
+work), the failed requests and the server's resident memory before and after. Targets (docs/explore.md): median < 50 ms, 95th percentile < 150 ms, no failed request, memory flat.
 Bounded: a fixed number of requests, each with a 60 s timeout, to 127.0.0.1 only.
 """
 

@@ -1,5 +1,5 @@
 """The C3D route without a solve: the marker set, the planar inverse kinematics, and force plates
-through a C3D file and back (ezc3d), on a seeded walking-like motion (``device.synthetic``).
+through a C3D file and back (ezc3d), on a seeded walking-like motion (``gait.data.synthetic``).
 
 The acceptance on a predicted gait (angles and moments given back) is in ``test_lab_trials.py``.
 """
