@@ -10,7 +10,8 @@ and drag step; every fourth one a drag) from ``--clients`` threads, each on its 
 connection as a browser tab has, with seeded random designs over the whole design space. After
 a warm-up of 10 updates per client it prints the median, 95th percentile and largest latency,
 the server's CPU time per update (what the latency is made of when the machine is busy with other
-work), the failed requests and the server's resident memory before and after. Targets (docs/explore.md): median < 50 ms, 95th percentile < 150 ms, no failed request, memory flat.
+work), the failed requests and the server's resident memory before and after. Targets
+(docs/explore.md): median < 50 ms, 95th percentile < 150 ms, no failed request, memory flat.
 Bounded: a fixed number of requests, each with a 60 s timeout, to 127.0.0.1 only.
 """
 
