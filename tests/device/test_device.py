@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 
-from walkassist import HumanModel
 from walkassist.device import (
     Design,
     DesignSpace,
@@ -17,18 +16,7 @@ from walkassist.device import (
 )
 from walkassist.device.design_space import BANDS, band_of
 from walkassist.errors import InputError
-from walkassist.gait.data.synthetic import synthetic_gait
 from walkassist.model.power import positive_power
-
-
-@pytest.fixture(scope="module")
-def model():
-    return HumanModel()
-
-
-@pytest.fixture(scope="module")
-def gait(model):
-    return synthetic_gait(model, 1.3, frames=121, seed=3)
 
 
 @pytest.fixture(scope="module")

@@ -5,7 +5,6 @@ objective as a gait NLP's main term at a fixed motion (no solve)."""
 import numpy as np
 import pytest
 
-from walkassist import HumanModel
 from walkassist.device import Design, assist, assist_design
 from walkassist.device.objective import Objective, ObjectiveTerm
 from walkassist.errors import InputError
@@ -21,16 +20,6 @@ ANKLES = Objective((ObjectiveTerm("positive_power", ("ankle_angle",)),))
 MIXED = Objective((ObjectiveTerm("positive_power", ("hip_flexion",), weight=2.0),
                    ObjectiveTerm("positive_work", ("knee_angle_r", "knee_angle_l"), weight=1.0)))
 HIP_BAND = Design(0.45, 0.03, 0.7, 0.03, -0.3, 5000.0)
-
-
-@pytest.fixture(scope="module")
-def model():
-    return HumanModel()
-
-
-@pytest.fixture(scope="module")
-def gait(model):
-    return synthetic_gait(model, 1.3, frames=121, seed=3)
 
 
 def test_the_paper_objective_is_eq2_and_batched_values_are_unchanged(gait, rng):
