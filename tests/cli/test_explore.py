@@ -23,7 +23,7 @@ from tests.cli.test_cli import assert_one_line_error, invoke
 
 from walkassist import HumanModel
 from walkassist.cli.explore import Explorer, PageDesign, build_catalogue
-from walkassist.cli.explore.server import is_loopback
+from walkassist.cli.explore.server import is_loopback, listen
 from walkassist.device import Design, DesignSpace
 from walkassist.gait.data.synthetic import synthetic_gait
 from walkassist.core.labels import reduction_words
@@ -420,6 +420,39 @@ def test_server_binds_loopback_on_a_free_port_and_serves_the_page(server):
     connection.request("GET", "/vendor/plotly.min.js")
     response = connection.getresponse()
     assert response.status == 200 and b"plotly.js" in response.read(400)
+
+
+def test_accepted_connections_send_without_nagle():
+    """The listening socket is a TCP socket by its protocol number, so asyncio (which serves it in
+    uvicorn) turns Nagle's algorithm off on every accepted connection: with it on, a response's last
+    segment waited for the client's delayed ACK, about 40 ms per update on a keep-alive connection."""
+    import asyncio
+    import socket
+
+    listening = listen("127.0.0.1", 0, warn=lambda message: None)
+
+    async def accepted_nodelay() -> int:
+        seen = asyncio.get_running_loop().create_future()
+
+        class Probe(asyncio.Protocol):
+            def connection_made(self, transport):
+                sock = transport.get_extra_info("socket")
+                seen.set_result(sock.getsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY))
+                transport.close()
+
+        server = await asyncio.get_running_loop().create_server(Probe, sock=listening.sock)
+        _, writer = await asyncio.open_connection(*listening.sock.getsockname()[:2])
+        value = await asyncio.wait_for(seen, 10)
+        writer.close()
+        server.close()
+        await server.wait_closed()
+        return value
+
+    try:
+        assert listening.sock.proto == socket.IPPROTO_TCP
+        assert asyncio.run(accepted_nodelay()) != 0
+    finally:
+        listening.sock.close()
 
 
 def test_server_refuses_other_paths_and_keeps_serving(server, study):

@@ -181,7 +181,10 @@ def listen(host: str = "127.0.0.1", port: int = 0, warn=print) -> Listening:
         warn(f"warning: --host {host} is not a loopback address: anyone who can reach this machine can see the "
              "folders named here and save designs into the designs folder")
     family = socket.AF_INET6 if ":" in host else socket.AF_INET
-    sock = socket.socket(family, socket.SOCK_STREAM)
+    # proto named: asyncio sets TCP_NODELAY only on sockets whose proto is IPPROTO_TCP (an accepted
+    # socket inherits the listening one's), and without it a response's last segment waited for the
+    # client's delayed ACK, ~40 ms per update on a keep-alive connection (measured 2026-12-23)
+    sock = socket.socket(family, socket.SOCK_STREAM, socket.IPPROTO_TCP)
     try:
         sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         sock.bind((host.strip("[]"), port))
