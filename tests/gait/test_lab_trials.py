@@ -23,6 +23,7 @@ import shutil
 import numpy as np
 import pytest
 
+from tests.gait.test_data import SUBJECT_OSIM
 from walkassist import HumanModel
 from walkassist.cli import main
 from walkassist.gait import Gait, from_data, validate
@@ -33,13 +34,6 @@ pytestmark = pytest.mark.slow
 
 #: The hip centre in the pelvis frame of the subject model of OpenSim's gait10dof18musc example, m.
 SUBJECT_HIP = (-0.0724, -0.0677)
-SUBJECT_OSIM = """<?xml version="1.0" encoding="UTF-8"?>
-<OpenSimDocument Version="40000"><Model name="subject"><JointSet><objects>
-<CustomJoint name="hip_r"><socket_parent_frame>pelvis_offset</socket_parent_frame><frames>
-<PhysicalOffsetFrame name="pelvis_offset"><socket_parent>/bodyset/pelvis</socket_parent>
-<translation>%r %r 0.0835</translation></PhysicalOffsetFrame></frames></CustomJoint>
-</objects></JointSet></Model></OpenSimDocument>
-"""
 
 
 def coarse() -> Gait:
