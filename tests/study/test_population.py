@@ -54,7 +54,7 @@ def _config_text(**changes) -> str:
     text = default_population_config_text()
     tiny = {'bodies = "sample"': 'bodies = "grid"', "heights_m = [1.55, 1.70, 1.85]": "heights_m = [1.60, 1.75, 1.90]",
             "masses_kg = [55.0, 70.0, 90.0]": "masses_kg = [70.0]", 'source = "predicted"': 'source = "normative"',
-            "speeds_m_s = [0.9, 1.1, 1.3, 1.5]": "speeds_m_s = [1.1, 1.4]", "restarts = 4": "restarts = 1",
+            "speeds_m_s = [0.9, 1.1, 1.3, 1.5]": "speeds_m_s = [1.1, 1.4]", "resolution = 20": "resolution = 5",
             "generations = 100": "generations = 30", "population_restarts = 2": "population_restarts = 1"}
     tiny.update(changes)
     for old, new in tiny.items():
@@ -142,15 +142,14 @@ def test_end_to_end_on_a_local_cluster(reference):
 
 
 @pytest.mark.slow  # a local Dask cluster running the population
-def test_rerun_skips_finished_tasks_and_another_worker_count_gives_the_same_results(reference, tmp_path):
+def test_a_rerun_skips_finished_tasks(reference):
+    """Another worker count giving the same results is checked on a resumed run
+    (test_an_interrupted_client_resumes_with_one_worker_and_a_second_run_is_refused_meanwhile)."""
     out, _ = reference
     before = {p.name: p.stat().st_mtime_ns for p in (out / TASKS).iterdir()}
     summary = run_population(parse_population_config(_config_text()), out, workers=1, quiet=True)
     assert summary["tasks_skipped"] == 6 and summary["tasks_ran"] == 0
     assert {p.name: p.stat().st_mtime_ns for p in (out / TASKS).iterdir()} == before
-    fresh = tmp_path / "one_worker"
-    run_population(parse_population_config(_config_text()), fresh, workers=1, quiet=True)
-    assert _results(fresh) == _results(out)
 
 
 def _kill_one_busy_worker(client, pids: dict, killed: list) -> None:
@@ -231,37 +230,32 @@ def test_the_command_names_failed_tasks_in_one_line_and_exits_1(tmp_path, capsys
 
 
 @pytest.mark.slow  # a local Dask cluster running the population
-def test_an_interrupted_client_resumes(reference, tmp_path):
+def test_an_interrupted_client_resumes_with_one_worker_and_a_second_run_is_refused_meanwhile(reference, tmp_path):
+    """A run on two workers holds its folder: a second run on it exits 2 in one line naming the holder.
+    The first, interrupted (SIGINT) after its first finished task, exits 130; the same command on one
+    worker skips the finished tasks, and its results equal the undisturbed two-worker run's (so another
+    worker count gives the same results)."""
     config = _write_config(tmp_path)
     out = tmp_path / "interrupted"
     proc = _population_cli(config, out, 2)
+    _wait_for((out / HOLDER_NAME).exists, 60)
+    second = _population_cli(config, out, 1)
+    _, err2 = second.communicate(timeout=60)
+    assert second.returncode == 2, err2
+    lines = err2.strip().splitlines()
+    assert len(lines) == 1 and f"pid {proc.pid} " in lines[0] and "walkassist population" in lines[0], err2
     _wait_for(lambda: list((out / TASKS).glob("*/task.json")), 90)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     done = len(list((out / TASKS).glob("*/task.json")))
     assert 1 <= done < 6, err
-    proc = _population_cli(config, out, 2)
-    _, err = proc.communicate(timeout=120)
+    proc = _population_cli(config, out, 1)
+    _, err = proc.communicate(timeout=180)
     assert proc.returncode == 0, err
     assert f"({done} finished earlier, skipped)" in err
     assert not list((out / TASKS).glob(".*"))
-    assert _results(out) == _results(reference[0])
-
-
-@pytest.mark.slow  # a local Dask cluster running the population
-def test_two_runs_on_one_folder_the_second_exits_2_naming_the_holder(reference, tmp_path):
-    config = _write_config(tmp_path)
-    out = tmp_path / "shared"
-    first = _population_cli(config, out, 1)
-    _wait_for((out / HOLDER_NAME).exists, 60)
-    second = _population_cli(config, out, 1)
-    _, err2 = second.communicate(timeout=60)
-    _, err1 = first.communicate(timeout=120)
-    assert second.returncode == 2
-    lines = err2.strip().splitlines()
-    assert len(lines) == 1 and f"pid {first.pid} " in lines[0] and "walkassist population" in lines[0], err2
-    assert first.returncode == 0, err1
+    assert not (out / HOLDER_NAME).exists()
     assert _results(out) == _results(reference[0])
 
 
@@ -298,6 +292,8 @@ MEN_MASS = "mass_kg = { p50 = 87.4, p90 = 119.4, p95 = 130.3 }"
     ("lumbar_angle_deg = 11.5", "lumbar_angle_deg = 45.0", "model.lumbar_angle_deg"),
     ("trunk_com_angle_deg = 5.4", 'trunk_com_angle_deg = "5.4"', "model.trunk_com_angle_deg"),
     ("height_edges_m = [1.65, 1.78]", "height_edges_m = [1.65]", "sizes.height_edges_m"),
+    ("resolution = 20", "resolution = 12", "design.resolution"),
+    ("resolution = 20", "restarts = 4", "design.restarts"),
 ])
 def test_bad_config_exits_2_in_one_line_and_writes_nothing(tmp_path, capsys, old, new, field):
     config = _write_config(tmp_path, **{old: new})

@@ -1,8 +1,9 @@
 """The whole study pipeline (`walkassist reproduce`): stages, continuation, summary, resume, --force.
 
 The end-to-end tests run the real pipeline once on a coarse configuration (25 nodes per half
-cycle, 1.3 and 1.5 m/s, PNG only); the other tests check the stage graph
-and fingerprints without solving anything.
+cycle, 1.3 and 1.5 m/s, coarse design searches, PNG only) and once more in child processes (interrupted,
+then resumed with another job count); the other tests check the stage graph and fingerprints
+without solving anything.
 """
 
 from __future__ import annotations
@@ -37,11 +38,17 @@ from walkassist.study.stages import MARKER, fingerprint, read_marker
 #: with continuation, so that the end-to-end run covers both kinds of gait stage; a single optimum per
 #: speed (the design over the optima has its own study in test_spread.py).
 COARSE = {"speeds_m_s": [1.3, 1.5], "nodes": 25, "continuation": True, "optima_margin_pct": 0.0}
+#: Cells per u axis of the coarse study's step 1 and design landscapes: two cells per band. The stages,
+#: files and the report's figures are covered; the searches themselves are checked against brute force
+#: at their own resolutions in tests/optimize (at the defaults, 20 and 40, step 1 and the landscapes on
+#: both gait sources took ~75 % of this study's CPU time, measured 2026-12-24).
+COARSE_DESIGN_RESOLUTION = 10
 
 
 def coarse_config(**gait):
     data = default_config().model_dump(mode="json")
     data["gait"].update({**COARSE, **gait})
+    data["placement"].update({"resolution": COARSE_DESIGN_RESOLUTION, "landscape_resolution": COARSE_DESIGN_RESOLUTION})
     data["report"]["formats"] = ["png"]
     return validate_config(data)
 
@@ -309,60 +316,75 @@ def test_force_recomputes_every_stage(study, monkeypatch):
     assert {k: v for k, v in again.items() if k != "timing_s"} == {k: v for k, v in summary.items() if k != "timing_s"}
 
 
-@pytest.mark.slow  # runs a whole (coarse) study
-def test_same_config_gives_the_same_summary_in_a_fresh_process(study, tmp_path):
-    """Determinism: the whole coarse study recomputed by the CLI in another process (where the
-    BLAS thread count could differ), with one job instead of the fixture's one per CPU,
-    reproduces every number of the summary exactly; only the timing fields may differ (the
-    placement search is deterministic)."""
-    import subprocess
+def _reproduce_command(config, tmp_path: Path) -> list[str]:
+    """The CLI command that runs ``config`` into ``tmp_path / "run"`` (the config written as TOML)."""
     import sys
 
     from walkassist.study.config import to_toml
 
-    out, config, summary = study
     path = tmp_path / "study.toml"
     path.write_text(to_toml(config), encoding="utf-8")
-    result = subprocess.run([sys.executable, "-m", "walkassist.cli", "reproduce", "--config", str(path),
-                             "--out", str(tmp_path / "again"), "--quiet", "--jobs", "1"], capture_output=True, text=True,
-                            timeout=600)
-    assert result.returncode == 0, result.stderr
-    again = _json(tmp_path / "again" / "summary.json")
-    assert {k: v for k, v in again.items() if k != "timing_s"} == {k: v for k, v in summary.items() if k != "timing_s"}
+    return [sys.executable, "-m", "walkassist.cli", "reproduce", "--config", str(path), "--out", str(tmp_path / "run"),
+            "--quiet"]
 
 
-@pytest.mark.slow  # runs a whole (coarse) study
-@pytest.mark.parametrize("signum,code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["SIGINT", "SIGTERM"])
-def test_interrupted_study_resumes_to_the_same_summary(study, tmp_path, interruptible, signum, code):
-    """Ctrl-C (SIGINT) or SIGTERM while the second gait stage runs in a real run (two jobs): the CLI exits with 130 / 143 and keeps the finished stages; rerunning completes the
-    study with the summary of an uninterrupted run (timing aside)."""
+def _interrupt_after(command: list[str], marker: Path, signum: int, interruptible, seconds: float):
+    """Run ``command`` (two jobs), send ``signum`` ``seconds`` after ``marker`` appears; the finished process."""
     import subprocess
-    import sys
     import time
 
-    from walkassist.study.config import to_toml
-
-    out, config, summary = study
-    path = tmp_path / "study.toml"
-    path.write_text(to_toml(config), encoding="utf-8")
-    command = [sys.executable, "-m", "walkassist.cli", "reproduce", "--config", str(path),
-               "--out", str(tmp_path / "run"), "--quiet"]
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                preexec_fn=interruptible)
-    first = tmp_path / "run" / gait_stage_name(1.3) / MARKER
     deadline = time.monotonic() + 300
-    while not first.exists() and process.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.2)
-    assert first.exists() and process.poll() is None, "the first gait stage did not finish in time"
-    time.sleep(2.0)  # inside the second gait stage's solves
+    while not marker.exists() and process.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert marker.exists() and process.poll() is None, f"{marker.parent.name} did not finish in time"
+    time.sleep(seconds)
     process.send_signal(signum)
     _, stderr = process.communicate(timeout=120)
+    return process, stderr
+
+
+@pytest.mark.slow  # runs the first stages of a (coarse) study in a child process
+@pytest.mark.parametrize("signum,code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["SIGINT", "SIGTERM"])
+def test_an_interrupted_study_exits_with_the_signals_code_and_keeps_the_finished_stages(tmp_path, interruptible,
+                                                                                     signum, code):
+    """Ctrl-C (SIGINT) or SIGTERM while the first gait stage solves: the CLI exits with 130 / 143 after one
+    line, keeps the finished model stage and leaves neither the gait stage nor its temporary folder."""
+    command = _reproduce_command(coarse_config(), tmp_path)
+    run_dir = tmp_path / "run"
+    process, stderr = _interrupt_after(command, run_dir / "model" / MARKER, signum, interruptible, 1.0)
     assert process.returncode == code, stderr
     assert stderr.strip().splitlines()[-1] == "interrupted"
-    assert not (tmp_path / "run" / "summary.json").exists()
-    assert not (tmp_path / "run" / gait_stage_name(1.5) / MARKER).exists()
-    assert not list((tmp_path / "run").glob(".*tmp-*")), "an interrupted stage left its temporary folder"
-    result = subprocess.run(command, capture_output=True, text=True, timeout=600)
+    assert read_marker(run_dir / "model")["compute_s"] >= 0.0
+    assert not (run_dir / "summary.json").exists()
+    assert not (run_dir / gait_stage_name(1.3) / MARKER).exists()
+    assert not list(run_dir.glob(".*tmp-*")), "an interrupted stage left its temporary folder"
+
+
+@pytest.mark.slow  # runs a whole (coarse) study in child processes
+def test_a_study_interrupted_in_a_gait_stage_resumes_in_a_fresh_process_to_the_same_summary(study, tmp_path,
+                                                                                            interruptible):
+    """SIGTERM while the second gait stage runs in a real run (two jobs), then the same command with one
+    job: the finished stages are kept, and the study completed in these other processes (where the BLAS
+    thread count could differ, and with another job count than the fixture's one per CPU) reproduces
+    every number of the fixture's summary exactly; only the timing fields may differ (the placement
+    search is deterministic)."""
+    import subprocess
+
+    out, config, summary = study
+    command = _reproduce_command(config, tmp_path)
+    run_dir = tmp_path / "run"
+    process, stderr = _interrupt_after(command, run_dir / gait_stage_name(1.3) / MARKER, signal.SIGTERM,
+                                       interruptible, 2.0)  # inside the second gait stage's solves
+    assert process.returncode == 143, stderr
+    assert stderr.strip().splitlines()[-1] == "interrupted"
+    assert not (run_dir / "summary.json").exists()
+    assert not (run_dir / gait_stage_name(1.5) / MARKER).exists()
+    assert not list(run_dir.glob(".*tmp-*")), "an interrupted stage left its temporary folder"
+    finished = read_marker(run_dir / gait_stage_name(1.3))["finished_utc"]
+    result = subprocess.run([*command, "--jobs", "1"], capture_output=True, text=True, timeout=600)
     assert result.returncode == 0, result.stderr
-    again = _json(tmp_path / "run" / "summary.json")
+    assert read_marker(run_dir / gait_stage_name(1.3))["finished_utc"] == finished
+    again = _json(run_dir / "summary.json")
     assert {k: v for k, v in again.items() if k != "timing_s"} == {k: v for k, v in summary.items() if k != "timing_s"}

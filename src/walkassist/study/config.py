@@ -6,7 +6,8 @@ self-describing; the only optional keys are the ``[model.contact]`` overrides of
 the keys of :data:`HASH_NEUTRAL_DEFAULTS` (added later, each with the default that a file written
 before them means): the keys of the muscle-driven body (``[model] actuation``, ``[gait]
 objective``, ``activation_weight``, ``muscle_rate_weight``), whose defaults are the paper's
-torque-driven body, and those of the design over the gait optima. ``muscles.toml`` (``walkassist
+torque-driven body, those of the design over the gait optima, and ``[placement] resolution``
+(step 1's cells per u axis, default that of :func:`walkassist.optimize.optimize_placement`). ``muscles.toml`` (``walkassist
 config --show --muscles``) is the same study on the muscle-driven body with the metabolic
 objective.
 Keys carry their SI unit in the name (``height_m``, ``stiffness_N_per_m``).
@@ -43,6 +44,7 @@ from ..errors import InputError
 from ..gait.problems.multistart import DEFAULT_OPTIMA_MARGIN_PCT
 from ..model import ContactParameters, HumanModel
 from ..model.human import TOE_MODEL_CONTACT_POINTS
+from ..optimize.placement import DEFAULT_RESOLUTION
 
 #: Name of the shipped default configuration inside this package.
 DEFAULT_CONFIG_NAME = "default.toml"
@@ -206,6 +208,8 @@ class PlacementConfig(ConfigSection):
     search, :func:`walkassist.optimize.optimize_placement`, at its default settings)."""
     speed_m_s: float = Field(ge=0.7, le=1.8, description="one of gait.speeds_m_s, m/s")
     stiffness_N_per_m: float = Field(gt=0.0, le=1e5, description="a number in (0, 1e5] N/m")
+    resolution: int = Field(DEFAULT_RESOLUTION, ge=5, le=200, multiple_of=5,
+                            description="a multiple of 5 in 5-200 (cells per u axis of step 1's exhaustive stage)")
     landscape_resolution: int = Field(ge=0, le=200, multiple_of=5,
                                       description="0 (no landscape) or a multiple of 5 up to 200 (cells per u axis)")
 
@@ -459,7 +463,8 @@ def muscle_config() -> StudyConfig:
 #: value they are left out of :func:`config_hash`, so such a file keeps its hash.
 HASH_NEUTRAL_DEFAULTS = {"model": {"actuation": "torques"},
                          "gait": {"objective": "eq2", "activation_weight": 1.0, "muscle_rate_weight": 1e-3,
-                                  "optima_margin_pct": DEFAULT_OPTIMA_MARGIN_PCT, "restarts": 0}}
+                                  "optima_margin_pct": DEFAULT_OPTIMA_MARGIN_PCT, "restarts": 0},
+                         "placement": {"resolution": DEFAULT_RESOLUTION}}
 #: The ``[gait]`` keys of the design over the gait optima (walkassist.study.spread).
 SPREAD_GAIT_KEYS = ("optima_margin_pct", "restarts")
 

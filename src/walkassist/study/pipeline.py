@@ -263,7 +263,7 @@ def _placement_stage(context: StageContext) -> None:
 
     cfg = context.config.placement
     gait = Gait.load(gait_folder(context, cfg.speed_m_s))
-    result = optimize_placement(gait, stiffness=cfg.stiffness_N_per_m)
+    result = optimize_placement(gait, stiffness=cfg.stiffness_N_per_m, resolution=cfg.resolution)
     sensitivity = stiffness_sensitivity(gait, cfg.stiffness_N_per_m, factors=SENSITIVITY_FACTORS)
     result.save(context.out)
     _write_json(context.out / "sensitivity.json",

@@ -265,8 +265,7 @@ def solve_task(spec: dict) -> dict:
         gait.save(folder)
         gait = Gait.load(folder)
         start = time.perf_counter()
-        placement = optimize_placement(gait, stiffness=design["stiffness_N_per_m"], seed=design["seed"],
-                                       restarts=design["restarts"], maxiter=design["generations"])
+        placement = optimize_placement(gait, stiffness=design["stiffness_N_per_m"], resolution=design["resolution"])
         bounds = tuple(spec["stiffness"]["bounds_N_per_m"])
         stiffness = optimize_stiffness([gait], placement, stiffness_bounds=bounds)
         joint = optimize_population_design([gait], [0], ["own"], stiffness_bounds=bounds, seed=design["seed"],

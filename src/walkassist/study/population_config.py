@@ -219,11 +219,21 @@ class DesignConfig(ConfigSection):
     """Steps 1 and 2 for every body and speed (its own optimum), and the population search."""
 
     stiffness_N_per_m: float = Field(gt=0.0, le=1e5, description="a number in (0, 1e5] N/m (step-1 stiffness)")
-    restarts: int = Field(ge=1, le=100, description="an integer in 1-100 (step-1 global-search restarts)")
+    resolution: int = Field(ge=5, le=200, multiple_of=5,
+                            description="a multiple of 5 in 5-200 (cells per u axis of step 1's exhaustive stage)")
     generations: int = Field(ge=1, le=1000, description="an integer in 1-1000 (differential-evolution generations "
-                                                        "of step 1 and of the population search)")
+                                                        "of the joint and population searches)")
     seed: int = Field(ge=0, le=2**32 - 1000, description="an integer in 0-4294966296 (random seed)")
     population_restarts: int = Field(ge=1, le=20, description="an integer in 1-20 (population-search restarts)")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _no_random_step_1_key(cls, data: Any) -> Any:
+        # the former step 1 (differential evolution) had restarts: say why the key is gone
+        if isinstance(data, dict) and "restarts" in data:
+            raise InputError("restarts", data["restarts"], "not a key any more: step 1 is a deterministic exhaustive "
+                             "search; give its cells per u axis as design.resolution (default 20)")
+        return data
 
 
 class SizesConfig(ConfigSection):

@@ -224,7 +224,8 @@ def spread_placement_stage(context) -> None:
     kept = load_optima(context.upstream[context.params["gait"]]).within(config.gait.optima_margin_pct)
     searched = {}
     for k, optimum in enumerate(kept[1:], start=1):
-        optimize_placement(optimum.gait, stiffness=config.placement.stiffness_N_per_m).save(
+        optimize_placement(optimum.gait, stiffness=config.placement.stiffness_N_per_m,
+                           resolution=config.placement.resolution).save(
             context.out / optimum_placement_folder(k))
         searched[str(k)] = optimum_placement_folder(k)
     _write_json(context.out / PLACEMENTS_FILE, {"speed_m_s": config.placement.speed_m_s, "optima": searched})
