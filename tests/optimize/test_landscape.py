@@ -12,6 +12,7 @@ from walkassist.device import Design, assist_design
 from walkassist.errors import InputError
 from walkassist.gait.data.synthetic import synthetic_gait
 from walkassist.optimize import BatchObjective, optimize_placement, placement_landscape
+from walkassist.optimize.landscape import landscape_from_dict, landscape_of_placement
 from walkassist.report.figures import fig_landscape
 
 RESOLUTION = 20
@@ -41,6 +42,13 @@ def test_best_design_is_the_step1_optimum(gait, landscape):
     assert best["reduction_pct"] == pytest.approx(result.reduction_pct, abs=0.5)
     design = Design(best["u1"], best["v1"], best["u2"], best["v2"], best["d_s"], STIFFNESS)
     assert assist_design(gait, design).objective == pytest.approx(best["objective_W"], rel=1e-10)
+    # the landscape read off step 1's coarse stage is the landscape computed on its own, bit for bit
+    reused = landscape_of_placement(result)
+    for name in ("u1", "v1", "u2", "v2", "d_s", "objective_W", "reduction_pct"):
+        np.testing.assert_array_equal(getattr(reused, name), getattr(landscape, name))
+    assert reused.evaluations == landscape.evaluations and reused.objective_baseline_W == landscape.objective_baseline_W
+    with pytest.raises(InputError):
+        landscape_of_placement(optimize_placement(gait, STIFFNESS, resolution=5, bands=(1, 3), refine=False))
 
 
 def _brute_force(objective, u1_cell, u2_cell):
@@ -82,6 +90,7 @@ def test_grid_layout_and_record(landscape):
     record = json.loads(json.dumps(landscape.as_dict(), allow_nan=False))
     assert record["best"]["reduction_pct"] == landscape.best["reduction_pct"] == np.nanmax(landscape.reduction_pct)
     assert record["reduction_pct"][3][1] is None and len(record["edges"]) == RESOLUTION + 1
+    assert landscape_from_dict(record).as_dict() == record
 
 
 @pytest.mark.slow

@@ -56,7 +56,7 @@ codesign.band_pairs = 1
 [stiffness]
 bounds_N_per_m = [0, 5e4]
 [placement]
-landscape_resolution = 40
+landscape_resolution = 20
 stiffness_N_per_m = 5e3
 speed_m_s = 1.30
 [gait]

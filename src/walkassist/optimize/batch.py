@@ -34,7 +34,10 @@ sign). The lumbar joint is spanned by both legs' springs and gets both terms.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from ..device.design import D_S_RANGE, FREE_LENGTH_SCALE, initial_contact_time
 from ..device.design_space import BANDS, JOINTS_BETWEEN_BANDS, DesignSpace, body_name, check_uv, joint_name
@@ -48,6 +51,24 @@ from ..model.power import positive_power
 #: Designs per block: 256 keeps a block's arrays (~1.6 MB) in cache (fastest in benchmarks/bench_device.py).
 _CHUNK = 256
 _SIDES = ("r", "l")
+
+
+def one_blas_thread(function):
+    """``function`` run with NumPy's BLAS on one thread (threadpoolctl), the previous limit restored after.
+
+    The products of :class:`BatchObjective` are small (a few hundred designs times 7 features), too
+    small for BLAS threads to pay: on the 2-core development machine (2026-12-24, under load,
+    load average 12) 20 000 foot-trunk designs took 0.73 s of CPU on one thread and 1.94 s on two
+    (wall 6.9 s against 11.1 s), with bit-identical values (each product's element is a dot product
+    of 7 terms, summed in the same order whatever the threads); and a study runs its stages in
+    parallel processes anyway.
+    """
+    @functools.wraps(function)
+    def one_thread(*args, **kwargs):
+        with threadpool_limits(1, user_api="blas"):
+            return function(*args, **kwargs)
+
+    return one_thread
 
 
 def positive_part_mean(time: np.ndarray, weights: np.ndarray, values: np.ndarray) -> np.ndarray:

@@ -99,6 +99,46 @@ class CellMinima:
     evaluations: int
 
 
+@dataclass
+class PairCells:
+    """The cells of one band pair and their minima (:func:`minimize_pair_cells`).
+
+    Attributes
+    ----------
+    bands : tuple of int
+        ``(b1, b2)``: the bands of ``u1`` and ``u2``.
+    u1_cells, u2_cells : ndarray, shape (cells, 2)
+        ``[low, high]`` of ``u1`` and ``u2`` in each cell.
+    minima : CellMinima
+    """
+
+    bands: tuple
+    u1_cells: np.ndarray
+    u2_cells: np.ndarray
+    minima: CellMinima
+
+
+def minimize_pair_cells(objective: BatchObjective, stiffness: float, bands: tuple[int, int], per_band: int,
+                        fixed: dict | None = None, v_points: int = DEFAULT_V_POINTS,
+                        d_s_points: int = DEFAULT_D_S_POINTS, tolerance: float = DEFAULT_TOLERANCE) -> PairCells:
+    """:func:`minimize_in_cells` over the cells of one band pair: ``per_band`` cells of ``u1`` in band
+    ``b1`` times ``per_band`` of ``u2`` in band ``b2`` (:func:`band_cells`), or a held ``u`` (``fixed``,
+    which may also hold ``v1``, ``v2``, ``d_s``) as one zero-width interval; ``u1`` cells vary slowest.
+
+    Step 1 and the design landscape both call this, so that the landscape at step 1's resolution is
+    step 1's coarse stage, value for value. The other arguments are :func:`minimize_in_cells`'.
+    """
+    fixed = dict(fixed or {})
+    cells = [np.array([[fixed[end], fixed[end]]]) if end in fixed else band_cells(band, per_band)
+             for end, band in zip(("u1", "u2"), bands)]
+    index1, index2 = (a.ravel() for a in np.meshgrid(np.arange(len(cells[0])), np.arange(len(cells[1])),
+                                                     indexing="ij"))
+    minima = minimize_in_cells(objective, stiffness, cells[0][index1], cells[1][index2],
+                               fixed={name: value for name, value in fixed.items() if not name.startswith("u")},
+                               v_points=v_points, d_s_points=d_s_points, tolerance=tolerance)
+    return PairCells(tuple(bands), cells[0][index1], cells[1][index2], minima)
+
+
 def minimize_in_cells(objective: BatchObjective, stiffness: float, u1_cells: np.ndarray, u2_cells: np.ndarray,
                       fixed: dict | None = None, v_points: int = DEFAULT_V_POINTS,
                       d_s_points: int = DEFAULT_D_S_POINTS, tolerance: float = DEFAULT_TOLERANCE) -> CellMinima:
@@ -194,5 +234,5 @@ def minimize_in_cells(objective: BatchObjective, stiffness: float, u1_cells: np.
     return CellMinima(np.column_stack([u1, v1, u2, v2, d_s]), f, objective.evaluations - start_count)
 
 
-__all__ = ["BAND_EDGE_MARGIN", "CellMinima", "DEFAULT_D_S_POINTS", "DEFAULT_TOLERANCE", "DEFAULT_V_POINTS",
-           "VARIABLES", "band_bounds", "band_cells", "minimize_in_cells"]
+__all__ = ["BAND_EDGE_MARGIN", "CellMinima", "PairCells", "DEFAULT_D_S_POINTS", "DEFAULT_TOLERANCE", "DEFAULT_V_POINTS",
+           "VARIABLES", "band_bounds", "band_cells", "minimize_in_cells", "minimize_pair_cells"]

@@ -17,11 +17,14 @@ Swapping the two ends gives the same spring, so only cells with ``u1 < u2`` are 
 others are NaN). Cells with both ends on one body exert no generalized force: reduction 0,
 design NaN, no evaluation. Every other cell is minimized by
 :func:`~walkassist.optimize.cells.minimize_in_cells` (coarse grid at its corners and centre,
-then a compass search in the cell; its notes give the reasons), all cells in one batch: the
-same code and the same cells as the exhaustive stage of step 1
-(:func:`~walkassist.optimize.optimize_placement`) at the same resolution. Evaluated at cell
-centres only, the best cell missed the step-1 optimum by up to 0.5 percentage points at
-resolution 50, which is why ``u`` is optimized within the cell.
+then a compass search in the cell; its notes give the reasons), band pair by band pair
+(:func:`~walkassist.optimize.cells.minimize_pair_cells`): the same code, the same cells and the
+same calls as the exhaustive stage of step 1 (:func:`~walkassist.optimize.optimize_placement`) at
+the same resolution, so that at step 1's resolution (the default, 20) the landscape *is* step 1's
+coarse stage and :func:`landscape_of_placement` reads it off a step-1 result without one more
+evaluation (the study does so). Evaluated at cell centres only, the best cell missed the step-1
+optimum by up to 0.5 percentage points at resolution 50, which is why ``u`` is optimized within
+the cell.
 
 Measured 2026-12-17 (resolution 40, 5 kN/m, one thread, ``benchmarks/bench_landscape.py``;
 details in ``docs/device.md``): about 1.1 million evaluations, 4-7 CPU s on the 2-core
@@ -42,12 +45,14 @@ from ..device.design_space import BANDS
 from ..core.checks import validate_scalar
 from ..errors import InputError
 from ..gait import Gait
-from .batch import BatchObjective
-from .cells import DEFAULT_D_S_POINTS, DEFAULT_TOLERANCE, DEFAULT_V_POINTS, band_cells, minimize_in_cells
-from .placement import DEFAULT_STIFFNESS_N_PER_M
+from .batch import BatchObjective, one_blas_thread
+from .cells import DEFAULT_D_S_POINTS, DEFAULT_TOLERANCE, DEFAULT_V_POINTS, minimize_pair_cells
+from .placement import BAND_PAIRS, DEFAULT_STIFFNESS_N_PER_M, PlacementResult
+from .placement import DEFAULT_RESOLUTION as PLACEMENT_RESOLUTION
 
-#: Default cells per u axis (a step of 0.025 in u, 8 cells per band).
-DEFAULT_RESOLUTION = 40
+#: Default cells per u axis: step 1's (a step of 0.05 in u, 4 cells per band), so that the default
+#: landscape is step 1's coarse stage (:func:`landscape_of_placement`).
+DEFAULT_RESOLUTION = PLACEMENT_RESOLUTION
 
 
 @dataclass
@@ -140,6 +145,7 @@ def _count(name: str, value, low: int) -> int:
     return int(value)
 
 
+@one_blas_thread
 def placement_landscape(gait, stiffness: float = DEFAULT_STIFFNESS_N_PER_M, *,
                         resolution: int = DEFAULT_RESOLUTION, v_points: int = DEFAULT_V_POINTS,
                         d_s_points: int = DEFAULT_D_S_POINTS, tolerance: float = DEFAULT_TOLERANCE
@@ -180,38 +186,82 @@ def placement_landscape(gait, stiffness: float = DEFAULT_STIFFNESS_N_PER_M, *,
     resolution = _count("resolution", resolution, 5)
     if resolution % len(BANDS):
         raise InputError("resolution", resolution, "a multiple of 5 (band boundaries on cell edges)")
-    per_band = resolution // len(BANDS)
     v_points = _count("v_points", v_points, 2)
     d_s_points = _count("d_s_points", d_s_points, 2)
     tolerance = validate_scalar("tolerance", tolerance, 1e-9, 0.5)
     start = _time.perf_counter()
     objective = BatchObjective(gait)
-    edges = np.linspace(0.0, 1.0, resolution + 1)
-    rows, cols = np.triu_indices(resolution, 1)
-    band = np.arange(resolution) // per_band
-    acting = band[rows] != band[cols]
-    rows, cols = rows[acting], cols[acting]
-    cells = np.concatenate([band_cells(b, per_band) for b in range(len(BANDS))])
-    minima = minimize_in_cells(objective, stiffness, cells[rows], cells[cols], v_points=v_points,
-                               d_s_points=d_s_points, tolerance=tolerance)
-    f = minima.objective_W
+    cells = [minimize_pair_cells(objective, stiffness, pair, resolution // len(BANDS), v_points=v_points,
+                                 d_s_points=d_s_points, tolerance=tolerance) for pair in BAND_PAIRS]
+    settings = {"method": _METHOD, "resolution": resolution, "v_points": v_points, "d_s_points": d_s_points,
+                "tolerance": tolerance}
+    return _landscape(cells, resolution, objective.baseline, stiffness, gait, objective.evaluations,
+                      _time.perf_counter() - start, settings)
 
+
+def landscape_of_placement(result: PlacementResult) -> PlacementLandscape:
+    """The design landscape of step 1's own coarse stage: every cell of ``result`` (made by
+    :func:`~walkassist.optimize.optimize_placement` in this process) with its minimum, no evaluation.
+
+    Equal, value for value, to ``placement_landscape(result.gait, result.stiffness,
+    resolution=result.settings["resolution"])`` (the same cells, minimized by the same calls).
+
+    Raises
+    ------
+    InputError
+        If ``result`` holds no coarse stage of every band pair (read from a file, or searched with
+        ``fixed`` variables, ``bands`` or another objective than Eq. 2).
+    """
+    settings = result.settings
+    pairs = [tuple(cells.bands) for cells in result.cells]
+    if pairs != list(BAND_PAIRS) or settings.get("fixed") or "objective" in settings:
+        raise InputError("result", "a step-1 result without the coarse stage of every band pair",
+                         "the result of optimize_placement over the whole design space with Eq. 2, in this process")
+    start = _time.perf_counter()
+    baseline = BatchObjective(result.gait).baseline  # as placement_landscape's (gait.objective sums in another order)
+    landscape_settings = {"method": _METHOD + "; the cells of step 1's coarse stage",
+                          **{name: settings[name] for name in ("resolution", "v_points", "d_s_points", "tolerance")}}
+    return _landscape(result.cells, settings["resolution"], baseline, result.stiffness, result.gait,
+                      sum(cells.minima.evaluations for cells in result.cells), _time.perf_counter() - start,
+                      landscape_settings)
+
+
+_METHOD = "coarse grid at the cell corners and centre + batched compass search in the cell (exact law)"
+
+
+def _landscape(cells, resolution: int, baseline: float, stiffness: float, gait, evaluations: int, wall: float,
+               settings: dict) -> PlacementLandscape:
+    """The landscape of the band pairs' cell minima ``cells`` (:class:`~.cells.PairCells`, ``b1 < b2``)."""
+    per_band = resolution // len(BANDS)
+    edges = np.linspace(0.0, 1.0, resolution + 1)
     objective_w = np.full((resolution, resolution), np.nan)
-    objective_w[np.triu_indices(resolution, 1)] = objective.baseline  # one body: no force, Eq. 2 unchanged
-    objective_w[rows, cols] = f
-    per_cell = []
-    for cell_values in minima.x.T:
-        on_grid = np.full((resolution, resolution), np.nan)
-        on_grid[rows, cols] = cell_values
-        per_cell.append(on_grid)
+    objective_w[np.triu_indices(resolution, 1)] = baseline  # one body: no force, Eq. 2 unchanged
+    per_cell = [np.full((resolution, resolution), np.nan) for _ in range(5)]
+    for pair in cells:
+        offset1, offset2 = (band * per_band for band in pair.bands)
+        rows, cols = (offset + index.ravel() for offset, index in
+                      zip((offset1, offset2), np.meshgrid(np.arange(per_band), np.arange(per_band), indexing="ij")))
+        objective_w[rows, cols] = pair.minima.objective_W
+        for grid, values in zip(per_cell, pair.minima.x.T):
+            grid[rows, cols] = values
     u1, v1, u2, v2, d_s = per_cell
-    settings = {"method": "coarse grid at the cell corners and centre + batched compass search in the cell "
-                          "(exact law)",
-                "resolution": resolution, "v_points": v_points, "d_s_points": d_s_points, "tolerance": tolerance}
-    return PlacementLandscape(edges, 100.0 * (1.0 - objective_w / objective.baseline), objective_w, u1, v1, u2, v2,
-                              d_s, stiffness, float(gait.speed), float(gait.model.mass), objective.baseline,
-                              objective.evaluations, _time.perf_counter() - start, settings)
+    return PlacementLandscape(edges, 100.0 * (1.0 - objective_w / baseline), objective_w, u1, v1, u2, v2,
+                              d_s, stiffness, float(gait.speed), float(gait.model.mass), baseline,
+                              evaluations, wall, settings)
+
+
+def landscape_from_dict(record: dict) -> PlacementLandscape:
+    """The landscape of its :meth:`PlacementLandscape.as_dict` record (``landscape.json``; null as NaN)."""
+    def grid(values):
+        return np.array([[np.nan if x is None else x for x in row] for row in values], dtype=float)
+
+    arrays = {name: grid(record[_JSON_KEYS[name]]) for name in _DESIGN_ARRAYS}
+    return PlacementLandscape(np.array(record["edges"], dtype=float), arrays["reduction_pct"], arrays["objective_W"],
+                              arrays["u1"], arrays["v1"], arrays["u2"], arrays["v2"], arrays["d_s"],
+                              record["stiffness_N_per_m"], record["speed_m_s"], record["mass_kg"],
+                              record["objective_baseline_W"], record["evaluations"], record["wall_time_s"],
+                              dict(record["settings"]))
 
 
 __all__ = ["DEFAULT_D_S_POINTS", "DEFAULT_RESOLUTION", "DEFAULT_TOLERANCE", "DEFAULT_V_POINTS",
-           "PlacementLandscape", "placement_landscape"]
+           "PlacementLandscape", "landscape_from_dict", "landscape_of_placement", "placement_landscape"]

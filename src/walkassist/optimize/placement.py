@@ -81,9 +81,9 @@ from ..core.checks import validate_scalar
 from ..device.spring import Spring
 from ..errors import InputError
 from ..model import HumanModel
-from .batch import SMOOTH_WIDTH_M, BatchObjective
-from .cells import (BAND_EDGE_MARGIN, DEFAULT_D_S_POINTS, DEFAULT_TOLERANCE, DEFAULT_V_POINTS, VARIABLES,
-                    band_bounds, band_cells, minimize_in_cells)
+from .batch import SMOOTH_WIDTH_M, BatchObjective, one_blas_thread
+from .cells import (BAND_EDGE_MARGIN, DEFAULT_D_S_POINTS, DEFAULT_TOLERANCE, DEFAULT_V_POINTS, VARIABLES, PairCells,
+                    band_bounds, minimize_pair_cells)
 from .files import (PLACEMENT_FORMAT, PLACEMENT_KEYS, POINT_TOLERANCE_M, check_number, check_placement_uv, read_record,
                     save_placement)
 
@@ -257,6 +257,10 @@ class PlacementResult:
     gait_fingerprint : dict or None
         For a result read from a file: the fingerprint of the gait it was optimized on
         (:func:`~.files.gait_fingerprint`).
+    cells : list of PairCells
+        The coarse stage of every band pair searched, pair by pair (every cell and its minimum;
+        :func:`walkassist.optimize.landscape.landscape_of_placement` makes the design landscape of
+        them); empty for a result read from a file.
     """
 
     speed: float
@@ -284,6 +288,7 @@ class PlacementResult:
     gait: object = field(default=None, repr=False, compare=False)
     model: HumanModel | None = field(default=None, repr=False, compare=False)
     gait_fingerprint: dict | None = field(default=None, repr=False, compare=False)
+    cells: list = field(default_factory=list, repr=False, compare=False)
 
     @property
     def reduction_pct(self) -> float:
@@ -425,14 +430,11 @@ def _pairs_to_search(fixed: dict) -> list[tuple[int, int]]:
 
 
 def _search_pair(objective: BatchObjective, stiffness: float, pair: tuple[int, int], fixed: dict, resolution: int,
-                 starts: int, refine: bool, width: float) -> list[StartOptimum]:
-    """Both stages of step 1 in one band pair (module notes, Method 2-3): its local starts."""
-    cells = [np.array([[fixed[end], fixed[end]]]) if end in fixed else band_cells(band, resolution // len(BANDS))
-             for end, band in zip(("u1", "u2"), pair)]
-    index1, index2 = (a.ravel() for a in np.meshgrid(np.arange(len(cells[0])), np.arange(len(cells[1])),
-                                                     indexing="ij"))
-    coarse = minimize_in_cells(objective, stiffness, cells[0][index1], cells[1][index2],
-                               fixed={name: value for name, value in fixed.items() if not name.startswith("u")})
+                 starts: int, refine: bool, width: float) -> tuple[PairCells, list[StartOptimum]]:
+    """Both stages of step 1 in one band pair (module notes, Method 2-3): its cells with their
+    minima and its local starts."""
+    pair_cells = minimize_pair_cells(objective, stiffness, pair, resolution // len(BANDS), fixed)
+    coarse = pair_cells.minima
     free = [name for name in VARIABLES if name not in fixed]
     columns = [VARIABLES.index(name) for name in free]
     bounds = {"u1": band_bounds(pair[0]), "v1": V_RANGE, "u2": band_bounds(pair[1]), "v2": V_RANGE, "d_s": D_S_RANGE}
@@ -465,13 +467,14 @@ def _search_pair(objective: BatchObjective, stiffness: float, pair: tuple[int, i
                               options={"xatol": 1e-7, "fatol": 1e-9, "maxfev": 100 * len(free)})
             if polish.fun < f_best:
                 x_best, f_best = polish.x, float(polish.fun)
-        found.append(StartOptimum(pair, tuple(map(float, cells[0][index1[cell]])),
-                                  tuple(map(float, cells[1][index2[cell]])),
+        found.append(StartOptimum(pair, tuple(map(float, pair_cells.u1_cells[cell])),
+                                  tuple(map(float, pair_cells.u2_cells[cell])),
                                   dict(zip(VARIABLES, map(float, full(x_best)))), f_coarse, f_best,
                                   objective.evaluations - before))
-    return found
+    return pair_cells, found
 
 
+@one_blas_thread
 def optimize_placement(gait, stiffness: float = DEFAULT_STIFFNESS_N_PER_M, *, resolution: int = DEFAULT_RESOLUTION,
                        starts: int = DEFAULT_STARTS, fixed: dict | None = None, refine: bool = True,
                        width: float = SMOOTH_WIDTH_M, bands=None, objective=None, seed=None, restarts=None,
@@ -537,8 +540,8 @@ def optimize_placement(gait, stiffness: float = DEFAULT_STIFFNESS_N_PER_M, *, re
     pairs = [bands] if bands is not None else _pairs_to_search(fixed)
     objective = BatchObjective(gait, objective)
     start = _time.perf_counter()
-    found = [optimum for pair in pairs
-             for optimum in _search_pair(objective, stiffness, pair, fixed, resolution, starts, refine, width)]
+    searched = [_search_pair(objective, stiffness, pair, fixed, resolution, starts, refine, width) for pair in pairs]
+    found = [optimum for _, optima in searched for optimum in optima]
     best = min(found, key=lambda optimum: (optimum.objective_W, optimum.bands))
     wall = _time.perf_counter() - start
     settings = {"method": "per band pair: coarse grid and compass search in every cell (exact law), then L-BFGS-B "
@@ -550,7 +553,9 @@ def optimize_placement(gait, stiffness: float = DEFAULT_STIFFNESS_N_PER_M, *, re
     if not objective.objective.is_paper:
         settings["objective"] = objective.objective.records()
         settings["objective_reduction_pct"] = 100.0 * (1.0 - best.objective_W / objective.baseline)
-    return _result(gait, objective, best.x, stiffness, found, wall, settings)
+    result = _result(gait, objective, best.x, stiffness, found, wall, settings)
+    result.cells = [cells for cells, _ in searched]
+    return result
 
 
 def _result(gait, objective: BatchObjective, x: dict, stiffness: float, starts, wall, settings) -> PlacementResult:

@@ -30,7 +30,7 @@ from ..device.spring import Spring
 from ..errors import InputError
 from ..gait.data.result import Gait
 from ..model import HumanModel
-from .batch import BatchObjective
+from .batch import BatchObjective, one_blas_thread
 from .files import STIFFNESS_FORMAT, STIFFNESS_KEYS, check_model, check_stiffness_record, read_record, save_stiffness
 
 #: Default stiffness search range, N/m (0 to 10 x the step-1 default).
@@ -251,6 +251,7 @@ def _grid_then_simplex(func, grid: int, maxfev: int):
     return (res.x, float(res.fun)) if res.fun < values[i] else (start, float(values[i]))
 
 
+@one_blas_thread
 def optimize_stiffness(gaits, placement, stiffness_bounds=STIFFNESS_BOUNDS_N_PER_M, grid: int = 81,
                        maxfev: int = 400, objective=None) -> StiffnessResult:
     """Speed-specific and general (Eq. 5) stiffness and free length at a fixed placement.

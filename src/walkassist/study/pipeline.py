@@ -49,7 +49,8 @@ from ..gait.problems.multistart import continuation_plan
 from ..gait.problems.starts import DEFAULT_STARTS
 from ..optimize import (load_placement, load_stiffness, optimize_placement, optimize_stiffness, placement_table,
                         stiffness_sensitivity, transfer_table)
-from ..optimize.landscape import placement_landscape
+from ..optimize.landscape import landscape_from_dict, landscape_of_placement, placement_landscape
+from ..optimize.placement import DEFAULT_RESOLUTION as PLACEMENT_RESOLUTION
 from ..optimize.placement import placement_at_bounds
 from ..optimize.stiffness import designs_at_bounds
 from ..report import write_report
@@ -71,6 +72,8 @@ STUDY_ONLY_GAIT_KEYS = ("speeds_m_s", "continuation", "source", *SPREAD_GAIT_KEY
 DESIGNS = ("speed_specific", "general")
 #: The stage holding the normative adult's gait at every study speed (one sub-folder per speed).
 NORMATIVE_GAITS = "normative_gaits"
+#: The design landscape's file, in the landscape stages (and in the step-1 stages that make it).
+LANDSCAPE_FILE = "landscape.json"
 #: Prefix of the stages that design on the normative gaits (``normative_placement`` ...).
 NORMATIVE_PREFIX = "normative_"
 
@@ -266,6 +269,8 @@ def _placement_stage(context: StageContext) -> None:
     result = optimize_placement(gait, stiffness=cfg.stiffness_N_per_m)
     sensitivity = stiffness_sensitivity(gait, cfg.stiffness_N_per_m, factors=SENSITIVITY_FACTORS)
     result.save(context.out)
+    if context.params.get("landscape"):  # the design landscape is step 1's coarse stage (landscape_stages)
+        _write_json(context.out / LANDSCAPE_FILE, landscape_of_placement(result).as_dict())
     _write_json(context.out / "sensitivity.json",
                 {"stiffness_factors": list(SENSITIVITY_FACTORS),
                  "results": {f"{factor:g}": r.as_dict() for factor, r in sensitivity.items()}})
@@ -302,8 +307,9 @@ def placement_stages(config, gaits: str = "study") -> list[Stage]:
     """
     speed = config.placement.speed_m_s
     prefix, on = (NORMATIVE_PREFIX, " on the normative gait") if gaits == "normative" else ("", "")
+    landscape = {"landscape": True} if landscape_from_placement(config) else {}
     return [Stage(f"{prefix}placement", _placement_stage, sections=("placement",),
-                  upstream=_gait_upstream(config, gaits, [speed]), params={"gaits": gaits},
+                  upstream=_gait_upstream(config, gaits, [speed]), params={"gaits": gaits, **landscape},
                   label=f"step 1: placement at {speed_label(speed)} m/s{on}",
                   summarize=functools.partial(_nested_summary, prefix, _placement_summary))]
 
@@ -312,8 +318,12 @@ def _landscape_stage(context: StageContext) -> None:
 
     cfg = context.config.placement
     gait = Gait.load(gait_folder(context, cfg.speed_m_s))
-    landscape = placement_landscape(gait, cfg.stiffness_N_per_m, resolution=cfg.landscape_resolution)
-    _write_json(context.out / "landscape.json", landscape.as_dict())
+    placement = context.params.get("placement")
+    if placement:
+        landscape = landscape_from_dict(_read_json(context.upstream[placement] / LANDSCAPE_FILE))
+    else:
+        landscape = placement_landscape(gait, cfg.stiffness_N_per_m, resolution=cfg.landscape_resolution)
+    _write_json(context.out / LANDSCAPE_FILE, landscape.as_dict())
     source = "normative" if context.params["gaits"] == "normative" else gait.source
     save_figure(fig_landscape(landscape, title=f"Step-1 design landscape, {source} gait, {cfg.speed_m_s:g} m/s, "
                                                f"{cfg.stiffness_N_per_m / 1000:g} kN/m"),
@@ -323,15 +333,29 @@ def _landscape_stage(context: StageContext) -> None:
 def landscape_stages(config, gaits: str = "study") -> list[Stage]:
     """The step-1 design landscape (:func:`walkassist.optimize.landscape.placement_landscape`) at the
     placement speed and stiffness: ``landscape/`` (``normative_landscape/`` on the normative gait),
-    ``landscape.json`` and the figure; none with ``landscape_resolution = 0``."""
+    ``landscape.json`` and the figure; none with ``landscape_resolution = 0``. At step 1's resolution
+    (:func:`landscape_from_placement`) the landscape is the step-1 stage's coarse stage, which that
+    stage writes; at another it is computed here."""
     if config.placement.landscape_resolution == 0:
         return []
     speed = config.placement.speed_m_s
     prefix = NORMATIVE_PREFIX if gaits == "normative" else ""
+    upstream, params = _gait_upstream(config, gaits, [speed]), {"gaits": gaits}
+    if landscape_from_placement(config):
+        upstream += (f"{prefix}placement",)
+        params["placement"] = f"{prefix}placement"
     return [Stage(f"{prefix}landscape", _landscape_stage, sections=("placement", "report.formats"),
-                  upstream=_gait_upstream(config, gaits, [speed]), params={"gaits": gaits},
+                  upstream=upstream, params=params,
                   label=f"step-1 design landscape at {speed_label(speed)} m/s"
                   + (" on the normative gait" if prefix else ""))]
+
+
+def landscape_from_placement(config) -> bool:
+    """Whether the design landscape is step 1's coarse stage (``landscape_resolution`` is step 1's
+    resolution, :data:`walkassist.optimize.placement.DEFAULT_RESOLUTION`): the step-1 stages then
+    write it (``landscape.json``, :func:`walkassist.optimize.landscape.landscape_of_placement`) and
+    the landscape stages draw it, instead of evaluating the same cells again."""
+    return config.placement.landscape_resolution == PLACEMENT_RESOLUTION
 
 
 def _nested_summary(prefix: str, summarize, directory: Path) -> dict:
