@@ -14,20 +14,34 @@ regularization's share of ``J``, the largest pelvis residual and every metric of
 :func:`walkassist.gait.validate` against Bovi et al. (2011); then the total wall time and the
 CPU time of all solves. Targets: one speed < 30 s, all four < 2 min, every
 validation metric passed. If no start of a speed converges its status is printed.
+
+``--further V2``: instead, the path of ``walkassist gait --speed V`` (``predict`` with its two starts in
+``--processes`` workers, then ``validate``) at the first of ``--speeds``, then at ``V2`` in the same
+process with the same :class:`~walkassist.gait.nlp.cache.NLPCache` (the NLPs built for the first
+speed reused: speed and prior curves are parameters). Prints, for each, wall time, the CPU time of
+this process and of its workers (``os.times``) and the kept solve's IPOPT
+iterations and time; the time to import walkassist's solver first. Target: the further speed at
+most 2 s wall on the idle 2-core machine.
 """
 
 import argparse
 import json
+import os
 import time
 
-from walkassist import HumanModel
+_IMPORT_START = time.perf_counter()
+from walkassist import HumanModel  # noqa: E402  (timed: the import is part of a fresh process's cost)
 from walkassist.errors import SolverError
-from walkassist.gait import (
+from walkassist.gait import (  # noqa: E402
     CollocationSettings,
     PredictSettings,
+    predict,
     predict_speeds,
     validate,
 )
+from walkassist.gait.nlp.cache import NLPCache  # noqa: E402
+
+_IMPORT_S = time.perf_counter() - _IMPORT_START
 
 PAPER_SPEEDS = (0.9, 1.1, 1.3, 1.5)
 
@@ -39,9 +53,14 @@ def main():
     parser.add_argument("--continuation", action="store_true", help="also start from the nearest solved speed")
     parser.add_argument("--processes", type=int, default=2, help="worker processes")
     parser.add_argument("--json", help="also write the figures to this JSON file")
+    parser.add_argument("--further", type=float, metavar="V2",
+                        help="time the gait command's path at the first speed, then at V2 in the same process")
     args = parser.parse_args()
     model = HumanModel()
     settings = PredictSettings(collocation=CollocationSettings(nodes=args.nodes))
+    if args.further is not None:
+        further_speed(model, settings, args.speeds[0], args.further, args.processes, args.json)
+        return
     print(f"walkassist gait benchmark: {model.height:.2f} m, {model.mass:.0f} kg, nodes = {args.nodes}, "
           f"continuation = {args.continuation}, processes = {args.processes}")
     rows = {}
@@ -90,6 +109,35 @@ def main():
         with open(args.json, "w", encoding="utf-8") as f:
             json.dump({"nodes": args.nodes, "continuation": args.continuation, "total_s": total,
                        "speeds": {str(k): v for k, v in rows.items()}}, f, indent=1)
+
+
+def further_speed(model, settings, first: float, further: float, processes: int, json_path: str | None) -> None:
+    """The gait command's path at ``first``, then at ``further`` with the same NLP cache (``--further``)."""
+    print(f"walkassist gait benchmark, one process: {model.height:.2f} m, {model.mass:.0f} kg, "
+          f"nodes = {settings.collocation.nodes}, processes = {processes}; importing walkassist.gait took "
+          f"{_IMPORT_S:.2f} s wall; load average {os.getloadavg()[0]:.2f}")
+    cache = NLPCache()
+    rows = {}
+    for label, speed in (("first", first), ("further", further)):
+        before, start = os.times(), time.perf_counter()
+        gait = predict(model, speed, settings=settings, processes=processes, cache=cache)
+        check = validate(gait)
+        wall, after = time.perf_counter() - start, os.times()
+        cpu = (after.user - before.user) + (after.system - before.system)
+        workers = (after.children_user - before.children_user) + (after.children_system - before.children_system)
+        rows[label] = {"speed_m_s": speed, "wall_s": wall, "cpu_s": cpu, "workers_cpu_s": workers,
+                       "kept_start": gait.solver["start"], "iterations": gait.solver["iterations"],
+                       "ipopt_s": gait.solver["time_s"], "objective_nlp": gait.solver["objective_nlp"],
+                       "validation_passed": check.passed}
+        print(f"{label} speed {speed:.2f} m/s: {wall:.2f} s wall, CPU {cpu:.2f} s here + {workers:.2f} s in workers; "
+              f"kept {gait.solver['start']} ({gait.solver['iterations']} iterations, IPOPT "
+              f"{gait.solver['time_s']:.2f} s), J {gait.solver['objective_nlp']:.6f}, validation "
+              f"{'passed' if check.passed else 'FAILED'}", flush=True)
+    print(f"target: the further speed at most 2 s wall idle; measured {rows['further']['wall_s']:.2f} s "
+          f"(load average {os.getloadavg()[0]:.2f})")
+    if json_path:
+        with open(json_path, "w", encoding="utf-8") as f:
+            json.dump({"import_s": _IMPORT_S, "processes": processes, **rows}, f, indent=1)
 
 
 if __name__ == "__main__":

@@ -8,7 +8,10 @@ cell with a brute force (a grid of 5 x 5 points of (u1, u2) in the cell, edges i
 21 x 21 x 41 of (v1, v2, d_s), then Nelder-Mead on the exact objective from five of its best 200
 points and from the landscape's point);
 ``--compare`` runs :func:`walkassist.optimize.optimize_placement` and prints how far the best
-design lies from its optimum (in grid steps, and in percentage points of reduction).
+design lies from its optimum (in grid steps, and in percentage points of reduction); at step 1's
+resolution (the default, 20) also the time of the landscape read off step 1's coarse stage
+(:func:`walkassist.optimize.landscape.landscape_of_placement`, as the study makes it) and whether it
+equals the landscape computed alone, bit for bit.
 """
 
 import os
@@ -27,7 +30,7 @@ from walkassist.device.design_space import V_RANGE  # noqa: E402
 from walkassist.gait import Gait  # noqa: E402
 from walkassist.gait.data.synthetic import synthetic_gait
 from walkassist.optimize import BatchObjective, optimize_placement, placement_landscape  # noqa: E402
-from walkassist.optimize.landscape import DEFAULT_RESOLUTION  # noqa: E402
+from walkassist.optimize.landscape import DEFAULT_RESOLUTION, landscape_of_placement  # noqa: E402
 
 #: Brute-force grid per cell: u1, u2 within the cell (edges included), v1, v2, d_s over their bounds.
 BRUTE_POINTS = (5, 5, 21, 21, 41)
@@ -101,6 +104,14 @@ def main():
               f"u2 {u2:.3f}, v2 {100 * v2:+.2f} cm, d_s {result.d_s:+.3f}: {result.reduction_pct:.3f} %; "
               f"the landscape's best {abs(best['u1'] - u1) / step:.2f} and {abs(best['u2'] - u2) / step:.2f} grid "
               f"steps away, {best['reduction_pct'] - result.reduction_pct:+.3f} pp")
+        if args.resolution == result.settings["resolution"]:
+            t0 = time.perf_counter()
+            reused = landscape_of_placement(result)
+            same = all(np.array_equal(getattr(reused, name), getattr(landscape, name), equal_nan=True)
+                       for name in ("u1", "v1", "u2", "v2", "d_s", "objective_W", "reduction_pct"))
+            print(f"landscape_of_placement (step 1's coarse stage, as the study makes it): "
+                  f"{time.perf_counter() - t0:.3f} s wall, no evaluation; equal to placement_landscape bit for bit: "
+                  f"{same}")
 
 
 if __name__ == "__main__":
