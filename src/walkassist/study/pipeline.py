@@ -50,7 +50,6 @@ from ..gait.problems.starts import DEFAULT_STARTS
 from ..optimize import (load_placement, load_stiffness, optimize_placement, optimize_stiffness, placement_table,
                         stiffness_sensitivity, transfer_table)
 from ..optimize.landscape import landscape_from_dict, landscape_of_placement, placement_landscape
-from ..optimize.placement import DEFAULT_RESOLUTION as PLACEMENT_RESOLUTION
 from ..optimize.placement import placement_at_bounds
 from ..optimize.stiffness import designs_at_bounds
 from ..report import write_report
@@ -266,7 +265,7 @@ def _placement_stage(context: StageContext) -> None:
 
     cfg = context.config.placement
     gait = Gait.load(gait_folder(context, cfg.speed_m_s))
-    result = optimize_placement(gait, stiffness=cfg.stiffness_N_per_m)
+    result = optimize_placement(gait, stiffness=cfg.stiffness_N_per_m, resolution=cfg.resolution)
     sensitivity = stiffness_sensitivity(gait, cfg.stiffness_N_per_m, factors=SENSITIVITY_FACTORS)
     result.save(context.out)
     if context.params.get("landscape"):  # the design landscape is step 1's coarse stage (landscape_stages)
@@ -351,11 +350,11 @@ def landscape_stages(config, gaits: str = "study") -> list[Stage]:
 
 
 def landscape_from_placement(config) -> bool:
-    """Whether the design landscape is step 1's coarse stage (``landscape_resolution`` is step 1's
-    resolution, :data:`walkassist.optimize.placement.DEFAULT_RESOLUTION`): the step-1 stages then
-    write it (``landscape.json``, :func:`walkassist.optimize.landscape.landscape_of_placement`) and
-    the landscape stages draw it, instead of evaluating the same cells again."""
-    return config.placement.landscape_resolution == PLACEMENT_RESOLUTION
+    """Whether the design landscape is step 1's coarse stage (``[placement] landscape_resolution``
+    equals step 1's ``resolution``): the step-1 stages then write it (``landscape.json``,
+    :func:`walkassist.optimize.landscape.landscape_of_placement`) and the landscape stages draw it,
+    instead of evaluating the same cells again."""
+    return config.placement.landscape_resolution == config.placement.resolution
 
 
 def _nested_summary(prefix: str, summarize, directory: Path) -> dict:
