@@ -266,7 +266,8 @@ def _placement_stage(context: StageContext) -> None:
     cfg = context.config.placement
     gait = Gait.load(gait_folder(context, cfg.speed_m_s))
     result = optimize_placement(gait, stiffness=cfg.stiffness_N_per_m, resolution=cfg.resolution)
-    sensitivity = stiffness_sensitivity(gait, cfg.stiffness_N_per_m, factors=SENSITIVITY_FACTORS)
+    sensitivity = stiffness_sensitivity(gait, cfg.stiffness_N_per_m, factors=SENSITIVITY_FACTORS,
+                                        resolution=cfg.resolution)
     result.save(context.out)
     if context.params.get("landscape"):  # the design landscape is step 1's coarse stage (landscape_stages)
         _write_json(context.out / LANDSCAPE_FILE, landscape_of_placement(result).as_dict())
