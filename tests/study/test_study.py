@@ -40,8 +40,9 @@ from walkassist.study.stages import MARKER, fingerprint, read_marker
 COARSE = {"speeds_m_s": [1.3, 1.5], "nodes": 25, "continuation": True, "optima_margin_pct": 0.0}
 #: Cells per u axis of the coarse study's step 1 and design landscapes: two cells per band. The stages,
 #: files and the report's figures are covered; the searches themselves are checked against brute force
-#: at their own resolutions in tests/optimize (at the defaults, 20 and 40, step 1 and the landscapes on
-#: both gait sources took ~75 % of this study's CPU time, measured 2026-12-24).
+#: at their own resolutions in tests/optimize (with step 1 at 20 and landscapes computed apart at 40, step 1
+#: and the landscapes on both gait sources took ~75 % of this study's CPU time, measured 2026-12-24; at equal
+#: resolutions the landscapes are read off step 1).
 COARSE_DESIGN_RESOLUTION = 10
 
 
