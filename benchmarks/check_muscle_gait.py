@@ -7,7 +7,9 @@ Every speed is predicted as ``walkassist gait --actuation muscles`` does (``pred
 normative starts, ``PredictSettings.for_muscles(tracking_weight=...)``) on the 1.70 m, 70 kg body,
 and saved under ``--out``. Printed:
 
-1. convergence and the motion validation against Bovi et al. (2011) (``walkassist.gait.validate``);
+1. convergence (IPOPT iterations, IPOPT wall s, the speed's wall and CPU s -- this process and its
+   workers, user + system -- and the regularization's share of the objective) and the motion
+   validation against Bovi et al. (2011) (``walkassist.gait.validate``);
 2. kinetic realism against Bovi's means at the speed: hip moment r, knee power r, ankle moment r,
    ankle power r, stance % (targets >= 0.90, >= 0.60, >= 0.95, >= 0.90, within 3 points);
 3. metabolic cost: gross and net metabolic power (W/kg) and cost of transport (J/(kg m)) beside
@@ -26,7 +28,9 @@ and saved under ``--out``. Printed:
 
 import argparse
 import json
+import resource
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -47,6 +51,12 @@ EMG_ON = {"soleus": (7.0, 50.0), "gastroc": (9.0, 50.0), "tib_ant": (56.0, 12.0)
 ON_THRESHOLD = 0.3
 KINETIC_TARGETS = {"hip_moment_correlation": 0.90, "knee_power_correlation": 0.60, "ankle_moment_correlation": 0.95,
                    "ankle_power_correlation": 0.90}
+
+
+def cpu_seconds() -> float:
+    """User + system CPU time of this process and its finished workers, s."""
+    own, workers = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + workers.ru_utime + workers.ru_stime
 
 
 def ralston_power(speed: float) -> float:
@@ -124,12 +134,14 @@ def main():
     model = HumanModel(actuation="muscles")
     gaits, rows = {}, {}
     for speed in args.speeds:
+        wall, cpu = time.perf_counter(), cpu_seconds()
         try:
             gait = predict(model, speed, settings=settings, processes=args.processes)
         except SolverError as error:
             print(f"{speed:g} m/s: {error}")
             rows[speed] = {"status": "failed", "error": str(error)}
             continue
+        wall, cpu = time.perf_counter() - wall, cpu_seconds() - cpu
         gaits[speed] = gait
         check = validate(gait)
         metrics = {m.key: m for m in check.metrics}
@@ -139,6 +151,8 @@ def main():
         power = gait.metabolic_scalars()
         rows[speed] = {"status": gait.solver["status"], "iterations": gait.solver["iterations"],
                        "ipopt_s": gait.solver["time_s"], "start": gait.solver["start"],
+                       "wall_s": wall, "cpu_s": cpu, "regularization_share": gait.solver["regularization_share"],
+                       "starts": gait.solver.get("starts", {}),
                        "validation_passed": check.passed, "validation_failures": check.failures,
                        "kinetics": {k: metrics[k].value for k in KINETIC_TARGETS},
                        "stance_percent": metrics["stance_percent"].value,
@@ -147,13 +161,16 @@ def main():
                        "ralston_cost_of_transport_J_per_kg_m": ralston_power(speed) / speed,
                        "timing": timing(gait)}
     print("\n1. convergence and motion validation")
-    print(f"{'speed':>6} {'status':>16} {'iter':>5} {'IPOPT s':>8}  validation")
+    print(f"{'speed':>6} {'status':>16} {'iter':>5} {'IPOPT s':>8} {'wall s':>7} {'CPU s':>7} {'reg.':>5}  validation")
     for v, r in rows.items():
         if r["status"] == "failed":
             print(f"{v:6.2f} {'failed':>16}")
             continue
-        print(f"{v:6.2f} {r['status']:>16} {r['iterations']:5d} {r['ipopt_s']:8.1f}  "
+        print(f"{v:6.2f} {r['status']:>16} {r['iterations']:5d} {r['ipopt_s']:8.1f} {r['wall_s']:7.1f} {r['cpu_s']:7.1f} "
+              f"{r['regularization_share']:5.2f}  "
               f"{'pass' if r['validation_passed'] else 'FAIL: ' + '; '.join(r['validation_failures'])}")
+        starts = ", ".join(f"{k} {v:.3f}" if isinstance(v, float) else f"{k} {v}" for k, v in r["starts"].items())
+        print(f"{'':6} kept: {r['start']}; NLP objective of each start: {starts}")
     solved = {v: r for v, r in rows.items() if r["status"] != "failed"}
     print("\n2. kinetic realism against Bovi et al. 2011 (targets: hip moment r >= 0.90, knee power r >= 0.60, "
           "ankle moment r >= 0.95, ankle power r >= 0.90, stance within 3 points)")
