@@ -267,6 +267,27 @@ def test_the_shipped_muscle_study_has_the_muscle_defaults():
     assert default.model.actuation == "torques" and predict_settings(default.gait) == PredictSettings()
 
 
+def test_the_muscle_device_experiments_predict_with_the_muscle_defaults():
+    from pathlib import Path
+
+    from walkassist.study.config import load_config
+    from walkassist.study.pipeline import predict_settings
+
+    examples = Path(__file__).resolve().parents[2] / "examples"
+    for name in ("nuckols2020_muscles.toml", "collins2015_muscles.toml"):
+        config = load_config(examples / name)
+        assert config.model.actuation == "muscles"
+        assert predict_settings(config.gait) == PredictSettings.for_muscles(), name
+
+
+def test_the_muscle_body_weighs_the_contact_rates_and_the_prior_at_a_tenth_of_the_torque_bodys():
+    # The support-rate term at the torque body's weight held the 1.5 m/s muscle-driven gait to
+    # short fast steps (docs/muscles.md, "Why a tenth"): the three terms go together.
+    torques, muscles = PredictSettings(), PredictSettings.for_muscles()
+    for key in ("load_rate_weight", "support_rate_weight", "tracking_weight"):
+        assert getattr(muscles, key) == pytest.approx(getattr(torques, key) / 10.0), key
+
+
 def test_a_metabolic_study_on_a_torque_body_is_a_one_line_error():
     from walkassist.study.config import ConfigError, muscle_config_text, parse_config
 

@@ -144,8 +144,8 @@ class PredictSettings:
 #: The weights of a muscle-driven prediction (:meth:`PredictSettings.for_muscles`), measured in
 #: docs/gait.md, "Muscle-driven prediction".
 MUSCLE_DEFAULTS = {"objective": "metabolic", "tracking_weight": 100.0, "effort_weight": 0.1,
-                   "acceleration_weight": 1e-3, "torque_rate_weight": 0.0, "load_rate_weight": 1.0,
-                   "support_rate_weight": 10.0, "midpoint_weight": 100.0, "activation_weight": 1.0,
+                   "acceleration_weight": 1e-3, "torque_rate_weight": 0.0, "load_rate_weight": 0.1,
+                   "support_rate_weight": 1.0, "midpoint_weight": 100.0, "activation_weight": 1.0,
                    "muscle_rate_weight": 1e-3}
 #: The prior's options and their defaults (recorded in ``Gait.solver["settings"]`` when not default).
 PRIOR_OPTION_DEFAULTS = {"prior_pelvis_offset_deg": 0.0, "trunk_lean_deg": 0.0, "prior_ankle_zero": "initial_contact"}
