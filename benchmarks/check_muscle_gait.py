@@ -1,7 +1,8 @@
 """Muscle-driven metabolic-optimal gaits at the paper's speeds against people: kinetics, metabolic cost, EMG timing.
 
 Run: ``python benchmarks/check_muscle_gait.py [--speeds 0.9 1.1 1.3 1.5] [--prior-weight 100]
-[--nodes 50] [--out DIR] [--figure FILE.png] [--json FILE]``.
+[--nodes 50] [--out DIR] [--figure FILE.png] [--json FILE]``; ``--gaits DIR ...`` scores saved
+gait folders (e.g. a sweep's unassisted gaits) instead of predicting.
 
 Every speed is predicted as ``walkassist gait --actuation muscles`` does (``predict`` from the two
 normative starts, ``PredictSettings.for_muscles(tracking_weight=...)``) on the 1.70 m, 70 kg body,
@@ -125,6 +126,9 @@ def main():
     parser.add_argument("--out", type=Path, help="save the gait folders here (<out>/gait_<speed>)")
     parser.add_argument("--figure", type=Path, help="the activation timing figure (png)")
     parser.add_argument("--json", type=Path)
+    parser.add_argument("--gaits", type=Path, nargs="+", metavar="DIR",
+                        help="score these saved muscle-driven gait folders instead of predicting (--speeds and the "
+                             "solve settings are then ignored; wall and CPU s are not known)")
     args = parser.parse_args()
     fields = {"collocation": CollocationSettings(nodes=args.nodes)}
     if args.prior_weight is not None:
@@ -133,15 +137,16 @@ def main():
     print(f"muscle-driven metabolic gaits: 1.70 m, 70 kg, nodes {args.nodes}, prior weight {settings.tracking_weight:g}")
     model = HumanModel(actuation="muscles")
     gaits, rows = {}, {}
-    for speed in args.speeds:
+    saved = {} if args.gaits is None else {gait.speed: gait for gait in map(Gait.load, args.gaits)}
+    for speed in sorted(saved) if saved else args.speeds:
         wall, cpu = time.perf_counter(), cpu_seconds()
         try:
-            gait = predict(model, speed, settings=settings, processes=args.processes)
+            gait = saved[speed] if saved else predict(model, speed, settings=settings, processes=args.processes)
         except SolverError as error:
             print(f"{speed:g} m/s: {error}")
             rows[speed] = {"status": "failed", "error": str(error)}
             continue
-        wall, cpu = time.perf_counter() - wall, cpu_seconds() - cpu
+        wall, cpu = (float("nan"), float("nan")) if saved else (time.perf_counter() - wall, cpu_seconds() - cpu)
         gaits[speed] = gait
         check = validate(gait)
         metrics = {m.key: m for m in check.metrics}

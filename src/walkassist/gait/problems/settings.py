@@ -141,8 +141,11 @@ class PredictSettings:
         return terms + muscle_terms if actuation == "muscles" else terms
 
 
-#: The weights of a muscle-driven prediction (:meth:`PredictSettings.for_muscles`), measured in
-#: docs/gait.md, "Muscle-driven prediction".
+#: The weights of a muscle-driven prediction (:meth:`PredictSettings.for_muscles`): the kinematic
+#: prior and the contact load-rate and support-rate terms at a tenth of the torque-driven body's
+#: (docs/muscles.md, "Why the contact-rate terms are light": at the torque body's 1 and 10 the
+#: support-rate term held the 1.5 m/s gait to short fast steps, 868 IPOPT iterations; at 0.1 and
+#: 1, 173, measured 2026-12-24).
 MUSCLE_DEFAULTS = {"objective": "metabolic", "tracking_weight": 100.0, "effort_weight": 0.1,
                    "acceleration_weight": 1e-3, "torque_rate_weight": 0.0, "load_rate_weight": 0.1,
                    "support_rate_weight": 1.0, "midpoint_weight": 100.0, "activation_weight": 1.0,
