@@ -155,7 +155,7 @@ def main():
             check.write(args.out / f"gait_{speed:.2f}")
         power = gait.metabolic_scalars()
         rows[speed] = {"status": gait.solver["status"], "iterations": gait.solver["iterations"],
-                       "ipopt_s": gait.solver["time_s"], "start": gait.solver["start"],
+                       "ipopt_s": gait.solver["time_s"], "start": gait.solver.get("start", gait.solver.get("initial_guess")),
                        "wall_s": wall, "cpu_s": cpu, "regularization_share": gait.solver["regularization_share"],
                        "starts": gait.solver.get("starts", {}),
                        "validation_passed": check.passed, "validation_failures": check.failures,
