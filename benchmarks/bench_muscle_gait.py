@@ -14,15 +14,18 @@ idle.
 
 With ``--moco-example`` (a folder with opensim-core's ``OpenSim/Examples/Moco/example2DWalking``
 files) the same run then times ``benchmarks/moco_walking_metabolics.py`` in the OpenSim
-environment (a separate process: OpenSim and this CasADi never share one) and prints the ratio
-of the wall times. Moco's problem is not ours (a tracking problem with rigid tendons and
-Hermite-Simpson on its own 2D model, tolerance 1e-4, from the reference motion): the ratio is what
-a user of either waits for one muscle-driven metabolic gait at 50 mesh intervals.
+environment (a separate process: OpenSim and this CasADi never share one) and prints the ratios
+of the wall and of the CPU times (user + system of the process and its threads, from
+``getrusage``; on a shared machine the CPU ratio is the fairer one) and Moco's IPOPT ``t_proc``.
+Moco's problem is not ours (a tracking problem with rigid tendons and Hermite-Simpson on its own
+2D model, tolerance 1e-4, from the reference motion): the ratio is what a user of either waits for
+one muscle-driven metabolic gait at 50 mesh intervals.
 """
 
 import argparse
 import json
 import os
+import re
 import resource
 import subprocess
 import sys
@@ -37,6 +40,27 @@ def cpu_seconds() -> float:
     """CPU time of this process and its finished children, s."""
     own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
     return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
+def run_moco(osim_python: str, example_dir: Path) -> dict:
+    """Moco's example in the OpenSim environment: its JSON line, IPOPT's t_proc and the child's CPU time.
+
+    Raises ``RuntimeError`` with the end of the child's output if it fails.
+    """
+    script = Path(__file__).resolve().with_name("moco_walking_metabolics.py")
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    done = subprocess.run([osim_python, str(script), "--example-dir", str(example_dir)],
+                          cwd=example_dir, capture_output=True, text=True)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if done.returncode != 0:
+        raise RuntimeError(f"Moco's example failed (exit {done.returncode}): {(done.stdout + done.stderr)[-2000:]}")
+    moco = json.loads(done.stdout.strip().splitlines()[-1])
+    moco["child_cpu_s"] = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
+    # CasADi's timing table, printed by Moco after the solve: "total  |  655.02 s (...)  1.61ks (...)"
+    total = re.findall(r"^\s*total\s*\|\s*([\d.]+)\s*(ms|s|ks)", done.stdout, flags=re.M)
+    scale = {"ms": 1e-3, "s": 1.0, "ks": 1e3}
+    moco["ipopt_t_proc_s"] = float(total[-1][0]) * scale[total[-1][1]] if total else float("nan")
+    return moco
 
 
 def main():
@@ -68,15 +92,14 @@ def main():
           f"stance {100 * gait.stance_fraction:.1f} %, validation {'passed' if check.passed else 'FAILED'}; "
           f"kinetics misses: {'; '.join(check.kinetics_failures) or 'none'}")
     if args.moco_example is not None:
-        script = Path(__file__).with_name("moco_walking_metabolics.py")
-        done = subprocess.run([args.osim_python, str(script), "--example-dir", str(args.moco_example)],
-                              cwd=args.moco_example, capture_output=True, text=True, check=True)
-        moco = json.loads(done.stdout.strip().splitlines()[-1])
-        record["moco"] = moco
-        record["moco_ratio"] = moco["wall_s"] / wall
-        print(f"OpenSim Moco example2DWalkingMetabolics: {moco['wall_s']:.1f} s wall, {moco['iterations']} "
-              f"iterations, {moco['status']}, cost of transport {moco['cost_of_transport_J_per_kg_m']:.3f} J/(kg m); "
-              f"Moco / walkassist = {record['moco_ratio']:.1f}")
+        record["moco"] = run_moco(args.osim_python, args.moco_example.resolve())
+        moco = record["moco"]
+        record["moco_wall_ratio"] = moco["wall_s"] / wall
+        record["moco_cpu_ratio"] = moco["cpu_s"] / cpu
+        print(f"OpenSim Moco example2DWalkingMetabolics: {moco['wall_s']:.1f} s wall, {moco['cpu_s']:.1f} s CPU "
+              f"(IPOPT t_proc {moco['ipopt_t_proc_s']:.1f} s), {moco['iterations']} iterations, {moco['status']}, "
+              f"cost of transport {moco['cost_of_transport_J_per_kg_m']:.3f} J/(kg m)")
+        print(f"  Moco / walkassist: wall {record['moco_wall_ratio']:.1f}, CPU {record['moco_cpu_ratio']:.1f}")
     print(f"load average after {os.getloadavg()[0]:.2f} (above 2 on this 2-core machine: timings under load)")
     if args.json:
         Path(args.json).write_text(json.dumps(record, indent=2, default=str) + "\n", encoding="utf-8")

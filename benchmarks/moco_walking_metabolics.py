@@ -16,8 +16,9 @@ Usage::
     /work/osim-venv/bin/python benchmarks/moco_walking_metabolics.py --example-dir DIR
 
 with DIR holding the example's ``2D_gait.osim`` and ``referenceCoordinates.sto`` (from an
-opensim-core checkout). Prints one JSON line: ``{"wall_s": ..., "iterations": ..., "status": ...,
-"cost_of_transport_J_per_kg_m": ...}``.
+opensim-core checkout). Prints one JSON line: ``{"wall_s": ..., "cpu_s": ..., "iterations": ...,
+"status": ..., "cost_of_transport_J_per_kg_m": ...}``; ``cpu_s`` is this process's user + system
+time over all its threads (Moco evaluates the NLP's functions in parallel threads).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ import argparse
 import json
 import math
 import os
+import resource
 import time
 
 import opensim as osim
@@ -101,16 +103,22 @@ def build(example_dir: str):
     return study
 
 
+def cpu_seconds() -> float:
+    """User + system CPU time of this process (all threads), s."""
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return usage.ru_utime + usage.ru_stime
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--example-dir", required=True)
     args = parser.parse_args()
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), cpu_seconds()
     study = build(args.example_dir)
     solution = study.solve()
-    wall = time.perf_counter() - start
+    wall, cpu = time.perf_counter() - start, cpu_seconds() - cpu
     solution.unseal()
-    print(json.dumps({"wall_s": wall, "iterations": solution.getNumIterations(), "status": solution.getStatus(),
+    print(json.dumps({"wall_s": wall, "cpu_s": cpu, "iterations": solution.getNumIterations(), "status": solution.getStatus(),
                       "success": solution.success(),
                       # the goal's weight is 0.1: the cost of transport is ten times its term
                       "cost_of_transport_J_per_kg_m": 10.0 * solution.getObjectiveTerm("met")}))
