@@ -117,7 +117,7 @@ def walkassist_gait(args, work: Path) -> dict:
     record = run_child("walkassist", [sys.executable, "-m", "walkassist.cli", "gait", "--speed", str(args.speed),
                                       "--out", str(out)], work / "walkassist.log", args.cpu_limit, args.deadline)
     if record["finished"]:
-        solver = json.loads((out / "gait.json").read_text(encoding="utf-8")).get("solver", {})
+        solver = json.loads((out / "gait.json").read_text(encoding="utf-8"))["scalars"]["solver"]
         record.update({"iterations": solver.get("iterations"), "ipopt_wall_s": solver.get("time_s"),
                        "status": solver.get("status"), "start": solver.get("start")})
     return record
