@@ -10,6 +10,12 @@ compliant tendons, and a smooth ground-contact model), minimizing effort (cubed,
 jerk (2e-2) under left/right symmetry, duration in [0.4, 0.7] s, IPOPT tolerance 1e-3. This is
 what ``examples/gait2d.py`` of the repository runs, without the plots.
 
+The repository's examples (biosym 0.1.5) weight some constraints ``"1/BW"``, which biosym 0.1.12
+(the PyPI release) refuses: "Weight '1/BW' is deprecated and no longer supported: constraints that
+need body-weight normalization (e.g. 'dynamics') now apply it internally in Newtons ... Use a plain
+weight of 1.0 instead." The script runs copies of the two files with those weights 1.0, nothing
+else changed.
+
 Never import this module where walkassist's CasADi is imported (each tool in its own environment).
 
 Usage::
@@ -28,7 +34,9 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import resource
+import tempfile
 import time
 
 
@@ -54,6 +62,16 @@ def run_stage(name: str, yaml_path: str, force_rebuild: bool) -> dict:
             "objective": float(info.get("obj_val", float("nan")))}
 
 
+def current_yaml(example: str, folder: str) -> str:
+    """A copy of the example's YAML in ``folder`` with the ``"1/BW"`` weights 1.0 (see the module docstring)."""
+    with open(example, encoding="utf-8") as source:
+        text = re.sub(r'weight:\s*"1/BW"', "weight: 1.0", source.read())
+    copy = os.path.join(folder, os.path.basename(example))
+    with open(copy, "w", encoding="utf-8") as target:
+        target.write(text)
+    return copy
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repo", required=True, help="copy of biosym's repository (examples/, tests/models/)")
@@ -63,8 +81,10 @@ def main() -> None:
         os.environ["HOME"] = os.path.abspath(args.home)
     os.chdir(args.repo)
     # the first load builds the model's functions from the SymPy source; the walking stage reuses them
-    for name, force in (("standing", True), ("walking", False)):
-        print(json.dumps(run_stage(name, os.path.join("examples", f"{name}2d.yaml"), force)), flush=True)
+    with tempfile.TemporaryDirectory() as folder:
+        for name, force in (("standing", True), ("walking", False)):
+            example = current_yaml(os.path.join("examples", f"{name}2d.yaml"), folder)
+            print(json.dumps(run_stage(name, example, force)), flush=True)
 
 
 if __name__ == "__main__":
