@@ -10,11 +10,14 @@ compliant tendons, and a smooth ground-contact model), minimizing effort (cubed,
 jerk (2e-2) under left/right symmetry, duration in [0.4, 0.7] s, IPOPT tolerance 1e-3. This is
 what ``examples/gait2d.py`` of the repository runs, without the plots.
 
-The repository's examples (biosym 0.1.5) weight some constraints ``"1/BW"``, which biosym 0.1.12
-(the PyPI release) refuses: "Weight '1/BW' is deprecated and no longer supported: constraints that
-need body-weight normalization (e.g. 'dynamics') now apply it internally in Newtons ... Use a plain
-weight of 1.0 instead." The script runs copies of the two files with those weights 1.0, nothing
-else changed.
+The repository's examples were written for biosym 0.1.5; biosym 0.1.12 (the PyPI release) refuses
+them twice: it rejects the weight ``"1/BW"`` ("Weight '1/BW' is deprecated and no longer supported:
+constraints that need body-weight normalization (e.g. 'dynamics') now apply it internally in
+Newtons ... Use a plain weight of 1.0 instead.") and has no constraint classes ``ground_contact`` and
+``actuators`` ("Constraint class 'ground_contact' not found."): its ``dynamics`` constraint now runs
+the contact and actuator models and holds their constraints (``biosym/constraints/dynamics.py``,
+``calc_forces`` and ``get_n_constraints``). The script runs copies of the two files ported so: the
+``"1/BW"`` weights 1.0, the two constraints left out; nothing else changed.
 
 Never import this module where walkassist's CasADi is imported (each tool in its own environment).
 
@@ -34,7 +37,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import re
 import resource
 import tempfile
 import time
@@ -63,12 +65,22 @@ def run_stage(name: str, yaml_path: str, force_rebuild: bool) -> dict:
 
 
 def current_yaml(example: str, folder: str) -> str:
-    """A copy of the example's YAML in ``folder`` with the ``"1/BW"`` weights 1.0 (see the module docstring)."""
+    """A copy of the example's YAML in ``folder`` ported to biosym 0.1.12 (see the module docstring)."""
+    import yaml  # in biosym's environment (one of biosym's dependencies)
+
     with open(example, encoding="utf-8") as source:
-        text = re.sub(r'weight:\s*"1/BW"', "weight: 1.0", source.read())
+        config = yaml.safe_load(source)
+    kept = []
+    for constraint in config["collocation"]["constraints"]:
+        if constraint["name"] in ("ground_contact", "actuators"):
+            continue
+        if constraint.get("weight") == "1/BW":
+            constraint["weight"] = 1.0
+        kept.append(constraint)
+    config["collocation"]["constraints"] = kept
     copy = os.path.join(folder, os.path.basename(example))
     with open(copy, "w", encoding="utf-8") as target:
-        target.write(text)
+        yaml.safe_dump(config, target)
     return copy
 
 
