@@ -49,7 +49,7 @@ def seconds_until(deadline: str | None) -> float:
     """Seconds from now to HH:MM UTC today (infinite without a deadline)."""
     if deadline is None:
         return float("inf")
-    now = datetime.datetime.now(datetime.timezone.utc)
+    now = datetime.datetime.now(datetime.UTC)
     hours, minutes = (int(part) for part in deadline.split(":"))
     return (now.replace(hour=hours, minute=minutes, second=0, microsecond=0) - now).total_seconds()
 
@@ -71,7 +71,9 @@ def run_child(name: str, command: list[str], log: Path, cpu_limit: float, deadli
     print(f"\n--- {name}: {' '.join(command)} (log {log}; load average {load:.2f})", flush=True)
     wall, cpu = time.perf_counter(), children_cpu()
     with open(log, "w", encoding="utf-8") as out:
-        child = subprocess.Popen(command, stdout=out, stderr=subprocess.STDOUT, cwd=cwd, preexec_fn=limit_cpu)
+        # this process starts no threads, so preexec_fn is safe here
+        child = subprocess.Popen(command, stdout=out, stderr=subprocess.STDOUT, cwd=cwd,
+                                 preexec_fn=limit_cpu)  # noqa: PLW1509
         try:
             code = child.wait(timeout=None if timeout == float("inf") else timeout)
             why = "" if code == 0 else f"exit {code}" + (" (CPU limit)" if code in (-24, -9) else "")
@@ -92,7 +94,7 @@ def json_lines(text: str) -> list[dict]:
 
 def casadi_t_proc(text: str) -> float:
     """CPU time of the last solve in CasADi's timing table (``total | t_proc ...``), s."""
-    total = re.findall(r"^\s*total\s*\|\s*([\d.]+)\s*(ms|s|ks)", text, flags=re.M)
+    total = re.findall(r"^\s*total\s*\|\s*([\d.]+)\s*(ms|s|ks)", text, flags=re.MULTILINE)
     return float(total[-1][0]) * {"ms": 1e-3, "s": 1.0, "ks": 1e3}[total[-1][1]] if total else float("nan")
 
 
@@ -179,7 +181,7 @@ def main():
     args = parser.parse_args()
     work = args.workdir or Path(tempfile.mkdtemp(prefix="bench_field_"))
     work.mkdir(parents=True, exist_ok=True)
-    print(f"field benchmark {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC, "
+    print(f"field benchmark {datetime.datetime.now(datetime.UTC):%Y-%m-%d %H:%M} UTC, "
           f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}; CPU limit {args.cpu_limit:g} s per child")
     ours = walkassist_gait(args, work)
     print(f"walkassist gait --speed {args.speed:g}: {describe(ours)}; kept {ours.get('start')}: "

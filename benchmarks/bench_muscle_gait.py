@@ -50,14 +50,14 @@ def run_moco(osim_python: str, example_dir: Path) -> dict:
     script = Path(__file__).resolve().with_name("moco_walking_metabolics.py")
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     done = subprocess.run([osim_python, str(script), "--example-dir", str(example_dir)],
-                          cwd=example_dir, capture_output=True, text=True)
+                          cwd=example_dir, capture_output=True, text=True, check=False)
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if done.returncode != 0:
         raise RuntimeError(f"Moco's example failed (exit {done.returncode}): {(done.stdout + done.stderr)[-2000:]}")
     moco = json.loads(done.stdout.strip().splitlines()[-1])
     moco["child_cpu_s"] = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
     # CasADi's timing table, printed by Moco after the solve: "total  |  655.02 s (...)  1.61ks (...)"
-    total = re.findall(r"^\s*total\s*\|\s*([\d.]+)\s*(ms|s|ks)", done.stdout, flags=re.M)
+    total = re.findall(r"^\s*total\s*\|\s*([\d.]+)\s*(ms|s|ks)", done.stdout, flags=re.MULTILINE)
     scale = {"ms": 1e-3, "s": 1.0, "ks": 1e3}
     moco["ipopt_t_proc_s"] = float(total[-1][0]) * scale[total[-1][1]] if total else float("nan")
     return moco
