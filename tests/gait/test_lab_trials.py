@@ -261,7 +261,7 @@ def test_a_two_plate_trial_gives_the_predicted_gaits_eq2_and_step1_design(tmp_pa
     trial = two_plate("default")
     measured = read(write_opensim_trial(trial, tmp_path), model=gait.model)
     assert measured.objective == pytest.approx(gait.objective, rel=0.02)
-    ours, theirs = (optimize_placement(g, stiffness=5000.0, seed=2023) for g in (measured, gait))
+    ours, theirs = (optimize_placement(g, stiffness=5000.0) for g in (measured, gait))
     # the same spring: the same two bodies, each end on the same side of its band (sign of v);
     # which end is called 1 does not matter
     ends = lambda p: {p.body1: np.sign(p.v1), p.body2: np.sign(p.v2)}  # noqa: E731
