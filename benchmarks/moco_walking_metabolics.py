@@ -25,12 +25,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import resource
 import time
 
 import opensim as osim
+
+# the example's periodicity and bounds, shared with its predictive problem (this folder)
+from moco_walking_prediction import add_symmetry, set_bounds
 
 MUSCLES = ("hamstrings", "bifemsh", "glut_max", "iliopsoas", "rect_fem", "vasti", "gastroc", "soleus", "tib_ant")
 
@@ -64,34 +66,14 @@ def build(example_dir: str):
     track.set_final_time(0.47008941 - 1e-7)
     study = track.initialize()
     problem = study.updProblem()
-    symmetry = osim.MocoPeriodicityGoal("symmetry")
-    problem.addGoal(symmetry)
-    model = processor.process()
-    model.initSystem()
-    names = model.getStateVariableNames()
-    for i in range(model.getNumStateVariables()):
-        state = names.getitem(i)
-        mirrored = state.replace("_r", "_l") if "_r" in state else state.replace("_l", "_r")
-        if state.startswith("/jointset") and ("_r" in state or "_l" in state):
-            symmetry.addStatePair(osim.MocoPeriodicityGoalPair(state, mirrored))
-        elif state.startswith("/jointset") and "pelvis_tx/value" not in state:
-            symmetry.addStatePair(osim.MocoPeriodicityGoalPair(state))
-        elif state.endswith("/activation"):
-            symmetry.addStatePair(osim.MocoPeriodicityGoalPair(state, mirrored))
-    symmetry.addControlPair(osim.MocoPeriodicityGoalPair("/lumbarAct"))
+    add_symmetry(problem, processor)
     osim.MocoControlGoal.safeDownCast(problem.updGoal("control_effort")).setWeight(0.1)
     metabolic_goal = osim.MocoOutputGoal("met", 0.1)
     problem.addGoal(metabolic_goal)
     metabolic_goal.setOutputPath("/metabolic_cost|total_metabolic_rate")
     metabolic_goal.setDivideByDisplacement(True)
     metabolic_goal.setDivideByMass(True)
-    deg = math.pi / 180.0
-    for path, bounds in (("groundPelvis/pelvis_tilt", [-20 * deg, -10 * deg]), ("groundPelvis/pelvis_tx", [0, 1]),
-                         ("groundPelvis/pelvis_ty", [0.75, 1.25]), ("hip_l/hip_flexion_l", [-10 * deg, 60 * deg]),
-                         ("hip_r/hip_flexion_r", [-10 * deg, 60 * deg]), ("knee_l/knee_angle_l", [-50 * deg, 0]),
-                         ("knee_r/knee_angle_r", [-50 * deg, 0]), ("ankle_l/ankle_angle_l", [-15 * deg, 25 * deg]),
-                         ("ankle_r/ankle_angle_r", [-15 * deg, 25 * deg]), ("lumbar/lumbar", [0, 20 * deg])):
-        problem.setStateInfo(f"/jointset/{path}/value", bounds)
+    set_bounds(problem)
     solver = osim.MocoCasADiSolver.safeDownCast(study.updSolver())
     solver.resetProblem(problem)
     solver.set_num_mesh_intervals(50)
