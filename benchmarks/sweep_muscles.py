@@ -6,7 +6,7 @@ examples/nuckols2020_muscles.toml --out DIR``): ``python benchmarks/sweep_muscle
 For every condition's gait (``DIR/gaits/``), from its muscle states
 (:meth:`walkassist.gait.Gait.muscle_outputs`): the cycle-mean metabolic power of each muscle
 group, both legs, W/kg, and its change against the speed's unassisted gait; and at the ankle,
-over the right leg's stance (right foot load above 20 N), the soleus's force-weighted mean
+over the right leg's stance (right foot load above 20 N, as ``Gait.stance_fraction``), the soleus's force-weighted mean
 normalized fibre length ``sum(F_T l~_M) / sum(F_T)`` (the plateau of the active force-length
 curve is at 1; a fibre working shorter needs more activation per newton) and its peak tendon force
 in maximal isometric forces, and the tibialis anterior's mean activation in stance (its
@@ -24,12 +24,11 @@ from pathlib import Path
 import numpy as np
 
 from walkassist.gait import Gait
+from walkassist.model.contact import CONTACT_THRESHOLD_N
 
 #: Muscle groups of the nine units per leg (both legs summed).
 GROUPS = {"soleus": ("soleus",), "gastroc": ("gastroc",), "tib_ant": ("tib_ant",), "vasti": ("vasti",),
           "hamstrings": ("hamstrings", "bifemsh"), "glut_max": ("glut_max",), "hip flexors": ("iliopsoas", "rect_fem")}
-#: Right-foot load that counts as stance, N (as Gait.stance_fraction).
-STANCE_N = 20.0
 
 
 def cycle_mean(time: np.ndarray, values: np.ndarray) -> float:
@@ -47,7 +46,7 @@ def muscle_figures(gait: Gait) -> dict[str, float]:
     for group, units in GROUPS.items():
         rows = [names.index(f"{unit}_{side}") for unit in units for side in "rl"]
         figures[f"{group}_W_per_kg"] = cycle_mean(gait.time, power[rows].sum(axis=0)) / mass
-    stance = gait.foot_force("r")[:, 1] > STANCE_N
+    stance = gait.foot_force("r")[:, 1] > CONTACT_THRESHOLD_N  # as Gait.stance_fraction
     soleus = names.index("soleus_r")
     force = np.asarray(outputs.tendon_forces, float)[soleus]
     length = np.asarray(outputs.normalized_fiber_lengths, float)[soleus]
