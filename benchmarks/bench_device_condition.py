@@ -9,8 +9,8 @@ building the device NLP (the prediction NLP with the spring's law in the dynamic
 variables and IPOPT's functions), and the solve from the unassisted gait with the clutch window
 re-solved until it agrees with the solution's gait events. Printed: each part's wall time, IPOPT's
 iterations and time, the window's rounds, and a second condition on the built NLP (another
-stiffness: what every further condition of a sweep costs). The body is the configuration's;
-torque-driven (the muscle-driven prediction is not part of the gait NLP yet).
+stiffness: what every further condition of a sweep costs). The body and its actuation are the
+configuration's (``examples/nuckols2020_muscles.toml``: muscle-driven, metabolic objective).
 Target (issue): one muscle-driven condition <= 60 s on an idle machine.
 """
 
