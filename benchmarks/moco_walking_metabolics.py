@@ -26,13 +26,12 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import resource
 import time
 
 import opensim as osim
 
-# the example's periodicity and bounds, shared with its predictive problem (this folder)
-from moco_walking_prediction import add_symmetry, set_bounds
+# the example's periodicity, bounds and solver settings, shared with its predictive problem (this folder)
+from moco_walking_prediction import add_symmetry, cpu_seconds, set_bounds, set_example_solver
 
 MUSCLES = ("hamstrings", "bifemsh", "glut_max", "iliopsoas", "rect_fem", "vasti", "gastroc", "soleus", "tib_ant")
 
@@ -76,19 +75,8 @@ def build(example_dir: str):
     set_bounds(problem)
     solver = osim.MocoCasADiSolver.safeDownCast(study.updSolver())
     solver.resetProblem(problem)
-    solver.set_num_mesh_intervals(50)
-    solver.set_verbosity(0)
-    solver.set_optim_solver("ipopt")
-    solver.set_optim_convergence_tolerance(1e-4)
-    solver.set_optim_constraint_tolerance(1e-4)
-    solver.set_optim_max_iterations(10000)
+    set_example_solver(solver, verbosity=0, max_iterations=10000)
     return study
-
-
-def cpu_seconds() -> float:
-    """User + system CPU time of this process (all threads), s."""
-    usage = resource.getrusage(resource.RUSAGE_SELF)
-    return usage.ru_utime + usage.ru_stime
 
 
 def main() -> None:

@@ -88,6 +88,16 @@ def add_symmetry(problem, processor) -> None:
     symmetry.addControlPair(osim.MocoPeriodicityGoalPair("/lumbarAct"))
 
 
+def set_example_solver(solver, verbosity: int, max_iterations: int) -> None:
+    """The examples' MocoCasADiSolver settings: 50 mesh intervals, IPOPT, tolerances 1e-4."""
+    solver.set_num_mesh_intervals(50)
+    solver.set_verbosity(verbosity)
+    solver.set_optim_solver("ipopt")
+    solver.set_optim_convergence_tolerance(1e-4)
+    solver.set_optim_constraint_tolerance(1e-4)
+    solver.set_optim_max_iterations(max_iterations)
+
+
 def set_bounds(problem) -> None:
     """The example's bounds on the coordinates' values."""
     for path, bounds in BOUNDS:
@@ -145,12 +155,7 @@ def prediction_study(guess_file: str):
     problem.setTimeBounds(0, [0.4, 0.6])
     set_bounds(problem)
     solver = study.initCasADiSolver()
-    solver.set_num_mesh_intervals(50)
-    solver.set_verbosity(2)
-    solver.set_optim_solver("ipopt")
-    solver.set_optim_convergence_tolerance(1e-4)
-    solver.set_optim_constraint_tolerance(1e-4)
-    solver.set_optim_max_iterations(1000)
+    set_example_solver(solver, verbosity=2, max_iterations=1000)
     solver.setGuessFile(guess_file)
     return study
 
