@@ -31,6 +31,7 @@ from ...errors import InputError
 from ...gait import Gait, normative
 from ...gait.data.reference import speed_range
 from ...optimize import load_placement, load_stiffness
+from ...study.pipeline import LANDSCAPE_FILE
 
 #: Name of a saved design: one path component of letters, digits, ``.``, ``_``, ``-``, not starting with a dot.
 DESIGN_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,63}")
@@ -207,7 +208,7 @@ def _study_gait_folders(folder: Path) -> list[Path]:
 
 def _stored_landscape(folder: Path) -> tuple[float, Path] | None:
     """``(speed, path)`` of a study's ``landscape.json`` when it is there and names its speed."""
-    path = folder / "landscape.json"
+    path = folder / LANDSCAPE_FILE
     if not path.is_file():
         return None
     try:
