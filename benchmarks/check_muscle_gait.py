@@ -1,7 +1,7 @@
 """Muscle-driven metabolic-optimal gaits at the paper's speeds against people: kinetics, metabolic cost, EMG timing.
 
 Run: ``python benchmarks/check_muscle_gait.py [--speeds 0.9 1.1 1.3 1.5] [--prior-weight 100]
-[--nodes 50] [--out DIR] [--figure FILE.png] [--json FILE]``; ``--gaits DIR ...`` scores saved
+[--nodes 50] [--no-toes] [--out DIR] [--figure FILE.png] [--json FILE]``; ``--gaits DIR ...`` scores saved
 gait folders (e.g. a sweep's unassisted gaits) instead of predicting.
 
 Every speed is predicted as ``walkassist gait --actuation muscles`` does (``predict`` from the two
@@ -123,6 +123,8 @@ def main():
                         help="tracking_weight (default: PredictSettings.for_muscles()'s)")
     parser.add_argument("--nodes", type=int, default=50)
     parser.add_argument("--processes", type=int, default=2)
+    parser.add_argument("--toes", action=argparse.BooleanOptionalAction, default=None,
+                        help="a toe segment on each foot (default: HumanModel's, with toes when muscle-driven)")
     parser.add_argument("--out", type=Path, help="save the gait folders here (<out>/gait_<speed>)")
     parser.add_argument("--figure", type=Path, help="the activation timing figure (png)")
     parser.add_argument("--json", type=Path)
@@ -134,8 +136,9 @@ def main():
     if args.prior_weight is not None:
         fields["tracking_weight"] = args.prior_weight
     settings = PredictSettings.for_muscles(**fields)
-    print(f"muscle-driven metabolic gaits: 1.70 m, 70 kg, nodes {args.nodes}, prior weight {settings.tracking_weight:g}")
-    model = HumanModel(actuation="muscles")
+    model = HumanModel(actuation="muscles", toes=args.toes)
+    print(f"muscle-driven metabolic gaits: 1.70 m, 70 kg, {'with' if model.toes else 'without'} toes, nodes {args.nodes}, "
+          f"prior weight {settings.tracking_weight:g}")
     gaits, rows = {}, {}
     saved = {} if args.gaits is None else {gait.speed: gait for gait in map(Gait.load, args.gaits)}
     for speed in sorted(saved) if saved else args.speeds:

@@ -167,6 +167,22 @@ def test_gait_second_order_flag_checks_and_reports_the_kept_optimum(tmp_path, mo
     assert saved["scalars"]["solver"]["second_order"]["passed"] is passed
 
 
+@pytest.mark.parametrize("options,toes", [((), False), (("--actuation", "muscles"), True),
+                                          (("--actuation", "muscles", "--no-toes"), False), (("--toes",), True)])
+def test_gait_toes_follow_the_body_default_unless_told(tmp_path, monkeypatch, options, toes):
+    """``walkassist gait`` builds the body HumanModel builds: toes when muscle-driven, unless
+    ``--toes``/``--no-toes`` says otherwise (a stand-in solver records the body it is given)."""
+    bodies = []
+
+    def recording_predict(model, speed, **kwargs):
+        bodies.append(model)
+        raise SolverError("stand-in prediction", "Not_Solved")
+
+    monkeypatch.setattr(walkassist.gait, "predict", recording_predict)
+    invoke("gait", "--speed", "1.3", *options, "--out", str(tmp_path / "g"))
+    assert [body.toes for body in bodies] == [toes]
+
+
 @pytest.mark.parametrize("interrupt,code", [(KeyboardInterrupt, 130),
                                             (walkassist.core.signals.Terminated, 143)])
 def test_interrupt_is_reported_as_one_word(tmp_path, monkeypatch, interrupt, code):

@@ -310,7 +310,7 @@ def test_gait_muscle_states_are_checked(body):
         Gait.from_motion(body, 1.2, gait.time, gait.q, gait.qd, gait.qdd,
                          muscle_states={**good, "activation": np.zeros((20, n))})
     with pytest.raises(InputError, match="gait.muscle_states"):
-        Gait.from_motion(HumanModel(), 1.2, gait.time, gait.q, gait.qd, gait.qdd, muscle_states=good)
+        Gait.from_motion(HumanModel(toes=body.toes), 1.2, gait.time, gait.q, gait.qd, gait.qdd, muscle_states=good)
 
 
 # ------------------------------------------------------------------------------ solves (slow)

@@ -412,6 +412,16 @@ def test_human_model_actuation_option():
     assert model.to_dict()["actuation"] == "muscles"
 
 
+def test_the_muscle_driven_body_has_toes_unless_told_otherwise():
+    """Toes by default with muscles only; an explicit choice wins either way and survives the record."""
+    assert HumanModel(actuation="muscles").toes and not HumanModel().toes
+    assert not HumanModel(actuation="muscles", toes=False).toes and HumanModel(toes=True).toes
+    for model in (HumanModel(actuation="muscles"), HumanModel(actuation="muscles", toes=False)):
+        assert HumanModel.from_dict(model.to_dict()).toes == model.toes
+    with pytest.raises(InputError, match="toes"):
+        HumanModel(actuation="muscles", toes="yes")
+
+
 def test_opensim_export_writes_the_muscles(tmp_path):
     """The .osim of a muscle-driven model: 18 DeGrooteFregly2016Muscle with our parameters and the
     mapped paths, every path point on an exported body and every coordinate socket on a joint."""

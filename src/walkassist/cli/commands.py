@@ -269,6 +269,9 @@ def config_command(show: bool, check: str | None, population: bool, muscles: boo
 @click.option("--actuation", type=click.Choice(["torques", "muscles"]), default="torques", show_default=True,
               help="Predicted only: ideal joint torques (the paper's body) or nine muscle-tendon units per leg at "
                    "hip, knee and ankle (De Groote 2016, compliant tendons, Bhargava 2004 metabolics).")
+@click.option("--toes/--no-toes", default=None,
+              help="Predicted only: a toe segment on each foot, hinged at the metatarsophalangeal joint (passive). "
+                   "Default: with toes when muscle-driven, without with torques (HumanModel's default).")
 @click.option("--objective", type=click.Choice(["eq2", "metabolic"]), default=None,
               help="Predicted only: eq2 (total positive joint power, paper Eq. 2) or metabolic (metabolic energy "
                    "per distance; muscles only). Default: eq2 with torques, metabolic with muscles.")
@@ -287,7 +290,7 @@ def gait_command(ctx, speed: float | None, height: float, mass: float, source: s
                  c3d: tuple[Path, ...], marker_file: Path | None, moments: tuple[Path, ...], grf: tuple[Path, ...],
                  external_loads: tuple[Path, ...], start: float | None, osim: Path | None, only_leg: str | None,
                  cutoff_hz: float, restarts: int, nodes: int | None, second_order: bool, actuation: str,
-                 objective: str | None, device_file: Path | None, allow_invalid: bool, out: Path) -> int:
+                 toes: bool | None, objective: str | None, device_file: Path | None, allow_invalid: bool, out: Path) -> int:
     """Make a gait (predicted, normative or from a lab's files), save it and validate it.
 
     Predicted (default): minimize total positive joint power (paper Eq. 2), as
@@ -325,7 +328,7 @@ def gait_command(ctx, speed: float | None, height: float, mass: float, source: s
     c3d = _c3d_trials(c3d)
     _check_gait_options(ctx, speed, source, kinematics, c3d, grf, external_loads, moments)
     _check_out(out, "gait.json", "gait folder")
-    body = HumanModel(height, mass, actuation=actuation)
+    body = HumanModel(height, mass, actuation=actuation, toes=toes)
     settings = None
     data_route = bool(kinematics or c3d)
     trials = None
@@ -402,7 +405,7 @@ def _validation_status(validation, out: Path, allow_invalid: bool) -> int:
 #: Options of ``walkassist gait`` that only data gaits take, and those only predicted gaits take; and
 #: those of the OpenSim-files route that a C3D trial does not take.
 _DATA_ONLY = ("moments", "grf", "external_loads", "start", "osim", "only_leg", "cutoff_hz")
-_PREDICTED_ONLY = ("restarts", "nodes", "second_order", "actuation", "objective", "device_file")
+_PREDICTED_ONLY = ("restarts", "nodes", "second_order", "actuation", "toes", "objective", "device_file")
 _OPENSIM_FILES_ONLY = ("moments", "grf", "external_loads", "osim")
 
 

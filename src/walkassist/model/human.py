@@ -112,7 +112,7 @@ class HumanModel:
         models (the torso's centre of mass 3.24 cm behind the lumbar joint's vertical, 34.6 cm
         above it); 0 puts it on the axis at de Leva's longitudinal position. Neck and head stay on
         the axis.
-    toes : bool
+    toes : bool, optional
         Add a toe segment to each foot (11 bodies, 13 coordinates): ``toes_r``/``toes_l`` hinged to
         the foot at the metatarsophalangeal joint (``mtp_angle_r``/``mtp_angle_l``, toes up
         positive) at :data:`MTP_FRACTION` of the foot length, on the sole. The joint is passive
@@ -120,6 +120,10 @@ class HumanModel:
         Eq. 2 counts the actuated joints). The foot and toes together keep de Leva's foot mass,
         centre of mass and moment of inertia at ``mtp_angle = 0``. Without ``contact`` the contact
         points are :data:`TOE_MODEL_CONTACT_POINTS`; points beyond the joint ride on the toes.
+        Default (None): with toes when muscle-driven, without when torque-driven. The muscle-driven
+        body rolls over its toes as PredSim's models do; without them it left the ground at 56 %
+        of the cycle against people's 62-65 % and met neither ankle power target, with them at
+        60-62 % and ankle power r 0.91-0.96 at 0.9-1.5 m/s (docs/muscles.md, "With toes").
     mtp_stiffness, mtp_damping : float
         Passive metatarsophalangeal moment ``tau = -k q - d qd``: ``k`` N m/rad (0-200) and ``d``
         N m s/rad (0-20); used only with ``toes``.
@@ -150,7 +154,7 @@ class HumanModel:
 
     def __init__(self, height: float = 1.70, mass: float = 70.0,
                  contact: ContactParameters | None = None, gravity: float = 9.81, lumbar_angle_deg: float = 11.5,
-                 trunk_com_angle_deg: float = 5.4, toes: bool = False, mtp_stiffness: float = MTP_STIFFNESS,
+                 trunk_com_angle_deg: float = 5.4, toes: bool | None = None, mtp_stiffness: float = MTP_STIFFNESS,
                  mtp_damping: float = MTP_DAMPING, actuation: str = "torques"):
         finite_number("height", height, *HEIGHT_RANGE_M, f"a number in {HEIGHT_RANGE_M[0]}-{HEIGHT_RANGE_M[1]} m")
         finite_number("mass", mass, *MASS_RANGE_KG, f"a number in {MASS_RANGE_KG[0]}-{MASS_RANGE_KG[1]} kg")
@@ -159,9 +163,8 @@ class HumanModel:
         self.lumbar_angle_deg = float(lumbar_angle_deg)
         finite_number("trunk_com_angle_deg", trunk_com_angle_deg, -30.0, 30.0, "a number in -30.0-30.0 deg")
         self.trunk_com_angle_deg = float(trunk_com_angle_deg)
-        if not isinstance(toes, (bool, np.bool_)):
+        if toes is not None and not isinstance(toes, (bool, np.bool_)):
             raise InputError("toes", toes, "true or false")
-        self.toes = bool(toes)
         finite_number("mtp_stiffness", mtp_stiffness, 0.0, 200.0, "a number in 0.0-200.0 N m/rad")
         finite_number("mtp_damping", mtp_damping, 0.0, 20.0, "a number in 0.0-20.0 N m s/rad")
         self.mtp_stiffness = float(mtp_stiffness)
@@ -169,6 +172,7 @@ class HumanModel:
         if not isinstance(actuation, str) or actuation not in ACTUATIONS:
             raise InputError("actuation", actuation, f"one of {', '.join(ACTUATIONS)}")
         self.actuation = actuation
+        self.toes = actuation == "muscles" if toes is None else bool(toes)
         self.coordinate_names = COORDINATE_NAMES + (TOE_COORDINATE_NAMES if self.toes else ())
         self.body_names = BODY_NAMES + (TOE_BODY_NAMES if self.toes else ())
         #: Coordinates without an actuator, besides the pelvis's: their generalized force is the
