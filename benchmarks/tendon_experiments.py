@@ -1,8 +1,8 @@
 """The triceps surae's tendon and the muscle-driven gait: one parameter at a time, unassisted and with the ankle spring.
 
 Run: ``python benchmarks/tendon_experiments.py --label NAME [--achilles-stiffness 25]
-[--slack soleus=0.95 gastroc=0.95] [--condition-prior 300] [--speeds 1.3] [--sweep]
-[--out DIR]``; one variant per run, a JSON line appended to ``DIR/results.jsonl``.
+[--slack soleus=0.95 gastroc=0.95] [--condition-prior 300] [--prior-without ankle_angle_r ankle_angle_l]
+[--speeds 1.3] [--sweep] [--out DIR]``; one variant per run, a JSON line appended to ``DIR/results.jsonl``.
 
 The variant's body is the 1.70 m, 70 kg muscle-driven body with
 :class:`walkassist.model.muscles.MuscleSettings` changed as given (the Achilles tendon's ``kT``,
@@ -44,6 +44,7 @@ from pathlib import Path
 
 import numpy as np
 
+import walkassist.gait.problems.predict as predict_module
 import walkassist.model.human as human_module
 from walkassist import HumanModel
 from walkassist.errors import SolverError
@@ -150,12 +151,24 @@ def run_sweep_conditions(prior: float | None) -> tuple[list[dict], float, dict]:
     return rows, time.perf_counter() - start, record
 
 
+def prior_without(targets, left_out: tuple, *args, **kwargs) -> dict:
+    """``targets``' prior curves without the coordinates ``left_out``."""
+    curves = targets(*args, **kwargs)
+    unknown = [name for name in left_out if name not in curves]
+    if unknown:
+        raise SystemExit(f"--prior-without: {', '.join(unknown)} not in the prior ({', '.join(curves)})")
+    return {name: curve for name, curve in curves.items() if name not in left_out}
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--label", required=True)
     parser.add_argument("--achilles-stiffness", type=float, default=MuscleSettings.achilles_tendon_stiffness)
     parser.add_argument("--slack", nargs="*", default=[], metavar="UNIT=FACTOR")
     parser.add_argument("--condition-prior", type=float)
+    parser.add_argument("--prior-without", nargs="*", default=[], metavar="COORDINATE",
+                        help="leave these coordinates out of the kinematic prior, unassisted and with the spring "
+                             "(e.g. ankle_angle_r ankle_angle_l)")
     parser.add_argument("--speeds", type=float, nargs="*", default=[1.3])
     parser.add_argument("--sweep", action="store_true")
     parser.add_argument("--out", type=Path, default=Path("tendon-experiments"))
@@ -163,10 +176,14 @@ def main() -> int:
     factors = tuple((unit, float(value)) for unit, value in (item.split("=") for item in args.slack))
     settings = MuscleSettings(achilles_tendon_stiffness=args.achilles_stiffness, tendon_slack_length_factors=factors)
     human_module.MuscleActuation = functools.partial(MuscleActuation, settings=settings)
+    if args.prior_without:
+        predict_module.prior_targets = functools.partial(prior_without, predict_module.prior_targets,
+                                                         tuple(args.prior_without))
     record = {"label": args.label, "achilles_tendon_stiffness": args.achilles_stiffness,
-              "tendon_slack_length_factors": factors, "condition_prior": args.condition_prior}
+              "tendon_slack_length_factors": factors, "condition_prior": args.condition_prior,
+              "prior_without": args.prior_without}
     print(f"{args.label}: kT(Achilles) {args.achilles_stiffness:g}, slack factors {factors or 'none'}, "
-          f"condition prior {args.condition_prior}", flush=True)
+          f"condition prior {args.condition_prior}, prior without {args.prior_without or 'none'}", flush=True)
     model = HumanModel(actuation="muscles")
     soleus = model.muscles.parameters[model.muscles.muscle_names.index("soleus_r")]
     print(f"  soleus_r: l_s {soleus.tendon_slack_length:.4f} m, l_opt {soleus.optimal_fiber_length:.4f} m, "
