@@ -417,6 +417,8 @@ def test_a_muscle_driven_study_reports_the_metabolic_cost(tmp_path):
     from walkassist.study.config import muscle_config
 
     data = muscle_config().model_dump(mode="json")
+    assert data["model"]["toes"]
+    data["model"]["toes"] = False  # the study's records are what is checked here; the fixture's gait has toes
     data["gait"].update({"speeds_m_s": [MUSCLE_SPEED], "nodes": MUSCLE_NODES})
     data["placement"].update({"speed_m_s": MUSCLE_SPEED, "landscape_resolution": 0})
     data["transfer"]["enabled"] = False
