@@ -299,8 +299,8 @@ def gait_command(ctx, speed: float | None, height: float, mass: float, source: s
     or the best of it and its RESTARTS perturbed restarts (at least 4 if it still fails
     validation).
 
-    --actuation muscles: the muscle-driven body (walkassist.model.muscles), by default with the
-    metabolic objective and the muscle-driven weights (walkassist.gait.PredictSettings.for_muscles);
+    --actuation muscles: the muscle-driven body (walkassist.model.muscles), with toes unless
+    --no-toes, by default with the metabolic objective and the muscle-driven weights (walkassist.gait.PredictSettings.for_muscles);
     gait.json then holds the cost of transport and muscles.csv the activations, tendon forces and
     metabolic power of every muscle.
 
