@@ -300,9 +300,9 @@ def gait_command(ctx, speed: float | None, height: float, mass: float, source: s
     validation).
 
     --actuation muscles: the muscle-driven body (walkassist.model.muscles), with toes unless
-    --no-toes, by default with the metabolic objective and the muscle-driven weights (walkassist.gait.PredictSettings.for_muscles);
-    gait.json then holds the cost of transport and muscles.csv the activations, tendon forces and
-    metabolic power of every muscle.
+    --no-toes, by default with the metabolic objective and the muscle-driven weights
+    (walkassist.gait.PredictSettings.for_muscles); gait.json then holds the cost of transport and
+    muscles.csv the activations, tendon forces and metabolic power of every muscle.
 
     --source normative: the average adult of Bovi et al. (2011) at SPEED, scaled to the body.
 
