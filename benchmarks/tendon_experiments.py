@@ -2,7 +2,8 @@
 
 Run: ``python benchmarks/tendon_experiments.py --label NAME [--achilles-stiffness 25]
 [--slack soleus=0.95 gastroc=0.95] [--condition-prior 300] [--prior-without ankle_angle_r ankle_angle_l]
-[--speeds 1.3] [--sweep] [--out DIR]``; one variant per run, a JSON line appended to ``DIR/results.jsonl``.
+[--speeds 1.3] [--sweep] [--sweep-from-speed 1.3] [--out DIR]``; one variant per run, a JSON line appended to
+``DIR/results.jsonl``.
 
 The variant's body is the 1.70 m, 70 kg muscle-driven body with
 :class:`walkassist.model.muscles.MuscleSettings` changed as given (the Achilles tendon's ``kT``,
@@ -19,7 +20,10 @@ tendon slack length factors per unit). Printed and recorded:
    :func:`walkassist.study.sweep.run_sweep` solves it, in this process: the unassisted gait from
    the default starts, each condition re-predicted from it with the spring, the unassisted gait
    again from every condition's gait and, if one is lower, the conditions again from it (one
-   round; the sweep allows a second). ``--condition-prior`` sets the prior's weight of the
+   round; the sweep allows a second). With ``--sweep-from-speed V`` (one of ``--speeds``) the unassisted
+   1.25 m/s gait is one solve from the variant's unassisted gait at ``V`` instead of the default
+   starts (at 1.25 m/s the 1.3 m/s gait leads to a lower optimum than the normative starts,
+   docs/devices.md). ``--condition-prior`` sets the prior's weight of the
    conditions only (the gait held closer to Bovi's angles with the device on; the changes are also
    given against the unassisted gait re-solved at that weight). Per condition: the
    net metabolic change, the soleus fibre length, its peak force and the tibialis anterior's
@@ -107,8 +111,9 @@ def sweep_rows(gaits: dict, baseline, plan: dict) -> list[dict]:
     return rows
 
 
-def run_sweep_conditions(prior: float | None) -> tuple[list[dict], float, dict]:
-    """The 1.25 m/s conditions as :func:`walkassist.study.sweep.run_sweep` solves them (module item 2)."""
+def run_sweep_conditions(prior: float | None, unassisted_start=None) -> tuple[list[dict], float, dict]:
+    """The 1.25 m/s conditions as :func:`walkassist.study.sweep.run_sweep` solves them (module item 2),
+    the unassisted gait from the default starts or, given, from the gait ``unassisted_start``."""
     config = load_config(CONFIG)
     plan = sweep_plan(config, speeds=[SWEEP_SPEED])
     model = config.model.human_model()
@@ -117,7 +122,8 @@ def run_sweep_conditions(prior: float | None) -> tuple[list[dict], float, dict]:
     description = next(d for d in config.devices if d["name"] == plan["device"])  # the swept device, mirrored
     cache = NLPCache()
     start = time.perf_counter()
-    baseline = predict(model, SWEEP_SPEED, settings=settings, processes=1, cache=cache)
+    baseline = predict(model, SWEEP_SPEED, settings=settings, processes=1, cache=cache,
+                       initial_guess=unassisted_start)
 
     def conditions(reference):
         out = {}
@@ -171,6 +177,8 @@ def main() -> int:
                              "(e.g. ankle_angle_r ankle_angle_l)")
     parser.add_argument("--speeds", type=float, nargs="*", default=[1.3])
     parser.add_argument("--sweep", action="store_true")
+    parser.add_argument("--sweep-from-speed", type=float,
+                        help="solve the sweep's unassisted gait from the variant's gait at this one of --speeds")
     parser.add_argument("--out", type=Path, default=Path("tendon-experiments"))
     args = parser.parse_args()
     factors = tuple((unit, float(value)) for unit, value in (item.split("=") for item in args.slack))
@@ -190,6 +198,10 @@ def main() -> int:
           f"kT {soleus.tendon_stiffness:g}", flush=True)
     settings_gait = PredictSettings.for_muscles(collocation=CollocationSettings(nodes=50))
     record["unassisted"] = []
+    if args.sweep_from_speed is not None and args.sweep_from_speed not in args.speeds:
+        parser.error(f"--sweep-from-speed {args.sweep_from_speed:g} is not one of --speeds")
+    record["sweep_from_speed"] = args.sweep_from_speed
+    gaits = {}
     for speed in args.speeds:
         wall, cpu = time.perf_counter(), cpu_seconds()
         try:
@@ -198,6 +210,7 @@ def main() -> int:
             record["unassisted"].append({"speed": speed, "failed": str(error)})
             print(f"  {speed} m/s failed: {error}", flush=True)
             continue
+        gaits[speed] = gait
         row = unassisted_row(gait, time.perf_counter() - wall, cpu_seconds() - cpu)
         record["unassisted"].append(row)
         print(f"  {speed} m/s: it {row['iterations']}, {row['wall_s']:.0f} s wall, {row['cpu_s']:.0f} s CPU, "
@@ -210,7 +223,7 @@ def main() -> int:
               f"TA a {row['tib_ant_stance_activation']:.3f}", flush=True)
     if args.sweep:
         cpu = cpu_seconds()
-        rows, wall, reference = run_sweep_conditions(args.condition_prior)
+        rows, wall, reference = run_sweep_conditions(args.condition_prior, gaits.get(args.sweep_from_speed))
         changes = {r["k"]: r["metabolic_change_pct"] for r in rows}
         solved = {k: c for k, c in changes.items() if c is not None}
         signs = 1 + sum(sign(solved[k]) == s for k, s in MEASURED_SIGN.items() if k in solved)
