@@ -15,6 +15,12 @@ from scipy.integrate import solve_ivp
 from walkassist import HumanModel
 from walkassist.errors import InputError, SolverError
 from walkassist.gait import (
+    DEFAULT_STARTS,
+    FALLBACK_STARTS,
+    MUSCLE_DEFAULT_STARTS,
+    MUSCLE_FALLBACK_STARTS,
+    NAMED_STARTS,
+    NORMATIVE_STARTS,
     CollocationSettings,
     Gait,
     PredictSettings,
@@ -419,7 +425,7 @@ def test_predict_speeds_keeps_the_best_start_of_every_speed(monkeypatch):
     assert list(gaits) == [1.1, 1.3]
     assert gaits[1.1].solver["start"] == "normative tracking, free trunk"
     assert gaits[1.3].solver["start"] == "normative tracking"
-    assert sorted(calls) == sorted((v, module.NORMATIVE_STARTS[s]) for v in (1.1, 1.3) for s in module.DEFAULT_STARTS)
+    assert sorted(calls) == sorted((v, NORMATIVE_STARTS[s]) for v in (1.1, 1.3) for s in DEFAULT_STARTS)
     calls.clear()
     assert not warmed  # serial solves build the NLP where they run
     # one speed, two processes: its two starts run in the workers (the parent records no call),
@@ -533,16 +539,16 @@ def test_restarts_keep_the_lowest_objective_of_the_best_and_its_perturbations(mo
     module, guesses = _stand_in_solves(monkeypatch, objective)
     model = HumanModel()
     monkeypatch.setattr(module, "validate", lambda gait: SimpleNamespace(passed=True))
-    best = predict_best(model, SPEED, module.DEFAULT_STARTS, fallback=module.FALLBACK_STARTS, processes=1, restarts=2)
-    assert guesses[:2] == list(module.DEFAULT_STARTS) and all(isinstance(g, Gait) for g in guesses[2:])
+    best = predict_best(model, SPEED, DEFAULT_STARTS, fallback=FALLBACK_STARTS, processes=1, restarts=2)
+    assert guesses[:2] == list(DEFAULT_STARTS) and all(isinstance(g, Gait) for g in guesses[2:])
     assert len(guesses) == 4
     labels = ["restart 1 from normative tracking, free trunk", "restart 2 from normative tracking, free trunk"]
-    assert list(best.solver["starts"]) == [*(module.NORMATIVE_STARTS[s] for s in module.DEFAULT_STARTS), *labels]
+    assert list(best.solver["starts"]) == [*(NORMATIVE_STARTS[s] for s in DEFAULT_STARTS), *labels]
     assert best.solver["start"] == labels[1] and best.solver["objective_nlp"] == pytest.approx(0.6)
     assert set(best.solver["start_objectives_W_per_kg"]) == set(best.solver["starts"])
     for bad in (-1, 101, 1.5, True):
         with pytest.raises(InputError, match="restarts"):
-            predict_best(model, SPEED, module.DEFAULT_STARTS, processes=1, restarts=bad)
+            predict_best(model, SPEED, DEFAULT_STARTS, processes=1, restarts=bad)
 
 
 def test_fallback_restarts_are_solved_only_when_the_kept_gait_fails_validation(monkeypatch):
@@ -556,14 +562,14 @@ def test_fallback_restarts_are_solved_only_when_the_kept_gait_fails_validation(m
 
     def solve(**kwargs):
         guesses.clear()
-        return predict_best(model, SPEED, module.DEFAULT_STARTS, fallback=module.FALLBACK_STARTS, processes=1,
+        return predict_best(model, SPEED, DEFAULT_STARTS, fallback=FALLBACK_STARTS, processes=1,
                             **kwargs)
 
     solve(fallback_restarts=3)
-    assert guesses == list(module.DEFAULT_STARTS)
+    assert guesses == list(DEFAULT_STARTS)
     realistic[0] = False
     best = solve(fallback_restarts=3)
-    assert guesses[:3] == [*module.DEFAULT_STARTS, *module.FALLBACK_STARTS] and len(guesses) == 6
+    assert guesses[:3] == [*DEFAULT_STARTS, *FALLBACK_STARTS] and len(guesses) == 6
     assert all(isinstance(g, Gait) for g in guesses[3:])
     assert best.solver["start"] == "restart 3 from normative tracking, free pelvis"
     assert len(solve(restarts=5, fallback_restarts=3).solver["starts"]) == 3 + 5
@@ -582,31 +588,69 @@ def test_fallback_starts_are_solved_only_when_no_start_converges(monkeypatch):
     model = HumanModel()
     realistic = [True]
     monkeypatch.setattr(module, "validate", lambda gait: SimpleNamespace(passed=realistic[0]))
-    best = predict_best(model, SPEED, module.DEFAULT_STARTS, fallback=module.FALLBACK_STARTS, fallback_restarts=0,
+    best = predict_best(model, SPEED, DEFAULT_STARTS, fallback=FALLBACK_STARTS, fallback_restarts=0,
                         processes=1)
-    assert calls == list(module.DEFAULT_STARTS) and best.solver["start"] == "normative tracking"
+    assert calls == list(DEFAULT_STARTS) and best.solver["start"] == "normative tracking"
     calls.clear()
     # converged but unrealistic: the fallback is solved too, the lowest J of all kept
     realistic[0] = False
-    best = predict_best(model, SPEED, module.DEFAULT_STARTS, fallback=module.FALLBACK_STARTS, fallback_restarts=0,
+    best = predict_best(model, SPEED, DEFAULT_STARTS, fallback=FALLBACK_STARTS, fallback_restarts=0,
                         processes=1)
-    assert calls == [*module.DEFAULT_STARTS, *module.FALLBACK_STARTS]
-    assert set(best.solver["starts"]) == {module.NORMATIVE_STARTS[s] for s in calls}
+    assert calls == [*DEFAULT_STARTS, *FALLBACK_STARTS]
+    assert set(best.solver["starts"]) == {NORMATIVE_STARTS[s] for s in calls}
     assert best.solver["start"] == "normative tracking"  # equal J: the first start
     realistic[0] = True
     calls.clear()
-    failing.update(module.DEFAULT_STARTS)
-    best = predict_best(model, SPEED, module.DEFAULT_STARTS, fallback=module.FALLBACK_STARTS, fallback_restarts=0,
+    failing.update(DEFAULT_STARTS)
+    best = predict_best(model, SPEED, DEFAULT_STARTS, fallback=FALLBACK_STARTS, fallback_restarts=0,
                         processes=1)
-    assert calls == [*module.DEFAULT_STARTS, *module.FALLBACK_STARTS]
+    assert calls == [*DEFAULT_STARTS, *FALLBACK_STARTS]
     assert best.solver["start"] == "normative tracking, free pelvis"
     assert best.solver["starts"]["normative tracking"] == "failed: Maximum_Iterations_Exceeded"
-    failing.update(module.FALLBACK_STARTS)
+    failing.update(FALLBACK_STARTS)
     with pytest.raises(SolverError, match="start normative"):
-        predict_best(model, SPEED, module.DEFAULT_STARTS, fallback=module.FALLBACK_STARTS, fallback_restarts=0,
+        predict_best(model, SPEED, DEFAULT_STARTS, fallback=FALLBACK_STARTS, fallback_restarts=0,
                      processes=1)
     with pytest.raises(InputError, match=r"fallback\[0\]"):
-        predict_best(model, SPEED, module.DEFAULT_STARTS, fallback=["standing"], processes=1)
+        predict_best(model, SPEED, DEFAULT_STARTS, fallback=["standing"], processes=1)
+
+
+def test_a_muscle_body_starts_from_its_torque_driven_twins_prediction(monkeypatch):
+    """A muscle-driven body's default starts are MUSCLE_DEFAULT_STARTS: the torque-driven start
+    solves the twin (same body, toes included, torque-driven defaults on the same mesh, its default
+    starts, no fallback) first and the muscle-driven prediction from that gait, labelled
+    "torque-driven prediction"; the free-trunk and free-pelvis trackings are the fallback; the
+    start is refused with a one-line error where a start key is checked."""
+    module, guesses = _stand_in_solves(monkeypatch, lambda start, solves: 1.0 if isinstance(start, Gait) else 2.0)
+    bodies, settings_seen = [], []
+    stand_in = module.solve_prediction
+
+    def recording(model, speed, initial_guess, *, settings=None, **kwargs):
+        bodies.append(model)
+        settings_seen.append(settings)
+        return stand_in(model, speed, initial_guess, settings=settings, **kwargs)
+
+    monkeypatch.setattr(module, "solve_prediction", recording)
+    realistic = [True]
+    monkeypatch.setattr(module, "validate", lambda gait: SimpleNamespace(passed=realistic[0]))
+    model = HumanModel(actuation="muscles")
+    muscle_settings = PredictSettings.for_muscles(collocation=CollocationSettings(nodes=12))
+    best = predict(model, SPEED, settings=muscle_settings, processes=1)
+    assert MUSCLE_DEFAULT_STARTS == ("torque_prediction", "normative")
+    assert guesses[:2] == list(DEFAULT_STARTS) and isinstance(guesses[2], Gait) and guesses[3:] == ["normative"]
+    twin = bodies[0]
+    assert twin.actuation == "torques" and twin.toes and all(b is model for b in bodies[2:])
+    assert {k: v for k, v in twin.to_dict().items() if k != "actuation"} == \
+        {k: v for k, v in model.to_dict().items() if k != "actuation"}
+    assert settings_seen[0] == PredictSettings(collocation=muscle_settings.collocation)
+    assert list(best.solver["starts"]) == [NAMED_STARTS["torque_prediction"], NORMATIVE_STARTS["normative"]]
+    assert best.solver["start"] == best.solver["initial_guess"] == "torque-driven prediction"
+    realistic[0] = False
+    guesses.clear()
+    predict_best(model, SPEED, settings=muscle_settings, processes=1, fallback_restarts=0)
+    assert guesses[4:] == list(MUSCLE_FALLBACK_STARTS)
+    with pytest.raises(InputError, match=r"starts\[0\]"):
+        predict_best(model, SPEED, ["torque"], processes=1)
 
 
 def test_predict_by_default_is_the_multi_start_of_the_cli_and_the_study(monkeypatch):
@@ -618,15 +662,15 @@ def test_predict_by_default_is_the_multi_start_of_the_cli_and_the_study(monkeypa
     realistic = [True]
     monkeypatch.setattr(module, "validate", lambda gait: SimpleNamespace(passed=realistic[0]))
     gait = predict(model, SPEED, processes=1)
-    assert guesses == list(module.DEFAULT_STARTS)
+    assert guesses == list(DEFAULT_STARTS)
     assert gait.solver["start"] == "normative tracking, free trunk" and gait.solver["objective_nlp"] == 1.0
     guesses.clear()
     assert predict_best(model, SPEED, processes=1).solver["starts"] == gait.solver["starts"]
-    assert guesses == list(module.DEFAULT_STARTS)
+    assert guesses == list(DEFAULT_STARTS)
     realistic[0] = False
     guesses.clear()
     failing = predict(model, SPEED, processes=1)
-    assert guesses[:3] == [*module.DEFAULT_STARTS, *module.FALLBACK_STARTS]
+    assert guesses[:3] == [*DEFAULT_STARTS, *FALLBACK_STARTS]
     assert len(guesses) == 3 + module.FALLBACK_RESTARTS and all(isinstance(g, Gait) for g in guesses[3:])
     assert len(failing.solver["starts"]) == 3 + module.FALLBACK_RESTARTS
     with pytest.raises(InputError, match="restarts"):

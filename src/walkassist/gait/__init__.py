@@ -21,10 +21,12 @@ from .nlp.collocation import CollocationSettings
 from .problems.multistart import (FALLBACK_RESTARTS, Optima, Optimum, predict, predict_best, predict_optima,
                                   predict_speeds)
 from .problems.settings import PredictSettings
-from .problems.starts import DEFAULT_STARTS, FALLBACK_STARTS, NORMATIVE_STARTS, perturbed_start
+from .problems.starts import (DEFAULT_STARTS, FALLBACK_STARTS, MUSCLE_DEFAULT_STARTS, MUSCLE_FALLBACK_STARTS,
+                              NAMED_STARTS, NORMATIVE_STARTS, perturbed_start)
 from .problems.track import TrackSettings, track, track_reference
 
 __all__ = ["CollocationSettings", "DEFAULT_STARTS", "FALLBACK_RESTARTS", "FALLBACK_STARTS", "Gait", "NLPCache",
-           "NORMATIVE_STARTS", "Optima", "Optimum", "PredictSettings", "TrackSettings", "TrialSet", "from_c3d",
+           "MUSCLE_DEFAULT_STARTS", "MUSCLE_FALLBACK_STARTS", "NAMED_STARTS", "NORMATIVE_STARTS", "Optima", "Optimum",
+           "PredictSettings", "TrackSettings", "TrialSet", "from_c3d",
            "from_data", "hip_in_pelvis_of_osim", "mean_gait", "normative", "perturbed_start", "predict", "predict_best",
            "predict_optima", "predict_speeds", "reference_at", "synthetic_gait", "track", "track_reference", "validate"]

@@ -607,6 +607,12 @@ class HumanModel:
             vel += [v[0], v[1]]
         return ca.Function("points", [q, qd], [ca.vertcat(*pos), ca.vertcat(*vel)], ["q", "qd"], ["pos", "vel"])
 
+    def with_actuation(self, actuation: str) -> "HumanModel":
+        """The same body (segments, contact, toes) driven by ``actuation`` (one of
+        :data:`ACTUATIONS`), e.g. the torque-driven twin of a muscle-driven body."""
+        return HumanModel(self.height, self.mass, self.contact, self.gravity, self.lumbar_angle_deg,
+                          self.trunk_com_angle_deg, self.toes, self.mtp_stiffness, self.mtp_damping, actuation)
+
     def to_opensim(self, path, devices: Sequence = ()) -> None:
         """Write the model as an OpenSim 4.x ``.osim`` file (see :mod:`walkassist.model.opensim`).
 

@@ -7,10 +7,11 @@ summary schema are documented in ``docs/outputs.md``.
 
 Notes
 -----
-**Gaits.** Every speed is predicted from the two normative starts of
-:data:`walkassist.gait.predict.DEFAULT_STARTS` (the tracking solution of the Bovi 2011 angles
-and pelvis tilt with trunk and head upright, and with the upper body free; the free-pelvis
-start if neither converges) in its stage ``gait_<v>``, which keeps the lower NLP objective
+**Gaits.** Every speed is predicted from the body's default starts
+(:func:`walkassist.gait.problems.starts.default_starts`; torque-driven: the tracking solution of the
+Bovi 2011 angles and pelvis tilt with trunk and head upright, and with the upper body free, the
+free-pelvis start if neither converges; muscle-driven: the torque-driven twin's gait and the upright
+tracking) in its stage ``gait_<v>``, which keeps the lower NLP objective
 (the problem has several local optima and neither start always reaches the better one,
 docs/gait.md). The starts of a speed run one after the other in the
 stage's process, sharing the prediction NLP (its construction costs about as much as a solve);
@@ -46,7 +47,7 @@ from ..formats.tables import TRANSLATIONS
 from ..gait import CollocationSettings, Gait, PredictSettings, normative, predict_best, predict_optima, validate
 from ..gait.data.result import METABOLIC_SCALARS
 from ..gait.problems.multistart import continuation_plan
-from ..gait.problems.starts import DEFAULT_STARTS
+from ..gait.problems.starts import default_starts
 from ..optimize import (load_placement, load_stiffness, optimize_stiffness, placement_table,
                         stiffness_sensitivity, transfer_table)
 from ..optimize.landscape import landscape_from_dict, landscape_of_placement, placement_landscape
@@ -133,10 +134,12 @@ def _gait_stage(context: StageContext) -> None:
 
     config = context.config
     speed, source = context.params["speed_m_s"], context.params["initial_guess"]
-    starts = list(DEFAULT_STARTS) if source == NORMATIVE else [Gait.load(context.upstream[source]), *DEFAULT_STARTS]
+    model, settings = config.model.human_model(), predict_settings(config.gait)
     # predict(model, speed)'s solves (predict_best's defaults) with any continuation start first; one
     # process: the starts share the prediction NLP (built once); the study runs speeds in parallel
-    model, settings = config.model.human_model(), predict_settings(config.gait)
+    starts = list(default_starts(model))
+    if source != NORMATIVE:
+        starts.insert(0, Gait.load(context.upstream[source]))
     if context.params.get("optima"):  # the same solves; every distinct optimum saved for the design spread
         predict_optima(model, speed, starts, settings=settings, processes=1, restarts=config.gait.restarts,
                        cache=context.cache).save(context.out)
@@ -174,7 +177,7 @@ def _normative_gait_stage(context: StageContext) -> None:
 def gait_stages(config) -> list[Stage]:
     """One stage ``gait_<v>`` per speed, in solve order (module Notes).
 
-    Each solves its speed from the normative starts of :data:`walkassist.gait.predict.DEFAULT_STARTS`
+    Each solves its speed from the body's default starts (:func:`walkassist.gait.problems.starts.default_starts`)
     (with continuation also from ``gait_<source>``) and keeps the lowest NLP objective; it writes
     the :class:`~walkassist.gait.Gait` (``gait.save``: gait.json, kinematics.mot, moments.csv, ...;
     every start's objective in ``gait.json``) plus ``validation.json`` and ``validation.txt``

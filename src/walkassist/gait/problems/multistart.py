@@ -31,9 +31,10 @@ from ...core.checks import check_flag, check_integer, finite_number
 from .predict import check_prediction, prepare_solver, solve_prediction
 from .settings import PredictSettings
 from .starts import (
-    DEFAULT_STARTS,
-    FALLBACK_STARTS,
-    NORMATIVE_STARTS,
+    NAMED_STARTS,
+    TORQUE_START,
+    default_starts,
+    fallback_starts,
     perturbed_start,
     start_label,
     prepare_normative_starts,
@@ -71,8 +72,8 @@ def predict(model: HumanModel, speed: float, *, settings: PredictSettings | None
             processes: int = 2, device=None, cache: NLPCache | None = None) -> Gait:
     """Predict the gait at ``speed`` that minimizes total positive joint power (paper Eq. 2).
 
-    By default the gait of ``walkassist gait`` and of a study: :func:`predict_best` from
-    :data:`~.starts.DEFAULT_STARTS`, with :data:`~.starts.FALLBACK_STARTS` and
+    By default the gait of ``walkassist gait`` and of a study: :func:`predict_best` from the
+    body's default starts (:func:`~.starts.default_starts`), with its fallback starts and
     :data:`FALLBACK_RESTARTS` when the kept gait fails :func:`~walkassist.gait.validate`. Given
     ``initial_guess``, one solve from that start (:func:`.predict.solve_prediction`).
 
@@ -85,11 +86,12 @@ def predict(model: HumanModel, speed: float, *, settings: PredictSettings | None
     initial_guess : Gait or str, optional
         None (the default): the best of the normative starts, as above. Otherwise one solve
         from this start: a gait (e.g. the solution at a nearby speed), or a key of
-        :data:`~.starts.NORMATIVE_STARTS`: ``"normative"`` starts from the dynamically consistent
+        :data:`~.starts.NAMED_STARTS`: ``"normative"`` starts from the dynamically consistent
         tracking solution of the normative leg angles and pelvis tilt with trunk and head
         upright, ``"normative_free_trunk"`` from that with the upper body free,
         ``"normative_free_pelvis"`` from that of the leg angles alone (tracking limited to
-        :data:`~.starts.TRACKING_START_MAX_ITERATIONS`).
+        :data:`~.starts.TRACKING_START_MAX_ITERATIONS`), ``"torque_prediction"`` from the gait
+        the body's torque-driven twin predicts (:func:`torque_start`).
     second_order : bool
         Also check that the solution is a strict local minimum (second-order sufficient
         conditions, :func:`walkassist.gait.nlp.optimality.second_order_check`; about 5 s at 50 nodes),
@@ -137,17 +139,48 @@ def predict(model: HumanModel, speed: float, *, settings: PredictSettings | None
         initial_guess, restarts = best, 0
     if restarts != 0:
         raise InputError("restarts", restarts, "0 with an initial_guess (one solve); restarts need the default starts")
-    return solve_prediction(model, speed, initial_guess, settings=settings, second_order=second_order, device=device,
-                            cache=cache)
+    return _solve_from(model, speed, settings, initial_guess, second_order, device, cache)
+
+
+def _solve_from(model, speed, settings, start, second_order, device, cache) -> Gait:
+    """:func:`.predict.solve_prediction` from ``start``, the torque-driven start
+    (:data:`~.starts.TORQUE_START`) made first by :func:`torque_start`."""
+    if not (isinstance(start, str) and start == TORQUE_START):
+        return solve_prediction(model, speed, start, settings=settings, second_order=second_order, device=device,
+                                cache=cache)
+    gait = solve_prediction(model, speed, torque_start(model, speed, settings, cache), settings=settings,
+                            second_order=second_order, device=device, cache=cache)
+    gait.solver["initial_guess"] = NAMED_STARTS[TORQUE_START]
+    return gait
+
+
+def torque_start(model: HumanModel, speed: float, settings: PredictSettings | None, cache: NLPCache) -> Gait:
+    """The start :data:`~.starts.TORQUE_START`: the gait the torque-driven twin of ``model``
+    (:meth:`~walkassist.model.HumanModel.with_actuation`) predicts at ``speed`` from its default
+    starts (:func:`predict_best` in this process, without fallback or restarts: a start need not
+    pass the validation), with the torque-driven defaults of :class:`PredictSettings` on
+    ``settings``' collocation. Its NLPs are kept in a cache of their own inside ``cache``, so that
+    they do not replace the muscle-driven prediction's.
+
+    Raises
+    ------
+    SolverError
+        If no start of the torque-driven prediction converges.
+    """
+    speed, settings = check_prediction(model, speed, settings)
+    twin = model.with_actuation("torques")
+    return predict_best(twin, speed, settings=PredictSettings(collocation=settings.collocation), fallback=(),
+                        fallback_restarts=0, processes=1, cache=cache.get("torque start", None, NLPCache))
 
 
 def predict_or_error(model, speed, settings, initial_guess, second_order=False, device=None,
                      cache: NLPCache | None = None):
-    """One solve (:func:`.predict.solve_prediction`) from ``initial_guess`` (None: ``"normative"``),
-    with ``device`` worn, returning the :class:`SolverError` of a failed solve instead of raising it."""
+    """One solve (:func:`.predict.solve_prediction`) from ``initial_guess`` (None: ``"normative"``;
+    :data:`~.starts.TORQUE_START`: from :func:`torque_start`), with ``device`` worn, returning the
+    :class:`SolverError` of a failed solve instead of raising it."""
     try:
-        return solve_prediction(model, speed, "normative" if initial_guess is None else initial_guess,
-                                settings=settings, second_order=second_order, device=device, cache=cache)
+        return _solve_from(model, speed, settings, "normative" if initial_guess is None else initial_guess,
+                           second_order, device, NLPCache() if cache is None else cache)
     except SolverError as error:
         return error
 
@@ -191,7 +224,7 @@ def _solve_starts(model, speed: float, settings: PredictSettings | None, starts,
                           min(processes, len(starts)), cache)
 
 
-def predict_best(model: HumanModel, speed: float, starts=DEFAULT_STARTS, *, fallback=FALLBACK_STARTS,
+def predict_best(model: HumanModel, speed: float, starts=None, *, fallback=None,
                  settings: PredictSettings | None = None, processes: int = 2, restarts: int = 0,
                  fallback_restarts: int = FALLBACK_RESTARTS, second_order: bool = False, device=None,
                  cache: NLPCache | None = None) -> Gait:
@@ -209,14 +242,16 @@ def predict_best(model: HumanModel, speed: float, starts=DEFAULT_STARTS, *, fall
     model : HumanModel
     speed : float
         m/s (0.7-1.8).
-    starts : sequence
+    starts : sequence, optional
         What :func:`predict` takes as ``initial_guess``: a :class:`Gait`, a key of
-        :data:`~.starts.NORMATIVE_STARTS` or None (``"normative"``); default :data:`~.starts.DEFAULT_STARTS`.
-    fallback : sequence
+        :data:`~.starts.NAMED_STARTS` or None (``"normative"``); default (None) the body's,
+        :func:`~.starts.default_starts` (:data:`~.starts.DEFAULT_STARTS` for a torque-driven body,
+        :data:`~.starts.MUSCLE_DEFAULT_STARTS` for a muscle-driven one).
+    fallback : sequence, optional
         Starts solved only if none of ``starts`` converges, or if the converged one with the
         lowest ``J`` fails :func:`~walkassist.gait.validate` (realism against Bovi et al. 2011);
-        the lowest ``J`` of all is then kept. Same kinds as ``starts``; default
-        :data:`~.starts.FALLBACK_STARTS`, ``()`` for none.
+        the lowest ``J`` of all is then kept. Same kinds as ``starts``; default (None) the body's,
+        :func:`~.starts.fallback_starts`; ``()`` for none.
     settings : PredictSettings, optional
     processes : int
         Worker processes (fork); 1 solves in this process.
@@ -255,8 +290,8 @@ def predict_best(model: HumanModel, speed: float, starts=DEFAULT_STARTS, *, fall
                                            fallback_restarts, second_order, device, cache))
 
 
-def predict_optima(model: HumanModel, speed: float, starts=DEFAULT_STARTS, *, margin_pct: float | None = None,
-                   fallback=FALLBACK_STARTS, settings: PredictSettings | None = None, processes: int = 2,
+def predict_optima(model: HumanModel, speed: float, starts=None, *, margin_pct: float | None = None,
+                   fallback=None, settings: PredictSettings | None = None, processes: int = 2,
                    restarts: int = 0, fallback_restarts: int = FALLBACK_RESTARTS, second_order: bool = False,
                    device=None, cache: NLPCache | None = None) -> "Optima":
     """Every distinct optimum that :func:`predict_best` reaches from its starts (and fallback, and restarts).
@@ -294,14 +329,15 @@ def _solve_every_start(model, speed, starts, fallback, settings, processes, rest
                        device, cache) -> tuple[list, list[str]]:
     """The solves of :func:`predict_best`: ``(outcomes, labels)``, one Gait or SolverError and one
     distinct label per start, in the order solved (the starts, any fallback, any restarts)."""
-    starts, fallback = list(starts), list(fallback)
+    starts = list(default_starts(model) if starts is None else starts)
+    fallback = list(fallback_starts(model) if fallback is None else fallback)
     if not starts:
-        raise InputError("starts", starts, "at least one start (a Gait, a key of NORMATIVE_STARTS or None)")
+        raise InputError("starts", starts, "at least one start (a Gait, a key of NAMED_STARTS or None)")
     for name, group in (("starts", starts), ("fallback", fallback)):
         for k, start in enumerate(group):
-            if not (start is None or isinstance(start, Gait) or (isinstance(start, str) and start in NORMATIVE_STARTS)):
+            if not (start is None or isinstance(start, Gait) or (isinstance(start, str) and start in NAMED_STARTS)):
                 raise InputError(f"{name}[{k}]", start,
-                                 f"a walkassist.gait.Gait, None or one of {sorted(NORMATIVE_STARTS)}")
+                                 f"a walkassist.gait.Gait, None or one of {sorted(NAMED_STARTS)}")
     check_integer("restarts", restarts, 0, 100)
     check_integer("fallback_restarts", fallback_restarts, 0, 100)
     check_flag("second_order", second_order)
@@ -600,11 +636,11 @@ def select_optima(outcomes, labels, margin_pct: float | None = None) -> Optima:
 
 
 def _best_or_error(cache: NLPCache, model, speed, starts, settings, processes=1):
-    """:func:`predict_best` of ``starts`` (and :data:`~.starts.FALLBACK_STARTS`), by default one
+    """:func:`predict_best` of ``starts`` (and the body's fallback starts), by default one
     after the other in this process (they share the prediction NLP of ``cache``), returning the
     SolverError when none converges."""
     try:
-        return predict_best(model, speed, starts, fallback=FALLBACK_STARTS, settings=settings, processes=processes,
+        return predict_best(model, speed, starts, settings=settings, processes=processes,
                             fallback_restarts=FALLBACK_RESTARTS, cache=cache)
     except SolverError as error:
         return error
@@ -614,8 +650,8 @@ def predict_speeds(model: HumanModel, speeds, *, settings: PredictSettings | Non
                    processes: int = 2, progress=None, cache: NLPCache | None = None) -> dict[float, Gait]:
     """Predict gaits at several speeds, each the best optimum of several starts.
 
-    Without continuation (the default, as in a study) every speed is solved from its two
-    normative starts (:data:`DEFAULT_STARTS`), one after the other (sharing the NLP), the speeds
+    Without continuation (the default, as in a study) every speed is solved from the body's
+    default starts (:func:`~.starts.default_starts`), one after the other (sharing the NLP), the speeds
     in ``processes`` worker processes (with fewer speeds than processes, the starts of each speed
     in parallel instead, as :func:`predict_best`). With ``continuation=True`` the speeds are solved in the
     order of :func:`continuation_plan` (nearest 1.3 m/s first): each from the solution at the
@@ -654,10 +690,10 @@ def predict_speeds(model: HumanModel, speeds, *, settings: PredictSettings | Non
     solved: dict[float, Gait] = {}
     if not continuation:
         if len(plan) >= processes:
-            outcomes = map_in_workers(_best_or_error, [(model, v, DEFAULT_STARTS, settings) for v, _ in plan],
+            outcomes = map_in_workers(_best_or_error, [(model, v, None, settings) for v, _ in plan],
                                       processes, cache)
         else:  # fewer speeds than workers: the starts of each speed in parallel instead
-            outcomes = [_best_or_error(cache, model, v, DEFAULT_STARTS, settings, processes) for v, _ in plan]
+            outcomes = [_best_or_error(cache, model, v, None, settings, processes) for v, _ in plan]
         for (v, _), outcome in zip(plan, outcomes):
             if isinstance(outcome, SolverError):
                 raise outcome
@@ -666,8 +702,8 @@ def predict_speeds(model: HumanModel, speeds, *, settings: PredictSettings | Non
                 progress(v, outcome)
         return {v: solved[v] for v in speeds}
     for v, source in plan:
-        starts = list(DEFAULT_STARTS) if source is None else [solved[source], *DEFAULT_STARTS]
-        solved[v] = predict_best(model, v, starts, fallback=FALLBACK_STARTS, settings=settings, processes=processes,
+        starts = list(default_starts(model)) if source is None else [solved[source], *default_starts(model)]
+        solved[v] = predict_best(model, v, starts, settings=settings, processes=processes,
                                  fallback_restarts=FALLBACK_RESTARTS, cache=cache)
         if progress is not None:
             progress(v, solved[v])

@@ -32,11 +32,39 @@ NORMATIVE_STARTS = {"normative": "normative tracking",
 NORMATIVE_START_OPTIONS = {"normative": {"pelvis_tilt": True, "upright": True},
                            "normative_free_trunk": {"pelvis_tilt": True, "upright": False},
                            "normative_free_pelvis": {"pelvis_tilt": False, "upright": False}}
-#: The starts :func:`predict_best` is given by the CLI, :func:`predict_speeds` and the study, and
-#: the ones solved only when none of those gives a converged gait that passes :func:`validate`
-#: (docs/gait.md gives the measurements).
+#: The start of a muscle-driven prediction from the gait its torque-driven twin predicts
+#: (:meth:`~walkassist.model.HumanModel.with_actuation`, the torque-driven default path without
+#: fallback or restarts): a dynamically consistent motion whose joint moments the muscles can
+#: produce, where a normative tracking's moments reach 3-4 N m/kg in loading response (measured
+#: 2026-12-24, docs/muscles.md "The torque-driven start").
+TORQUE_START = "torque_prediction"
+#: Every named start (a key of :data:`NORMATIVE_STARTS` or :data:`TORQUE_START`) and its label.
+NAMED_STARTS = {**NORMATIVE_STARTS, TORQUE_START: "torque-driven prediction"}
+#: The starts :func:`predict_best` is given by the CLI, :func:`predict_speeds` and the study for a
+#: torque-driven body, and the ones solved only when none of those gives a converged gait that
+#: passes :func:`validate` (docs/gait.md gives the measurements).
 DEFAULT_STARTS = ("normative", "normative_free_trunk")
 FALLBACK_STARTS = ("normative_free_pelvis",)
+#: The same for a muscle-driven body: the torque-driven start and the normative one first, the
+#: free-trunk and free-pelvis trackings as the fallback (measured 2026-12-24 at 0.9-1.5 m/s,
+#: docs/muscles.md "The torque-driven start": the free-trunk start never gave the lowest objective
+#: beside the torque-driven one, and took the longest).
+MUSCLE_DEFAULT_STARTS = (TORQUE_START, "normative")
+MUSCLE_FALLBACK_STARTS = ("normative_free_trunk", "normative_free_pelvis")
+
+
+def default_starts(model: HumanModel) -> tuple[str, ...]:
+    """The default starts of a prediction on ``model``: :data:`MUSCLE_DEFAULT_STARTS` for a
+    muscle-driven body, :data:`DEFAULT_STARTS` otherwise."""
+    return MUSCLE_DEFAULT_STARTS if model.actuation == "muscles" else DEFAULT_STARTS
+
+
+def fallback_starts(model: HumanModel) -> tuple[str, ...]:
+    """The fallback starts of a prediction on ``model`` (:data:`MUSCLE_FALLBACK_STARTS` or
+    :data:`FALLBACK_STARTS`)."""
+    return MUSCLE_FALLBACK_STARTS if model.actuation == "muscles" else FALLBACK_STARTS
+
+
 #: IPOPT iteration limit of the tracking that makes a normative start: a tracking that needs more
 #: is dropped as a start (measured: the one tracking that needed more, 2610 iterations with the
 #: tilt at 0.8 m/s, led to an optimum with twice the free-pelvis start's positive work).
@@ -109,7 +137,7 @@ def prepare_normative_starts(model: HumanModel, speed: float, collocation: Collo
     track them (:func:`normative_start`)."""
     coarse = tracking_collocation(collocation, min(collocation.nodes, TRACKING_START_NODES))
     for pelvis_tilt in dict.fromkeys(NORMATIVE_START_OPTIONS[start]["pelvis_tilt"] for start in starts
-                                     if isinstance(start, str)):
+                                     if isinstance(start, str) and start in NORMATIVE_START_OPTIONS):
         prepare_reference_tracking(model, speed, coarse, pelvis_tilt=pelvis_tilt, cache=cache)
 
 
@@ -166,8 +194,8 @@ def perturbed_start(gait: Gait, seed: int, degrees: float = RESTART_DEGREES, har
 
 
 def start_label(start: Gait | str | None) -> str:
-    """How a start is named in ``solver["starts"]``: a value of :data:`NORMATIVE_STARTS` or
+    """How a start is named in ``solver["starts"]``: a value of :data:`NAMED_STARTS` or
     ``"gait at 1.3 m/s"``."""
     if isinstance(start, Gait):
         return f"gait at {start.speed:g} m/s"
-    return NORMATIVE_STARTS["normative" if start is None else start]
+    return NAMED_STARTS["normative" if start is None else start]
