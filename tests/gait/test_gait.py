@@ -618,7 +618,7 @@ def test_fallback_starts_are_solved_only_when_no_start_converges(monkeypatch):
 def test_a_muscle_body_starts_from_its_torque_driven_twins_prediction(monkeypatch):
     """A muscle-driven body's default starts are MUSCLE_DEFAULT_STARTS: the torque-driven start
     solves the twin (same body, toes included, torque-driven defaults on the same mesh, its default
-    starts, no fallback) first and the muscle-driven prediction from that gait, labelled
+    path) first and the muscle-driven prediction from that gait, labelled
     "torque-driven prediction"; the free-trunk and free-pelvis trackings are the fallback; the
     start is refused with a one-line error where a start key is checked."""
     module, guesses = _stand_in_solves(monkeypatch, lambda start, solves: 1.0 if isinstance(start, Gait) else 2.0)
@@ -645,10 +645,12 @@ def test_a_muscle_body_starts_from_its_torque_driven_twins_prediction(monkeypatc
     assert settings_seen[0] == PredictSettings(collocation=muscle_settings.collocation)
     assert list(best.solver["starts"]) == [NAMED_STARTS["torque_prediction"], NORMATIVE_STARTS["normative"]]
     assert best.solver["start"] == best.solver["initial_guess"] == "torque-driven prediction"
-    realistic[0] = False
+    realistic[0] = False  # the twin's fallback and restarts too, then the muscle body's fallback
     guesses.clear()
     predict_best(model, SPEED, settings=muscle_settings, processes=1, fallback_restarts=0)
-    assert guesses[4:] == list(MUSCLE_FALLBACK_STARTS)
+    twin_solves = 3 + module.FALLBACK_RESTARTS
+    assert guesses[2:3] == list(FALLBACK_STARTS) and isinstance(guesses[twin_solves], Gait)
+    assert guesses[twin_solves + 1:] == ["normative", *MUSCLE_FALLBACK_STARTS]
     with pytest.raises(InputError, match=r"starts\[0\]"):
         predict_best(model, SPEED, ["torque"], processes=1)
 

@@ -84,7 +84,7 @@ def predict(model: HumanModel, speed: float, *, settings: PredictSettings | None
         Average forward walking speed, m/s (0.7-1.8).
     settings : PredictSettings, optional
     initial_guess : Gait or str, optional
-        None (the default): the best of the normative starts, as above. Otherwise one solve
+        None (the default): the best of the default starts, as above. Otherwise one solve
         from this start: a gait (e.g. the solution at a nearby speed), or a key of
         :data:`~.starts.NAMED_STARTS`: ``"normative"`` starts from the dynamically consistent
         tracking solution of the normative leg angles and pelvis tilt with trunk and head
@@ -156,11 +156,17 @@ def _solve_from(model, speed, settings, start, second_order, device, cache) -> G
 
 def torque_start(model: HumanModel, speed: float, settings: PredictSettings | None, cache: NLPCache) -> Gait:
     """The start :data:`~.starts.TORQUE_START`: the gait the torque-driven twin of ``model``
-    (:meth:`~walkassist.model.HumanModel.with_actuation`) predicts at ``speed`` from its default
-    starts (:func:`predict_best` in this process, without fallback or restarts: a start need not
-    pass the validation), with the torque-driven defaults of :class:`PredictSettings` on
-    ``settings``' collocation. Its NLPs are kept in a cache of their own inside ``cache``, so that
-    they do not replace the muscle-driven prediction's.
+    (:meth:`~walkassist.model.HumanModel.with_actuation`) predicts at ``speed`` by default
+    (:func:`predict_best` with its defaults, in this process: ``walkassist gait`` on that body),
+    with the torque-driven defaults of :class:`PredictSettings` on ``settings``' collocation. Its
+    NLPs are kept in a cache of their own inside ``cache``, so that they do not replace the
+    muscle-driven prediction's.
+
+    Notes
+    -----
+    With the twin's fallback and restarts (run when its gait fails the validation): at 1.5 m/s
+    (2026-12-24) the twin's gait after them led the muscle-driven prediction to an optimum that
+    passes the validation (J 3.893), the twin's first gait to one that fails it (J 4.220).
 
     Raises
     ------
@@ -169,8 +175,8 @@ def torque_start(model: HumanModel, speed: float, settings: PredictSettings | No
     """
     speed, settings = check_prediction(model, speed, settings)
     twin = model.with_actuation("torques")
-    return predict_best(twin, speed, settings=PredictSettings(collocation=settings.collocation), fallback=(),
-                        fallback_restarts=0, processes=1, cache=cache.get("torque start", None, NLPCache))
+    return predict_best(twin, speed, settings=PredictSettings(collocation=settings.collocation), processes=1,
+                        cache=cache.get("torque start", None, NLPCache))
 
 
 def predict_or_error(model, speed, settings, initial_guess, second_order=False, device=None,

@@ -33,8 +33,8 @@ NORMATIVE_START_OPTIONS = {"normative": {"pelvis_tilt": True, "upright": True},
                            "normative_free_trunk": {"pelvis_tilt": True, "upright": False},
                            "normative_free_pelvis": {"pelvis_tilt": False, "upright": False}}
 #: The start of a muscle-driven prediction from the gait its torque-driven twin predicts
-#: (:meth:`~walkassist.model.HumanModel.with_actuation`, the torque-driven default path without
-#: fallback or restarts): a dynamically consistent motion whose joint moments the muscles can
+#: (:meth:`~walkassist.model.HumanModel.with_actuation`, the torque-driven default path): a
+#: dynamically consistent motion whose joint moments the muscles can
 #: produce, where a normative tracking's moments reach 3-4 N m/kg in loading response (measured
 #: 2026-12-24, docs/muscles.md "The torque-driven start").
 TORQUE_START = "torque_prediction"
