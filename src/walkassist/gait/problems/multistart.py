@@ -335,6 +335,7 @@ def _solve_every_start(model, speed, starts, fallback, settings, processes, rest
                        device, cache) -> tuple[list, list[str]]:
     """The solves of :func:`predict_best`: ``(outcomes, labels)``, one Gait or SolverError and one
     distinct label per start, in the order solved (the starts, any fallback, any restarts)."""
+    check_prediction(model, speed, settings)  # a bad model, speed or settings is an InputError before any solve
     starts = list(default_starts(model) if starts is None else starts)
     fallback = list(fallback_starts(model) if fallback is None else fallback)
     if not starts:
