@@ -301,7 +301,8 @@ def gait_command(ctx, speed: float | None, height: float, mass: float, source: s
 
     --actuation muscles: the muscle-driven body (walkassist.model.muscles), with toes unless
     --no-toes, by default with the metabolic objective and the muscle-driven weights
-    (walkassist.gait.PredictSettings.for_muscles); gait.json then holds the cost of transport and
+    (walkassist.gait.PredictSettings.for_muscles), solved from the gait its torque-driven twin
+    predicts and from the upright normative start; gait.json then holds the cost of transport and
     muscles.csv the activations, tendon forces and metabolic power of every muscle.
 
     --source normative: the average adult of Bovi et al. (2011) at SPEED, scaled to the body.
