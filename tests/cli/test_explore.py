@@ -55,10 +55,11 @@ def make_study(root: Path) -> Path:
 
 
 @contextlib.contextmanager
-def explore_server(*args, timeout: float = 120.0):
-    """`walkassist explore ARGS --no-browser` in a child process; yields ``(process, base URL)``."""
+def explore_server(*args, timeout: float = 120.0, preexec_fn=None):
+    """`walkassist explore ARGS --no-browser` in a child process; yields ``(process, base URL)``.
+    ``preexec_fn``: the ``interruptible`` fixture's, for a server the test stops with SIGINT."""
     process = subprocess.Popen([sys.executable, "-m", "walkassist.cli", "explore", *map(str, args), "--no-browser"],
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=preexec_fn)
     lines = []
     reader = threading.Thread(target=lambda: lines.append(process.stdout.readline()), daemon=True)
     reader.start()
@@ -549,8 +550,9 @@ def test_host_names_and_the_warning_for_a_non_loopback_address(study, tmp_path):
 
 
 @pytest.mark.slow  # a real browser or server process (tens of seconds)
-def test_ctrl_c_stops_the_server_with_the_cli_s_interrupt_status(study, tmp_path):
-    with explore_server(study / "gait_1.10", "--designs", tmp_path / "d", "--host", "localhost") as (process, url):
+def test_ctrl_c_stops_the_server_with_the_cli_s_interrupt_status(study, tmp_path, interruptible):
+    with explore_server(study / "gait_1.10", "--designs", tmp_path / "d", "--host", "localhost",
+                        preexec_fn=interruptible) as (process, url):
         assert url.startswith("http://localhost:")
         assert request(url, "/api/catalogue")[0] == 200
         process.send_signal(signal.SIGINT)

@@ -74,9 +74,11 @@ def _cli(*args: str, **kwargs) -> subprocess.Popen:
                             stderr=subprocess.PIPE, text=True, **kwargs)
 
 
-def _population_cli(config: Path, out: Path, workers: int) -> subprocess.Popen:
-    """``walkassist population`` in a child process."""
-    return _cli("population", "--config", str(config), "--out", str(out), "--workers", str(workers))
+def _population_cli(config: Path, out: Path, workers: int, preexec_fn=None) -> subprocess.Popen:
+    """``walkassist population`` in a child process (``preexec_fn``: the ``interruptible`` fixture's,
+    for a child the test interrupts)."""
+    return _cli("population", "--config", str(config), "--out", str(out), "--workers", str(workers),
+                preexec_fn=preexec_fn)
 
 
 def _wait_for(condition, seconds: float) -> None:
@@ -230,14 +232,15 @@ def test_the_command_names_failed_tasks_in_one_line_and_exits_1(tmp_path, capsys
 
 
 @pytest.mark.slow  # a local Dask cluster running the population
-def test_an_interrupted_client_resumes_with_one_worker_and_a_second_run_is_refused_meanwhile(reference, tmp_path):
+def test_an_interrupted_client_resumes_with_one_worker_and_a_second_run_is_refused_meanwhile(reference, tmp_path,
+                                                                                           interruptible):
     """A run on two workers holds its folder: a second run on it exits 2 in one line naming the holder.
     The first, interrupted (SIGINT) after its first finished task, exits 130; the same command on one
     worker skips the finished tasks, and its results equal the undisturbed two-worker run's (so another
     worker count gives the same results)."""
     config = _write_config(tmp_path)
     out = tmp_path / "interrupted"
-    proc = _population_cli(config, out, 2)
+    proc = _population_cli(config, out, 2, interruptible)
     _wait_for((out / HOLDER_NAME).exists, 60)
     second = _population_cli(config, out, 1)
     _, err2 = second.communicate(timeout=60)
