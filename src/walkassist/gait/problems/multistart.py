@@ -2,8 +2,8 @@
 optimum is kept (:func:`predict`, the gait of ``walkassist gait`` and of a study).
 
 The problem has several local optima (docs/gait.md), and which one IPOPT reaches depends on the
-start. :func:`predict_best` solves the normative starts (and a fallback start, and perturbed
-restarts, when the kept gait fails the motion validation) and keeps the lowest objective;
+start. :func:`predict_best` solves the body's default starts (and its fallback starts, and
+perturbed restarts, when the kept gait fails the motion validation) and keeps the lowest objective;
 :func:`predict_optima` solves the same starts and returns every distinct optimum they reached
 (:class:`Optima`); :func:`predict_speeds` does the former at several speeds. Every solve of one run shares one
 :class:`~..nlp.cache.NLPCache`: the solver is built once, in this process, and worker processes

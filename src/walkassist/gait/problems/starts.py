@@ -1,5 +1,7 @@
 """The starts of a gait prediction: the normative starts (dynamically consistent trackings of the
-normative angles), a gait resampled to the mesh, and the smooth perturbations of a restart.
+normative angles), the torque-driven start of a muscle-driven body (named here, solved by
+:func:`.multistart.torque_start`), a gait resampled to the mesh, and the smooth perturbations of a
+restart.
 
 Starting straight from the normative angles (feet sliding, impacts) can end in a poor local
 optimum on coarse meshes; their dynamically consistent tracking solution does not.
@@ -34,8 +36,8 @@ NORMATIVE_START_OPTIONS = {"normative": {"pelvis_tilt": True, "upright": True},
                            "normative_free_pelvis": {"pelvis_tilt": False, "upright": False}}
 #: The start of a muscle-driven prediction from the gait its torque-driven twin predicts
 #: (:meth:`~walkassist.model.HumanModel.with_actuation`, the torque-driven default path): a
-#: dynamically consistent motion whose joint moments the muscles can
-#: produce, where a normative tracking's moments reach 3-4 N m/kg in loading response (measured
+#: dynamically consistent motion whose joint moments the muscles can produce, where a normative
+#: tracking's hip flexion moment reaches 3.3 N m/kg in loading response at 1.3 m/s (measured
 #: 2026-12-24, docs/muscles.md "The torque-driven start").
 TORQUE_START = "torque_prediction"
 #: Every named start (a key of :data:`NORMATIVE_STARTS` or :data:`TORQUE_START`) and its label.
