@@ -1,20 +1,23 @@
 """Design objectives beyond Eq. 2: their values on a fixed motion against an independent evaluation,
-the batched steps with joint weights (values and gradients), step 2 with an objective, and the
-objective as a gait NLP's main term at a fixed motion (no solve)."""
+the batched steps with joint weights (values and gradients), step 2 and the population design with
+an objective, and the objective as a gait NLP's main term at a fixed motion (no solve)."""
 
 import numpy as np
 import pytest
 
+from walkassist import HumanModel
 from walkassist.device import Design, assist, assist_design
 from walkassist.device.objective import Objective, ObjectiveTerm
 from walkassist.errors import InputError
-from walkassist.gait import CollocationSettings, PredictSettings
+from walkassist.gait import CollocationSettings, PredictSettings, normative
 from walkassist.gait.data.synthetic import synthetic_gait
 from walkassist.gait.nlp.collocation import HalfCycleProblem, Trajectory
 from walkassist.gait.nlp.objectives import PEAK_POWER, REFERENCE_PARAMETER, objective_main_term
 from walkassist.model import JOINT_NAMES
 from walkassist.optimize import optimize_stiffness
 from walkassist.optimize.batch import BatchObjective
+from walkassist.optimize.population import LocalShards, optimize_population_design, polish_design
+from walkassist.optimize.population_objective import PopulationObjective
 
 ANKLES = Objective((ObjectiveTerm("positive_power", ("ankle_angle",)),))
 MIXED = Objective((ObjectiveTerm("positive_power", ("hip_flexion",), weight=2.0),
@@ -135,3 +138,60 @@ def test_predict_settings_take_objective_records():
     with pytest.raises(InputError) as caught:
         PredictSettings(design_objective=[{"kind": "speed"}])
     assert caught.value.field == "settings.design_objective[0].kind"
+
+
+@pytest.fixture(scope="module")
+def body_gaits():
+    """Normative gaits of two bodies at two speeds: each gait its own unassisted per-joint terms, so
+    each its own joint weights."""
+    return [normative(HumanModel(h, m), v) for h, m in ((1.58, 52.0), (1.88, 95.0)) for v in (1.0, 1.4)]
+
+
+def test_the_population_objective_with_an_objective_is_that_of_each_assisted_gait(body_gaits):
+    """``J_g f_0,g`` per gait, against the objective evaluated on the assisted gait (``device.assist``)
+    for seeded designs on several body pairs; Eq. 2 given as an objective is the plain path, bit for bit."""
+    rng = np.random.default_rng(23)
+    n = 40
+    u1, v1, u2, v2 = rng.uniform([0.0, -0.05, 0.0, -0.05], [1.0, 0.05, 1.0, 0.05], size=(n, 4)).T
+    d_s = rng.uniform(-1.0, 1.0, size=(len(body_gaits), n))
+    k = rng.uniform(0.0, 3e4, size=(len(body_gaits), n))
+    for objective in (ANKLES, MIXED):
+        values = PopulationObjective(body_gaits, objective).evaluate(u1, v1, u2, v2, d_s, k)
+        for g, gait in enumerate(body_gaits):
+            for i in range(0, n, 8):
+                design = Design(u1[i], v1[i], u2[i], v2[i], d_s[g, i], k[g, i])
+                expected = objective.value(assist_design(gait, design), gait) * gait.objective
+                assert values[g, i] == pytest.approx(expected, rel=1e-9)
+    plain = PopulationObjective(body_gaits).evaluate(u1, v1, u2, v2, d_s, k)
+    assert np.array_equal(PopulationObjective(body_gaits, Objective()).evaluate(u1, v1, u2, v2, d_s, k), plain)
+    with pytest.raises(InputError) as caught:
+        PopulationObjective(body_gaits, [{"kind": "peak_moment", "joints": ["ankle_angle"]}])
+    assert caught.value.field == "objective"
+
+
+def test_a_population_design_for_the_ankles_is_no_worse_for_them_than_the_eq2_design(body_gaits):
+    """The ankle design's search starts from the Eq. 2 design (``start``): by construction it does at
+    least as well on the ankles' objective, and the record names the objective it was found for."""
+    options = {"stiffness_bounds": (0.0, 30000.0), "seed": 3, "restarts": 1, "generations": 8}
+    sizes, names = [0] * len(body_gaits), ["everyone"]
+    paper = optimize_population_design(body_gaits, sizes, names, **options)
+    ankles = optimize_population_design(body_gaits, sizes, names, start=paper, objective=ANKLES, **options)
+    assert ankles.settings["objective"] == ANKLES.records()
+    assert paper.settings["objective"] == Objective().records()
+    shards = LocalShards(body_gaits, objective=ANKLES)
+    worn = [float(shards.map("values", [(d.parameters(), np.zeros(len(body_gaits), dtype=int))])[0].mean())
+            for d in (paper, ankles)]
+    assert ankles.mean_objective == pytest.approx(worn[1], rel=1e-12)
+    assert worn[1] <= worn[0]
+    # the Eq. 2 design worn for the ankles' sake, from the gaits' own evaluation
+    ankle_share = np.mean([ANKLES.value(assist_design(g, paper.design("everyone")), g) * g.objective
+                           for g in body_gaits])
+    assert worn[0] == pytest.approx(ankle_share, rel=1e-9)
+    with pytest.raises(InputError) as caught:
+        optimize_population_design(shards, sizes, names, objective=MIXED, **options)
+    assert caught.value.field == "objective"
+    polished = polish_design(body_gaits[0], ankles.design("everyone"), (0.0, 30000.0), maxfev=80, objective=ANKLES)
+    ankle_batch = BatchObjective(body_gaits[0], ANKLES)
+    value = [ankle_batch.evaluate(d.u1, d.v1, d.u2, d.v2, d.d_s, d.stiffness)[0]
+             for d in (polished, ankles.design("everyone"))]
+    assert value[0] <= value[1]

@@ -17,7 +17,7 @@ from tests.gait.test_gait import NODES, SPEED, assert_simulation_follows, solved
 
 from walkassist.device import Attachment, Design, assist, springs_for_design
 from walkassist.device.spring import SMOOTH_WIDTH_M
-from walkassist.device.variables import design_map, design_values
+from walkassist.device.variables import design_map, design_values, springs_from_record
 from walkassist.errors import InputError
 from walkassist.gait import CollocationSettings, NLPCache, PredictSettings, predict
 from walkassist.gait.nlp.collocation import HalfCycleProblem, Trajectory
@@ -276,6 +276,30 @@ def test_a_coupled_set_of_one_speed_is_the_per_speed_codesign():
                                                  initial_guesses={SPEED: gaits[SPEED]}, settings=SETTINGS)
     assert coupled[SPEED].solver["objective_nlp"] == pytest.approx(alone.solver["objective_nlp"], rel=1e-9)
     np.testing.assert_allclose(d_coupled, d_alone, atol=1e-7)
+
+
+def test_a_coupled_set_of_one_speed_with_another_objective_is_the_per_speed_codesign_with_it():
+    """The ankles' positive power as each speed's main term (relative to its start's): the coupled
+    NLP over one speed is the per-speed co-design with that objective, and the co-designed ankles do
+    less positive work than at the start."""
+    from walkassist.device.objective import Objective, ObjectiveTerm
+    from walkassist.gait.problems.codesign import (
+        predict_codesign,
+        predict_codesign_shared,
+    )
+
+    model, gaits = two_speeds()
+    design, start, springs = _fixed_design(gaits)
+    ankles = Objective((ObjectiveTerm("positive_power", ("ankle_angle",)),))
+    settings = replace(SETTINGS, design_objective=ankles)
+    alone, d_alone = predict_codesign(model, SPEED, springs, design, start, initial_guess=gaits[SPEED],
+                                      settings=settings)
+    coupled, d_coupled = predict_codesign_shared(model, [SPEED], springs, design, start,
+                                                 initial_guesses={SPEED: gaits[SPEED]}, settings=settings)
+    assert coupled[SPEED].solver["objective_nlp"] == pytest.approx(alone.solver["objective_nlp"], rel=1e-9)
+    np.testing.assert_allclose(d_coupled, d_alone, atol=1e-7)
+    worn = springs_from_record(coupled[SPEED].solver["device"])
+    assert ankles.value(assist(coupled[SPEED], worn), gaits[SPEED]) < 1.0
 
 
 def test_with_the_design_held_fixed_each_coupled_gait_is_its_own_speeds_prediction_with_the_device():

@@ -20,8 +20,10 @@ from scipy.stats import norm
 
 from walkassist import HumanModel
 from walkassist.cli import main
+from walkassist.device import Design, assist_design
+from walkassist.device.objective import Objective
 from walkassist.errors import InputError
-from walkassist.gait import normative
+from walkassist.gait import Gait, normative
 from walkassist.optimize import BatchObjective
 from walkassist.optimize.population import (
     LocalShards,
@@ -473,3 +475,39 @@ def test_designs_on_dask_workers_equal_the_designs_in_process(small_gaits):
     # a polish never ends above its start
     worn = np.array([BatchObjective(g).evaluate(*starts[i, 0])[0] for i, g in enumerate(small_gaits)])
     assert np.all(polished[:, 0] <= worn * (1 + 1e-12))
+
+
+@pytest.mark.slow  # a population run on a local cluster
+def test_a_population_designed_for_the_ankles_reports_their_reduction(tmp_path):
+    """``[design] objective``: every design (steps 1 and 2, the joint search, everyone's) minimizes the
+    ankles' positive power, and every reduction in the rows is of that objective, against the
+    objective evaluated on the assisted gait (``device.assist``)."""
+    ankles = Objective.of([{"kind": "positive_power", "joints": ["ankle_angle"]}])
+    text = _config_text(**{"heights_m = [1.60, 1.75, 1.90]": "heights_m = [1.75]", 'names = ["S", "M", "L"]':
+                           'names = ["all"]', "height_edges_m = [1.65, 1.78]": "height_edges_m = []",
+                           'objective = [{kind = "positive_power", joints = [], weight = 1.0}]':
+                           'objective = [{kind = "positive_power", joints = ["ankle_angle"], weight = 1.0}]'})
+    summary = run_population(parse_population_config(text), tmp_path / "out", workers=1, quiet=True)
+    assert summary["design_objective"] == {"label": ankles.label(), "terms": ankles.records()}
+    rows, _ = _results(tmp_path / "out")
+    designs = json.loads((tmp_path / "out" / "designs.json").read_text())
+    assert designs["general"]["settings"]["objective"] == ankles.records()
+    general = designs["general"]
+    for row in rows:
+        folder = next((tmp_path / "out" / TASKS).glob(f"{row['body']}_v{float(row['speed_m_s']):.2f}"))
+        gait = Gait.load(folder)
+        worn = Design(general["u1"], general["v1_m"], general["u2"], general["v2_m"], general["sizes"][0]["d_s"],
+                      general["sizes"][0]["stiffness_N_per_m"])
+        expected = 100.0 * (1.0 - ankles.value(assist_design(gait, worn), gait))
+        assert float(row["general_reduction_pct"]) == pytest.approx(expected, abs=1e-8)
+        own = json.loads((folder / "own.json").read_text())
+        step2 = own["stiffness"]["speed_specific"][0]
+        placement = own["stiffness"]["placement"]
+        step2_design = Design(placement["u1"], placement["v1_m"], placement["u2"], placement["v2_m"], step2["d_s"],
+                              step2["stiffness_N_per_m"])
+        expected = 100.0 * (1.0 - ankles.value(assist_design(gait, step2_design), gait))
+        assert float(row["own_reduction_pct"]) == pytest.approx(expected, abs=1e-8)
+        # the row is the objective's reduction, not the design's Eq. 2 reduction that step 2 records
+        assert float(row["own_reduction_pct"]) != pytest.approx(step2["reduction_pct"], abs=1e-6)
+    report = (tmp_path / "out" / "report" / "report.md").read_text()
+    assert f"## Reduction of {ankles.label()} against each person's own optimum" in report

@@ -45,6 +45,8 @@ from .assist import assist
 #: Every kind of term, and the ones that need the muscle-driven body.
 KINDS = ("positive_power", "positive_work", "peak_moment", "metabolic", "muscle_force", "muscle_activation")
 MUSCLE_KINDS = ("metabolic", "muscle_force", "muscle_activation")
+#: :meth:`Objective.label` of paper Eq. 2.
+PAPER_LABEL = "total positive joint power (paper Eq. 2)"
 #: Joint kinds that name both legs' joints.
 LEG_JOINT_KINDS = ("hip_flexion", "knee_angle", "ankle_angle")
 
@@ -159,6 +161,23 @@ class Objective:
 
     def records(self) -> list[dict]:
         return [t.record() for t in self.terms]
+
+    def label(self) -> str:
+        """What the objective measures, in words: ``"total positive joint power (paper Eq. 2)"``, or its
+        terms with their weights (``"positive power of ankle_angle_r, ankle_angle_l"``)."""
+        if self.is_paper:
+            return PAPER_LABEL
+
+        def words(t: ObjectiveTerm) -> str:
+            what = {"metabolic": "metabolic rate"}.get(t.kind, t.kind.replace("_", " "))
+            if t.kind == "metabolic":
+                return what
+            group = t.muscles if t.kind in MUSCLE_KINDS else ("all joints",) if t.joints == JOINT_NAMES else t.joints
+            return f"{what} of {', '.join(group)}"
+
+        if len(self.terms) == 1:
+            return words(self.terms[0])
+        return " + ".join(f"{t.weight:g} × {words(t)}" for t in self.terms)
 
     def joint_weights(self, baseline_per_joint) -> np.ndarray:
         """Per-joint weights ``c_j`` (in the order of :data:`JOINT_NAMES`) with ``J = sum_j c_j f_j`` on a

@@ -16,7 +16,7 @@ would be a further constraint, not modelled here.)
 
 Method
 ------
-Minimize the mean Eq. 2 over all gaits (W),
+Minimize the mean Eq. 2 (or objective, below) over all gaits (W),
 
     F(u1, v1, u2, v2, {k_s, d_s}) = (1/n) sum_g f_g(u1, v1, u2, v2, d_{s(g)}, k_{s(g)}),
 
@@ -28,6 +28,15 @@ point polished by Nelder-Mead on the exact objective; the lowest ``F`` is kept. 
 ``0 <= u <= 1``, ``|v| <= 0.05 m``, ``k`` in ``stiffness_bounds``, ``|d_s| <= 1``. The shards
 live in this process (:class:`LocalShards`) or on Dask workers
 (:class:`walkassist.study.population.DaskShards`); a fixed shard size gives the same designs in both.
+
+Objective
+---------
+``f_g`` is paper Eq. 2 by default. Another design objective of positive power or work
+(:class:`walkassist.device.objective.Objective`, e.g. the ankles' positive power alone, the
+rehabilitation or exoskeleton case) replaces it by ``J_g f_0,g``: gait ``g``'s objective relative
+to its unassisted value, times its unassisted Eq. 2 (W), so that ``F`` keeps its unit, every gait
+weighs in as it does under Eq. 2, and ``1 - f_g / f_0,g`` is its reduction of the objective
+(:mod:`walkassist.optimize.population_objective`). The shards hold it.
 """
 
 from __future__ import annotations
@@ -41,6 +50,7 @@ from scipy.optimize import differential_evolution
 from ..device.design import D_S_RANGE, Design
 from ..device.design_space import V_RANGE
 from ..core.checks import validate_scalar
+from ..device.objective import Objective
 from ..errors import InputError
 from .batch import BatchObjective
 from .population_objective import PopulationObjective, _nelder_mead
@@ -63,7 +73,7 @@ class SizeDesign:
     bodies : int
         Distinct bodies among them.
     mean_objective : float
-        Mean Eq. 2 of those gaits with the design, W.
+        Mean Eq. 2 (or objective, module Notes) of those gaits with the design, W.
     """
 
     name: str
@@ -84,7 +94,7 @@ class PopulationDesign:
         Design-space coordinates of the two ends (``v`` in m).
     sizes : list of SizeDesign
     mean_objective : float
-        ``F``: mean Eq. 2 over every gait, W.
+        ``F``: mean Eq. 2 (or objective, module Notes) over every gait, W.
     mean_baseline : float
         Mean Eq. 2 of the same gaits without a device, W.
     evaluations : int
@@ -148,6 +158,8 @@ class LocalShards:
     gaits : sequence of Gait
     shard_gaits : int, optional
         Gaits per shard (the last may hold fewer); default :func:`shard_size` of the population.
+    objective : Objective, optional
+        The design objective (module Notes, "Objective"); None: paper Eq. 2.
 
     Attributes
     ----------
@@ -155,21 +167,23 @@ class LocalShards:
         Each shard's gaits in the order of ``gaits``.
     baseline : ndarray (G,)
         Eq. 2 of every gait without a device, W.
+    objective : Objective
 
     Notes
     -----
-    The protocol :func:`optimize_population_design` uses: ``slices``, ``baseline`` and
+    The protocol :func:`optimize_population_design` uses: ``slices``, ``baseline``, ``objective`` and
     ``map(method, args)``, which calls ``PopulationObjective.<method>(*args[i])`` on shard ``i`` and
     returns the results in shard order. :class:`walkassist.study.population.DaskShards` implements
     it with the shards held by Dask workers.
     """
 
-    def __init__(self, gaits, shard_gaits: int | None = None):
+    def __init__(self, gaits, shard_gaits: int | None = None, objective=None):
         gaits = list(gaits)
         if not gaits:
             raise InputError("gaits", gaits, "at least one Gait")
+        self.objective = Objective.of(objective)
         self.slices = shard_slices(len(gaits), shard_size(len(gaits)) if shard_gaits is None else shard_gaits)
-        self.shards = [PopulationObjective(gaits[s]) for s in self.slices]
+        self.shards = [PopulationObjective(gaits[s], self.objective) for s in self.slices]
         self.baseline = np.concatenate([shard.baseline for shard in self.shards])
 
     def map(self, method: str, args) -> list:
@@ -190,7 +204,8 @@ def shard_slices(count: int, shard_gaits: int) -> list:
 
 def optimize_population_design(gaits, sizes, names, bodies=None, *,
                                stiffness_bounds=STIFFNESS_BOUNDS_N_PER_M, seed: int = 0, restarts: int = 2,
-                               generations: int = 100, popsize: int = 10, start=None) -> PopulationDesign:
+                               generations: int = 100, popsize: int = 10, start=None,
+                               objective=None) -> PopulationDesign:
     """One set of u-v attachment points for all gaits, one stiffness and ``d_s`` per size (module Notes).
 
     Parameters
@@ -216,6 +231,9 @@ def optimize_population_design(gaits, sizes, names, bodies=None, *,
         A design whose u-v points, and stiffness and ``d_s`` for every size (its first size's if
         it has fewer), join every run's initial population: the result is then never worse than
         ``start`` (e.g. the design for everyone as a start of the sizes).
+    objective : Objective, optional
+        The design objective, a positive power or work of chosen joints (module Notes, "Objective");
+        None: paper Eq. 2, or, given shards, theirs. Shards built for another objective are an error.
 
     Returns
     -------
@@ -225,18 +243,22 @@ def optimize_population_design(gaits, sizes, names, bodies=None, *,
     ------
     InputError
         No gaits, sizes of the wrong length or out of range, a size without gaits, bad bounds or
-        counts.
+        counts; an objective other than a positive power or work, or not the shards'.
 
     Notes
     -----
     ``min F = (1/n) sum_g f_g`` over ``(u1, v1, u2, v2, k_1, d_1, ..., k_K, d_K)``, ``f_g`` the
-    exact paper Eq. 2 of gait ``g`` worn with its size's ``(k, d_s)``,
+    exact paper Eq. 2 (or ``J_g f_0,g`` of ``objective``) of gait ``g`` worn with its size's ``(k, d_s)``,
     ``l_s = l_initial,g (1 + 0.1 d_s)`` per leg. Each evaluation of ``F`` is one
     :meth:`PopulationObjective.total` per shard, the shards' totals added in shard order.
     """
-    shards = gaits if hasattr(gaits, "map") else (LocalShards(gaits) if len(gaits) else None)
+    given = hasattr(gaits, "map")
+    shards = gaits if given else (LocalShards(gaits, objective=objective) if len(gaits) else None)
     if shards is None:
         raise InputError("gaits", list(gaits), "at least one Gait")
+    if given and objective is not None and Objective.of(objective) != shards.objective:
+        raise InputError("objective", Objective.of(objective).records(),
+                         f"the shards' objective ({shards.objective.records()}), or None")
     count = len(shards.baseline)
     sizes, names = [int(s) for s in sizes], list(names)
     bodies = list(range(count)) if bodies is None else list(bodies)
@@ -300,13 +322,16 @@ def optimize_population_design(gaits, sizes, names, bodies=None, *,
                                   len({b for b, m in zip(bodies, members) if m}), float(per_gait[members].mean())))
     settings = {"method": "differential_evolution (vectorized, latinhypercube) + Nelder-Mead (exact law)",
                 "restarts": restarts, "generations": generations, "popsize": popsize, "seed": seed,
-                "stiffness_bounds_N_per_m": [low, high], "run_mean_objectives_W": [run[0] for run in runs]}
+                "stiffness_bounds_N_per_m": [low, high], "run_mean_objectives_W": [run[0] for run in runs],
+                "objective": shards.objective.records()}
     return PopulationDesign(float(x[0]), float(x[1]), float(x[2]), float(x[3]), entries, float(per_gait.mean()),
                             float(np.mean(shards.baseline)), evaluations, _time.perf_counter() - began, settings)
 
 
-def polish_design(gait, design: Design, stiffness_bounds=STIFFNESS_BOUNDS_N_PER_M, maxfev: int = 400) -> Design:
-    """A local optimum of one gait's Eq. 2 near ``design`` (Nelder-Mead on the exact law, within the bounds).
+def polish_design(gait, design: Design, stiffness_bounds=STIFFNESS_BOUNDS_N_PER_M, maxfev: int = 400,
+                  objective=None) -> Design:
+    """A local optimum of one gait's Eq. 2 (or ``objective``) near ``design`` (Nelder-Mead on the exact
+    law, within the bounds).
 
     Parameters
     ----------
@@ -317,6 +342,9 @@ def polish_design(gait, design: Design, stiffness_bounds=STIFFNESS_BOUNDS_N_PER_
         N/m.
     maxfev : int
         Evaluation limit.
+    objective : Objective, optional
+        A positive power or work of chosen joints (:class:`~walkassist.optimize.batch.BatchObjective`);
+        None: paper Eq. 2.
 
     Returns
     -------
@@ -330,7 +358,7 @@ def polish_design(gait, design: Design, stiffness_bounds=STIFFNESS_BOUNDS_N_PER_
     person's own optimum: the polished design is at least as good for them.
     """
     low, high = (validate_scalar(f"stiffness_bounds[{i}]", b, 0.0, np.inf, " N/m") for i, b in enumerate(stiffness_bounds))
-    objective = BatchObjective(gait)
+    objective = BatchObjective(gait, objective)
     bounds = [(0.0, 1.0), V_RANGE, (0.0, 1.0), V_RANGE, D_S_RANGE, (low, high)]
     x = np.clip([design.u1, design.v1, design.u2, design.v2, design.d_s, design.stiffness],
                 [b[0] for b in bounds], [b[1] for b in bounds])

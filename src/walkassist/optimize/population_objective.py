@@ -1,4 +1,5 @@
-"""Paper Eq. 2 of many designs on many gaits at once: the population designs' objective, vectorized over gaits.
+"""Paper Eq. 2 (or another positive-power objective) of many designs on many gaits at once: the population
+designs' objective, vectorized over gaits.
 
 :class:`~walkassist.optimize.batch.BatchObjective` evaluates many designs on one gait; a
 population design is evaluated on every gait of a population, and calling it gait by gait costs
@@ -24,6 +25,13 @@ gait's basis of the body pair (:meth:`BatchObjective._basis`): a batched matrix 
 gaits. Then per leg ``l = |d|``, ``l_s = l_initial (1 + 0.1 d_s)``, ``F / l = k max(0, l - l_s) / l``,
 ``P_j = tau_j qd_j + (F / l) c_j qd_j m_j`` and ``f = sum_j (1/T) integral max(0, P_j) dt``
 (exact piecewise-linear integral), as in :mod:`walkassist.optimize.batch`.
+
+Another design objective than Eq. 2 (:mod:`walkassist.device.objective`: positive power or work of
+chosen joints, weighted) weights the joints' terms per gait, ``f = f_0 + sum_j W_gj (f_j - f_j,0)``
+with ``W_gj = f_0 c_gj`` (``c_gj`` of :meth:`~walkassist.device.objective.Objective.joint_weights`
+on gait ``g``'s unassisted per-joint terms ``f_j,0``, ``f_0`` its unassisted Eq. 2): each gait's
+value is ``J_g f_0`` in W, as :class:`~walkassist.optimize.batch.BatchObjective` gives it, so
+``1 - f / f_0`` stays gait ``g``'s reduction of its objective.
 """
 
 from __future__ import annotations
@@ -64,31 +72,35 @@ def _positive_part_mean_rows(time: np.ndarray, weights: np.ndarray, values: np.n
 
 
 class PopulationObjective:
-    """Paper Eq. 2 of N designs on each of G gaits, vectorized over gaits (module Notes).
+    """Paper Eq. 2 (or ``objective``) of N designs on each of G gaits, vectorized over gaits (module Notes).
 
     Parameters
     ----------
     gaits : sequence of walkassist.gait.Gait
         The shard's gaits; every one needs the same number of frames and the same joints.
+    objective : walkassist.device.objective.Objective, optional
+        A positive-power or -work objective of chosen joints (or its records); None: paper Eq. 2.
+        Every value is then ``J f_0`` in W on each gait (module Notes).
 
     Attributes
     ----------
     baseline : ndarray (G,)
-        Eq. 2 of each gait without a device, W.
+        Eq. 2 of each gait without a device, W (every objective's value without a device).
     evaluations : int
         Designs evaluated on gaits so far (one design on one gait counts one).
 
     Raises
     ------
     InputError
-        No gaits, or gaits with different numbers of frames or joints.
+        No gaits, or gaits with different numbers of frames or joints; an objective that is not a
+        positive power or work (naming ``objective``).
     """
 
-    def __init__(self, gaits):
+    def __init__(self, gaits, objective=None):
         gaits = list(gaits)
         if not gaits:
             raise InputError("gaits", gaits, "at least one Gait")
-        per_gait = [BatchObjective(g) for g in gaits]
+        per_gait = [BatchObjective(g, objective) for g in gaits]
         first = per_gait[0]
         frames = {len(o.time) for o in per_gait}
         if len(frames) != 1:
@@ -100,6 +112,9 @@ class PopulationObjective:
         self.weights = np.array([o.weights for o in per_gait])
         self.baseline_per_joint = np.array([o.baseline_per_joint for o in per_gait])
         self.baseline = self.baseline_per_joint.sum(axis=1)
+        # the objective's joint weights per gait (G, joints), W per W of each joint's term; None for Eq. 2
+        self.objective = first.objective
+        self.joint_weights = None if first.joint_weights is None else np.array([o.joint_weights for o in per_gait])
         self.start = np.array([o.space.start for o in per_gait])
         self.span = np.array([o.space.end - o.space.start for o in per_gait])
         self.normal = np.array([o.space.normal for o in per_gait])
@@ -115,7 +130,7 @@ class PopulationObjective:
         self.evaluations = 0
 
     def evaluate(self, u1, v1, u2, v2, d_s, stiffness, rows=None) -> np.ndarray:
-        """Eq. 2 of N designs on the shard's gaits.
+        """The objective (Eq. 2 by default) of N designs on the shard's gaits.
 
         Parameters
         ----------
@@ -167,7 +182,7 @@ class PopulationObjective:
         return out
 
     def total(self, x, sizes) -> np.ndarray:
-        """Sum of Eq. 2 over the shard's gaits of N population designs, W.
+        """Sum of the objective over the shard's gaits of N population designs, W.
 
         Parameters
         ----------
@@ -183,7 +198,7 @@ class PopulationObjective:
         return self.values(x, sizes).sum(axis=0)
 
     def values(self, x, sizes) -> np.ndarray:
-        """Eq. 2 of each gait with its size's stiffness and ``d_s`` (the terms of :meth:`total`), W.
+        """The objective of each gait with its size's stiffness and ``d_s`` (the terms of :meth:`total`), W.
 
         Returns (G, N), or (G,) for a 1-D ``x`` (one design).
         """
@@ -195,7 +210,7 @@ class PopulationObjective:
         return out[:, 0] if flat else out
 
     def polish(self, starts, bounds, maxfev: int) -> np.ndarray:
-        """Each gait's own local optimum from each start: Nelder-Mead on that gait's Eq. 2.
+        """Each gait's own local optimum from each start: Nelder-Mead on that gait's objective.
 
         Parameters
         ----------
@@ -208,7 +223,7 @@ class PopulationObjective:
         Returns
         -------
         ndarray (G, S)
-            Eq. 2 of the polished designs, W (never above the start's).
+            The objective of the polished designs, W (never above the start's).
         """
         starts = np.asarray(starts, dtype=float)
         best = np.empty(starts.shape[:2])
@@ -230,7 +245,7 @@ class PopulationObjective:
         return band, point
 
     def _group(self, lo, hi, rows, p1, p2, d_s, k):
-        """Eq. 2 of designs on the body pair ``(lo, hi)``: points (G, M, 2), d_s and k (G, M) -> (G, M), W.
+        """The objective of designs on the body pair ``(lo, hi)``: points (G, M, 2), d_s and k (G, M) -> (G, M), W.
 
         ``rows`` (a slice or G indices) selects the gaits.
         """
@@ -258,8 +273,9 @@ class PopulationObjective:
                     new_power[col] = term + self.base_power[rows, leg, j][:, None, :]
         out = self.baseline[rows, None].repeat(p1.shape[1], axis=1)
         for col, power in new_power.items():
-            out += _positive_part_mean_rows(self.time[rows], self.weights[rows], power) \
+            change = _positive_part_mean_rows(self.time[rows], self.weights[rows], power) \
                 - self.baseline_per_joint[rows, col][:, None]
+            out += change if self.joint_weights is None else self.joint_weights[rows, col][:, None] * change
         return out
 
 

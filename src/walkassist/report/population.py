@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from ..device.objective import PAPER_LABEL as PAPER_OBJECTIVE
 from .figures import save_figure
 
 #: The designs compared, their row keys and labels.
@@ -31,8 +32,14 @@ def _converged(rows) -> list[dict]:
     return [r for r in rows if r["status"] == "converged" and r.get("general_reduction_pct") is not None]
 
 
-def fig_distributions(rows):
-    """Bodies (height against mass, by size) and the histogram of reductions per design."""
+def _short(objective: str) -> str:
+    """The objective's name on an axis: ``Eq. 2`` for the paper's, else ``the design objective``."""
+    return "Eq. 2" if objective == PAPER_OBJECTIVE else "the design objective"
+
+
+def fig_distributions(rows, objective: str = PAPER_OBJECTIVE):
+    """Bodies (height against mass, by size) and the histogram of reductions per design (``objective``:
+    what the designs reduce, in words, :meth:`walkassist.device.objective.Objective.label`)."""
     fig = Figure(figsize=(10, 4))
     (ax_b, ax_r) = fig.subplots(1, 2)
     bodies = {r["body"]: r for r in rows}
@@ -48,16 +55,16 @@ def fig_distributions(rows):
     bins = np.linspace(min(values, default=0.0), max(values, default=1.0), 21)
     for name, key, label in DESIGNS:
         ax_r.hist([r[key] for r in done], bins=bins, histtype="step", linewidth=1.6, color=_COLORS[name], label=label)
-    ax_r.set_xlabel("reduction of Eq. 2 (%)")
+    ax_r.set_xlabel(f"reduction of {_short(objective)} (%)")
     ax_r.set_ylabel("body x speed")
-    ax_r.set_title("reduction of total positive joint power")
+    ax_r.set_title(f"reduction of {objective}", fontsize=10)
     ax_r.legend(fontsize=8)
     fig.tight_layout()
     return fig
 
 
-def fig_reduction_vs_body(rows):
-    """Reduction with each design against standing height and against body mass."""
+def fig_reduction_vs_body(rows, objective: str = PAPER_OBJECTIVE):
+    """Reduction of ``objective`` with each design against standing height and against body mass."""
     fig = Figure(figsize=(10, 4))
     axes = fig.subplots(1, 2, sharey=True)
     done = _converged(rows)
@@ -66,14 +73,15 @@ def fig_reduction_vs_body(rows):
             ax.scatter([r[key] for r in done], [r[column] for r in done], s=12, color=_COLORS[name],
                        label=design_label, alpha=0.8)
         ax.set_xlabel(label)
-    axes[0].set_ylabel("reduction of Eq. 2 (%)")
+    axes[0].set_ylabel(f"reduction of {_short(objective)} (%)")
     axes[0].legend(fontsize=8)
     fig.tight_layout()
     return fig
 
 
-def fig_loss_vs_own(rows):
-    """Reduction with the population designs against each person's own optimum (loss = distance below the diagonal)."""
+def fig_loss_vs_own(rows, objective: str = PAPER_OBJECTIVE):
+    """Reduction of ``objective`` with the population designs against each person's own optimum (loss =
+    distance below the diagonal)."""
     fig = Figure(figsize=(5, 4.5))
     ax = fig.subplots()
     done = _converged(rows)
@@ -85,6 +93,7 @@ def fig_loss_vs_own(rows):
         ax.plot(line, line, color="0.5", linewidth=1.0, label="no loss")
     ax.set_xlabel("own optimum (the better of the two searches): reduction (%)")
     ax.set_ylabel("population design: reduction (%)")
+    ax.set_title(f"reduction of {_short(objective)}", fontsize=10)
     ax.legend(fontsize=8)
     fig.tight_layout()
     return fig
@@ -100,6 +109,8 @@ def _fmt(value, digits: int = 1) -> str:
 def render_population_report(summary: dict, figures: dict[str, list[str]]) -> str:
     """``report.md`` of a population study from its summary and the written figure files."""
     red, loss = summary["reduction_pct"], summary["loss_pp"]
+    objective = summary.get("design_objective", {}).get("label", PAPER_OBJECTIVE)
+    paper = objective == PAPER_OBJECTIVE
     counts = ", ".join(f"{n} {status}" for status, n in summary["status_counts"].items())
     lines = ["# Population study", "",
              f"{summary['bodies']} bodies (height {summary['height_m']['min']:.2f}–{summary['height_m']['max']:.2f} m, "
@@ -107,7 +118,10 @@ def render_population_report(summary: dict, figures: dict[str, list[str]]) -> st
              f"{len(summary['speeds_m_s'])} speeds ({', '.join(f'{v:g}' for v in summary['speeds_m_s'])} m/s), "
              f"{summary['gait_source']} gaits: {summary['tasks']} tasks, {counts}; "
              f"{summary['validation_passed']} gaits pass the validation against Bovi et al. (2011).", "",
-             "## Reduction of total positive joint power (paper Eq. 2) against each person's own optimum", "",
+             f"## Reduction of {objective} against each person's own optimum", "",
+             *([] if paper else [
+                 "Every design here minimizes this objective relative to its value without a device "
+                 "(walkassist.device.objective), on each gait; its reduction is in the columns below.", ""]),
              "| design | gaits | median % | 10th percentile % | worst % | median loss (points) | worst loss (points) |",
              "|---|---|---|---|---|---|---|"]
     for name, _, label in TABLE:
@@ -129,7 +143,9 @@ def render_population_report(summary: dict, figures: dict[str, list[str]]) -> st
         lines += ["## Designs", "",
                   "Attachment points are u–v coordinates (they scale with the body); each size's free length is "
                   "`l_s = l_initial (1 + 0.1 d_s)` on each wearer.", "",
-                  "| design | size | u1 | v1 cm | u2 | v2 cm | k kN/m | d_s | bodies | gaits | mean Eq. 2 W |",
+                  "| design | size | u1 | v1 cm | u2 | v2 cm | k kN/m | d_s | bodies | gaits | "
+                  + ("mean Eq. 2 W |" if paper else "mean J f_0 W (objective relative to its unassisted value × "
+                                                    "unassisted Eq. 2) |"),
                   "|---|---|---|---|---|---|---|---|---|---|---|"]
         for key, label in (("general", "everyone"), ("sizes", "sizes")):
             d = designs[key]
@@ -160,7 +176,8 @@ def write_population_report(rows, summary: dict, directory, formats=("png",)) ->
     rows : list of dict
         One per body x speed (the columns of ``population.csv``).
     summary : dict
-        The study's ``summary.json``.
+        The study's ``summary.json`` (its ``design_objective.label`` names what the designs reduce;
+        paper Eq. 2 without it).
     directory : path
         Existing folder.
     formats : tuple of str
@@ -172,7 +189,8 @@ def write_population_report(rows, summary: dict, directory, formats=("png",)) ->
         Figure name -> files written.
     """
     directory = Path(directory)
-    figures = {name: save_figure(make(rows), directory, name, formats) for name, make in FIGURES.items()}
+    objective = summary.get("design_objective", {}).get("label", PAPER_OBJECTIVE)
+    figures = {name: save_figure(make(rows, objective), directory, name, formats) for name, make in FIGURES.items()}
     (directory / "report.md").write_text(render_population_report(summary, figures), encoding="utf-8")
     return figures
 

@@ -58,9 +58,11 @@ from ..core.labels import speed_label
 from ..core.progress import Progress
 from ..device.design import D_S_RANGE
 from ..device.design_space import V_RANGE
+from ..device.objective import Objective
 from ..errors import InputError, SolverError
 from ..gait import Gait, normative, predict, validate
 from ..gait.data.reference import speed_range
+from ..optimize.batch import BatchObjective
 from ..optimize.placement import optimize_placement
 from ..optimize.population import LocalShards, optimize_population_design, shard_size, shard_slices
 from ..optimize.population_objective import PopulationObjective
@@ -69,7 +71,7 @@ from ..report.population import write_population_report
 from .config import SPREAD_GAIT_KEYS, GaitConfig, to_toml
 from .lock import output_lock
 from .pipeline import predict_settings
-from .population_config import PopulationModelConfig, PopulationStudyConfig, load_population_config
+from .population_config import DesignConfig, PopulationModelConfig, PopulationStudyConfig, load_population_config
 
 #: The configuration tables a task depends on (with its body and speed).
 TASK_TABLES = ("model", "gait", "design", "stiffness")
@@ -265,13 +267,19 @@ def solve_task(spec: dict) -> dict:
         gait.save(folder)
         gait = Gait.load(folder)
         start = time.perf_counter()
-        placement = optimize_placement(gait, stiffness=design["stiffness_N_per_m"], resolution=design["resolution"])
+        objective = DesignConfig.model_validate(design).design_objective()
+        placement = optimize_placement(gait, stiffness=design["stiffness_N_per_m"], resolution=design["resolution"],
+                                       objective=objective)
         bounds = tuple(spec["stiffness"]["bounds_N_per_m"])
-        stiffness = optimize_stiffness([gait], placement, stiffness_bounds=bounds)
+        stiffness = optimize_stiffness([gait], placement, stiffness_bounds=bounds, objective=objective)
         joint = optimize_population_design([gait], [0], ["own"], stiffness_bounds=bounds, seed=design["seed"],
-                                           restarts=design["population_restarts"], generations=design["generations"])
+                                           restarts=design["population_restarts"], generations=design["generations"],
+                                           objective=objective)
         design_s = time.perf_counter() - start
         own = {"placement": placement.as_dict(), "stiffness": stiffness.as_dict(), "joint": joint.as_dict()}
+        if not objective.is_paper:  # steps 1 and 2 report Eq. 2 of their design: its objective's reduction too
+            own["objective"] = {"terms": objective.records(), "step2_reduction_pct": _objective_reduction(
+                gait, objective, stiffness.placement, stiffness.speed_specific[0])}
         (folder / "own.json").write_text(json.dumps(own, indent=1, allow_nan=False) + "\n", encoding="utf-8")
         validate(gait).write(folder)
         files = {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
@@ -472,14 +480,18 @@ class DaskShards:
         Gaits per shard; default :func:`walkassist.optimize.population.shard_size` of the
         population (it depends on the number of gaits only, so the designs do not depend on the
         number of workers).
+    objective : walkassist.device.objective.Objective, optional
+        The design objective of the shards (a positive power or work of joints); None: paper Eq. 2.
     """
-    def __init__(self, client, gaits, shard_gaits: int | None = None):
+    def __init__(self, client, gaits, shard_gaits: int | None = None, objective=None):
 
         gaits = list(gaits)
         self.client = client
+        self.objective = Objective.of(objective)
         self.slices = shard_slices(len(gaits), shard_size(len(gaits)) if shard_gaits is None else shard_gaits)
         token = os.urandom(4).hex()
-        self.futures = [client.submit(PopulationObjective, gaits[s], key=f"walkassist-shard-{i}-{token}",
+        self.futures = [client.submit(PopulationObjective, gaits[s], self.objective,
+                                      key=f"walkassist-shard-{i}-{token}",
                                       retries=TASK_RETRIES) for i, s in enumerate(self.slices)]
         self.baseline = np.concatenate(client.gather([client.submit(getattr, f, "baseline", pure=False)
                                                       for f in self.futures]))
@@ -532,7 +544,9 @@ def _finish(config, out: Path, bodies, speeds, tasks, solved: dict, solve_wall: 
         index = np.array([present.index(rows[k]["size"]) for k in keys])
         start = time.perf_counter()
         # few gaits: in this process (a round of tasks per objective call costs more than it saves)
-        shards = DaskShards(client, gaits) if len(gaits) >= WORKER_DESIGN_MIN_GAITS else LocalShards(gaits)
+        objective = design.design_objective()
+        shards = DaskShards(client, gaits, objective=objective) if len(gaits) >= WORKER_DESIGN_MIN_GAITS \
+            else LocalShards(gaits, objective=objective)
         del gaits  # the shards hold what the designs need
         try:
             general = optimize_population_design(shards, [0] * len(keys), [EVERYONE], body_of, **options)
@@ -576,8 +590,15 @@ def _finish(config, out: Path, bodies, speeds, tasks, solved: dict, solve_wall: 
     return summary
 
 
+def _objective_reduction(gait, objective, attachment, design) -> float:
+    """Reduction of ``objective`` (not Eq. 2) by step 2's speed-specific ``design`` at ``attachment``, %."""
+    batch = BatchObjective(gait, objective)
+    value = batch.evaluate(attachment.u1, attachment.v1, attachment.u2, attachment.v2, design.d_s, design.stiffness)
+    return _reduction(float(value[0]), batch.baseline)
+
+
 def _reduction(assisted: float, baseline: float) -> float:
-    """Reduction of Eq. 2 by a design, % of the gait's Eq. 2 without a device."""
+    """Reduction by a design, % of the value without a device (Eq. 2, or ``J f_0`` of the design objective)."""
     return float(100.0 * (1.0 - assisted / baseline))
 
 
@@ -600,7 +621,8 @@ def _gait_columns(row: dict, gait, folder: Path) -> None:
                 "objective_baseline_W": gait.objective, "objective_baseline_W_per_kg": gait.objective_per_kg,
                 "own_body1": own["placement"]["body1"], "own_body2": own["placement"]["body2"],
                 "own_stiffness_N_per_m": specific["stiffness_N_per_m"], "own_d_s": specific["d_s"],
-                "own_reduction_pct": specific["reduction_pct"],
+                # of the design objective: step 2 records Eq. 2 of its design, own.json the objective's too
+                "own_reduction_pct": own.get("objective", {}).get("step2_reduction_pct", specific["reduction_pct"]),
                 "own_joint_reduction_pct": own["joint"]["reduction_of_mean_pct"]})
     row["own_best_reduction_pct"] = max(row["own_reduction_pct"], row["own_joint_reduction_pct"])
 
@@ -627,6 +649,8 @@ def _summary(config, bodies, speeds, rows, designs, solved, solve_wall, design_w
         "version": version,
         "bodies": len(bodies), "speeds_m_s": speeds, "tasks": len(rows),
         "gait_source": config.gait.source,
+        "design_objective": {"label": config.design.design_objective().label(),
+                             "terms": config.design.design_objective().records()},
         "status_counts": {s: sum(r["status"] == s for r in rows) for s in sorted({r["status"] for r in rows})},
         "validation_passed": sum(bool(r.get("validation_passed")) for r in converged),
         "height_m": _stats(b.height_m for b in bodies),

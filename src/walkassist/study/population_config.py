@@ -43,9 +43,10 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import Field, ValidationError, field_validator, model_validator
+from pydantic import AfterValidator, Field, ValidationError, field_validator, model_validator
 from scipy.stats import norm
 
+from ..device.objective import Objective, ObjectiveTerm
 from ..errors import InputError
 from ..model.human import HEIGHT_RANGE_M, MASS_RANGE_KG
 from .config import (
@@ -215,6 +216,34 @@ class BodiesConfig(ConfigSection):
                                            "(1.40-2.10 m, 35-150 kg)")
 
 
+#: The kinds of design-objective term a population takes: those of the batched searches on fixed motions.
+POPULATION_OBJECTIVE_KINDS = ("positive_power", "positive_work")
+POPULATION_OBJECTIVE_KEYS = ("kind", "joints", "weight")
+
+
+def _objective_term(record: dict) -> dict:
+    """One term of ``[design] objective``, checked (:class:`walkassist.device.objective.ObjectiveTerm`):
+    ``{kind, joints, weight}``, a positive power or work of joints (coordinates or leg joint kinds)."""
+    extra = sorted(set(record) - set(POPULATION_OBJECTIVE_KEYS))
+    if extra:
+        raise InputError(extra[0], record[extra[0]], f"unknown key; keys of a term: {', '.join(POPULATION_OBJECTIVE_KEYS)}")
+    kind = record.get("kind", "positive_power")
+    if kind not in POPULATION_OBJECTIVE_KINDS:
+        raise InputError("kind", kind, f"one of {', '.join(POPULATION_OBJECTIVE_KINDS)} (the population designs are "
+                                       "searched on fixed motions)")
+    joints = record.get("joints", [])
+    if not isinstance(joints, list):
+        raise InputError("joints", joints, "a list of joint names ([] for all joints)")
+    try:
+        ObjectiveTerm(kind, tuple(joints), (), record.get("weight", 1.0))
+    except InputError as error:
+        raise InputError(error.field.removeprefix("objective."), error.value, error.allowed) from None
+    return {"kind": kind, "joints": joints, "weight": float(record.get("weight", 1.0))}
+
+
+ObjectiveTermRecord = Annotated[dict, AfterValidator(_objective_term)]
+
+
 class DesignConfig(ConfigSection):
     """Steps 1 and 2 for every body and speed (its own optimum), and the population search."""
 
@@ -225,6 +254,14 @@ class DesignConfig(ConfigSection):
                                                         "of the joint and population searches)")
     seed: int = Field(ge=0, le=2**32 - 1000, description="an integer in 0-4294966296 (random seed)")
     population_restarts: int = Field(ge=1, le=20, description="an integer in 1-20 (population-search restarts)")
+    objective: list[ObjectiveTermRecord] = Field(
+        default_factory=lambda: [{"kind": "positive_power", "joints": [], "weight": 1.0}], min_length=1, max_length=10,
+        description="a list of 1-10 terms {kind, joints, weight}: the positive power or work of the joints named "
+                    "(walkassist.device.objective; [] all: paper Eq. 2)")
+
+    def design_objective(self) -> Objective:
+        """The :class:`~walkassist.device.objective.Objective` of every design search (paper Eq. 2 by default)."""
+        return Objective.of(self.objective, "design.objective")
 
     @model_validator(mode="before")
     @classmethod

@@ -206,7 +206,9 @@ def predict_codesign_shared(model: HumanModel, speeds, start_springs, design: Sp
                             initial_guesses, settings: PredictSettings | None = None,
                             cache: NLPCache | None = None) -> tuple[dict, np.ndarray]:
     """The gaits at ``speeds`` and one set of springs for all of them that together minimize the
-    mean of the speeds' prediction objectives (:mod:`.coupled`).
+    mean of the speeds' prediction objectives (:mod:`.coupled`); with ``settings.design_objective``
+    other than Eq. 2, each speed's main term is that objective relative to its value on that
+    speed's start (as :func:`predict_codesign`'s).
 
     Parameters
     ----------
@@ -242,14 +244,15 @@ def predict_codesign_shared(model: HumanModel, speeds, start_springs, design: Sp
     """
     speeds = distinct_speeds(speeds)
     settings = _with_mu_init(check_prediction(model, speeds[0], settings)[1])
-    if not settings.design_objective.is_paper:
-        raise InputError("settings.design_objective", settings.design_objective.records(),
-                         "paper Eq. 2 for one device co-designed for all speeds (other objectives: per speed)")
     guesses = gait_per_speed("initial_guesses", initial_guesses, speeds)
     bodies, start_design = _checked_design(model, start_springs, design, start_design)
     coupled, objective, terms, parameters = shared_codesign_nlp(model, speeds, settings, bodies, design,
                                                                 NLPCache() if cache is None else cache)
     starts = [resample(guesses[v], settings.collocation.nodes, v) for v in speeds]
+    if not settings.design_objective.is_paper:  # each speed's terms relative to their values on its start
+        for problem, start, values in zip(coupled.problems, starts, parameters):
+            start.design = start_design
+            values[REFERENCE_PARAMETER] = objective_references(problem, problem.design_objective_terms, start, values)
     what = "co-design of gaits and one set of springs at " + ", ".join(f"{v:g}" for v in speeds) + " m/s"
     trajectories, packed, info = coupled.solve(objective, starts, start_design, what, parameters)
     d = trajectories[0].design
