@@ -1,6 +1,7 @@
 """``walkassist sweep``: bad device descriptions and sweep values are one-line errors naming the key,
 with nothing written; the measured data sets; one small sweep end to end (slow)."""
 
+import csv
 import json
 from pathlib import Path
 
@@ -10,6 +11,7 @@ from click.testing import CliRunner
 
 from walkassist.cli import cli
 from walkassist.errors import InputError
+from walkassist.gait import Gait, validate
 from walkassist.study import load_config
 from walkassist.study.measured import measured_points, measured_studies
 
@@ -101,6 +103,13 @@ def test_a_small_sweep_end_to_end(tmp_path):
     assert assisted["values"]["metabolic_change_pct"] is None  # torque-driven
     assert (out / "sweep.csv").read_text().count("\n") == 3
     assert sorted(p.name for p in (out / "gaits").iterdir()) == ["1.25_k100", "1.25_unassisted"]
+    # each condition's verdict is that of its saved gait, in sweep.json and sweep.csv
+    table = list(csv.DictReader((out / "sweep.csv").read_text().splitlines()))
+    for folder, k in (("1.25_unassisted", 0.0), ("1.25_k100", 100.0)):
+        verdict = validate(Gait.load(out / "gaits" / folder))
+        assert rows[k]["info"]["validation"] == {"passed": verdict.passed, "failures": verdict.failures}
+        assert next(r for r in table if float(r["stiffness_N_m_per_rad"]) == k)["validation_passed"] == \
+            str(verdict.passed).lower()
     assert any((out / f"sweep.{f}").is_file() for f in ("png", "pdf"))
     assert np.isfinite(record["wall_time_s"])
 
@@ -114,6 +123,23 @@ def _result(values):
                                                                    "device_peak_load_per_kg": k / 250.0})
             for (v, k), change in sorted(values.items())]
     return SweepResult("ankle_exo", "N m/rad", {}, [], rows, measured_points("nuckols2020"), {"actuation": "torques"})
+
+
+def test_conditions_failing_the_validation_are_listed_unassisted_first():
+    from walkassist.report.sweep import SweepResult, SweepRow
+
+    fail = {"passed": False, "failures": ["cadence 14.5 % above", "stride length 12.6 % below"]}
+    rows = [SweepRow(1.25, 0.0, "unassisted", {}, {"validation": {"passed": True, "failures": []}}),
+            SweepRow(1.25, 50.0, "solved", {}, {"validation": {"passed": None, "failures": []}}),
+            SweepRow(1.75, 0.0, "unassisted", {}, {"validation": fail}),
+            SweepRow(1.75, 50.0, "solved", {}, {"validation": fail}),
+            SweepRow(1.75, 100.0, "failed: Infeasible_Problem_Detected", {}, {"error": "..."})]
+    result = SweepResult("ankle_exo", "N m/rad", {}, [], rows, [], {"actuation": "muscles"})
+    assert result.failing_validation() == [
+        "1.75 m/s unassisted: cadence 14.5 % above; stride length 12.6 % below",
+        "1.75 m/s stiffness 50 N m/rad: cadence 14.5 % above; stride length 12.6 % below"]
+    table = list(csv.DictReader(result.csv_text().splitlines()))
+    assert [r["validation_passed"] for r in table] == ["true", "", "false", "false", ""]
 
 
 def test_the_comparison_with_the_measured_changes(tmp_path):

@@ -866,6 +866,10 @@ def sweep_command(config_file: Path, device: str | None, stiffness: str | None, 
     if not quiet:
         click.echo(result.table())
         click.echo(f"-> {out / 'sweep.csv'}")
+    failing = result.failing_validation()
+    if failing:
+        _echo_warning(f"warning: {len(failing)} of {len(result.rows)} conditions' gaits fail validation against Bovi "
+                      f"et al. (2011) (sweep.csv validation_passed): {' | '.join(failing)}")
     failed = [r for r in result.rows if r.status.startswith("failed")]
     if failed:
         click.echo(f"error: {len(failed)} of {len(result.rows)} conditions failed and have no values "

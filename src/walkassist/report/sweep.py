@@ -137,6 +137,17 @@ class SweepResult:
             keys += [k for k in r.values if k not in keys]
         return keys
 
+    def failing_validation(self) -> list[str]:
+        """One line per condition whose gait fails the motion validation (:func:`walkassist.gait.validate`),
+        the unassisted ones first: ``"1.75 m/s unassisted: cadence ...; stride length ..."``."""
+        lines = []
+        for r in sorted(self.rows, key=lambda r: r.status != "unassisted"):
+            record = r.info.get("validation", {})
+            if record.get("passed") is False:
+                what = "unassisted" if r.status == "unassisted" else f"stiffness {r.stiffness:g} {self.unit}"
+                lines.append(f"{r.speed:g} m/s {what}: {'; '.join(record['failures'])}")
+        return lines
+
     def as_dict(self) -> dict:
         record = {"device": self.device, "stiffness_unit": self.unit, "description": self.description,
                   "worn": self.worn, "settings": self.settings, "wall_time_s": self.wall_time_s,
@@ -159,9 +170,10 @@ class SweepResult:
         buffer = io.StringIO()
         writer = csv.writer(buffer, lineterminator="\n")
         keys = self.columns()
-        writer.writerow(["speed_m_s", f"stiffness_{_unit_key(self.unit)}", "status", *keys])
+        writer.writerow(["speed_m_s", f"stiffness_{_unit_key(self.unit)}", "status", "validation_passed", *keys])
         for r in self.rows:
-            writer.writerow([f"{r.speed:g}", f"{r.stiffness:g}", r.status,
+            passed = r.info.get("validation", {}).get("passed")
+            writer.writerow([f"{r.speed:g}", f"{r.stiffness:g}", r.status, "" if passed is None else str(passed).lower(),
                              *("" if r.values.get(k) is None else f"{r.values[k]:.6g}" for k in keys)])
         return buffer.getvalue()
 

@@ -30,7 +30,11 @@ Method
    stride time, and the net metabolic rate (the muscles' mean metabolic power over the cycle,
    basal rate removed, as the experiments subtract standing, W/kg: :meth:`Gait.metabolic_scalars`)
    when the prediction is muscle-driven (None otherwise). Changes are in % of the unassisted gait
-   at the same speed.
+   at the same speed. Every solved condition's gait, and every unassisted one, is also judged
+   against people's walking (:func:`walkassist.gait.validate`, the motion and the inverse-dynamics
+   moments of body and devices, as a laboratory measures a person wearing them): the row's
+   ``info["validation"]`` and the column ``validation_passed``. A speed whose unassisted gait fails
+   it compares its devices with a gait outside people's range.
 """
 
 from __future__ import annotations
@@ -47,7 +51,7 @@ from ..device.assist import assist
 from ..device.describe import build_devices, stiffness_unit
 from ..device.variables import springs_from_record
 from ..errors import InputError, SolverError
-from ..gait import Gait, NLPCache, predict, predict_speeds
+from ..gait import Gait, NLPCache, predict, predict_speeds, validate
 from ..gait.data.speeds import check_speed
 from ..gait.problems.predict import prepare_solver, with_nodes
 from ..report.figures import LEG_JOINTS
@@ -247,7 +251,8 @@ def run_sweep(config: StudyConfig, out, *, device: str | None = None, stiffness=
         for k in plan["stiffness"]:
             if (v, k) not in outcomes:  # stiffness 0 without other devices: the unassisted gait
                 rows.append(SweepRow(v, k, "unassisted", condition_values(baselines[v], baselines[v], None, plan),
-                                     {"iterations": baselines[v].solver.get("iterations"),
+                                     {"validation": validation_record(baselines[v]),
+                                      "iterations": baselines[v].solver.get("iterations"),
                                       "start": baselines[v].solver.get("sweep_start", "the study's gait prediction"),
                                       "improved": improved.get(v, [])}))
                 continue
@@ -261,7 +266,8 @@ def run_sweep(config: StudyConfig, out, *, device: str | None = None, stiffness=
             values["eq2_change_same_basin_pct"] = (finite(100.0 * (values["eq2_W"] / other.objective - 1.0))
                                                    if isinstance(other, Gait) else None)
             rows.append(SweepRow(v, k, "solved", values,
-                                 {"iterations": outcome.solver.get("iterations"),
+                                 {"validation": validation_record(outcome),
+                                  "iterations": outcome.solver.get("iterations"),
                                   "time_s": outcome.solver.get("time_s"),
                                   "start": outcome.solver.get("sweep_start", "unassisted gait"),
                                   "clutch_window_changes": outcome.solver.get("clutch_window_changes", []),
@@ -287,6 +293,17 @@ def run_sweep(config: StudyConfig, out, *, device: str | None = None, stiffness=
 
     replace_directory(out, SWEEP_FILE, write, "sweep folder")
     return result
+
+
+def validation_record(gait: Gait) -> dict:
+    """``{"passed", "failures"}`` of :func:`walkassist.gait.validate` on ``gait`` (the motion metrics
+    that miss their targets, one line each); ``passed`` None for a gait outside the reference's
+    speeds and heights, which has no verdict."""
+    try:
+        validation = validate(gait)
+    except InputError:
+        return {"passed": None, "failures": []}
+    return {"passed": validation.passed, "failures": validation.failures}
 
 
 def _needs_gait(config: StudyConfig, plan: dict) -> bool:
