@@ -30,6 +30,7 @@ from walkassist.gait import (
     track_reference,
     validate,
 )
+from walkassist.device.clutch import gait_events
 from walkassist.gait.data.result import CONTACT_THRESHOLD_N
 from walkassist.gait.nlp.collocation import HalfCycleProblem, Trajectory
 from walkassist.model.power import positive_power
@@ -101,12 +102,16 @@ def test_average_speed_cadence_and_stride_are_consistent(gait):
     assert gait.stride_length == pytest.approx(gait.speed * gait.stride_time, rel=1e-12)
     assert gait.cadence == pytest.approx(120.0 / gait.stride_time, rel=1e-12)
     assert np.allclose(np.diff(gait.time), gait.time[1] - gait.time[0])
-    # No flight (total vertical force >= min_support at every node) means one foot is always on
-    # the ground: each foot's stance is at least half the cycle, to one interval (T / 2N).
+    # No flight (total vertical force >= min_support at every node, and so on the lines between
+    # them) means one foot always carries more than 20 N: with the left foot the right's half a
+    # cycle later, each foot's stance is at least half the cycle.
     total = gait.foot_force("r")[:, 1] + gait.foot_force("l")[:, 1]
     weight = gait.model.mass * gait.model.gravity
     assert np.min(total) >= CollocationSettings().min_support * weight * (1 - 1e-6)
-    assert 0.5 - 1.0 / (2 * NODES) <= gait.stance_fraction < 1.0
+    assert 0.5 - 1e-12 <= gait.stance_fraction < 1.0
+    # the stance ends where the clutches see the toe-off: one rule for both (crossings between frames)
+    events = gait_events(gait, "r")
+    assert gait.stance_fraction == pytest.approx((events["toe_off"] - events["heel_strike"]) % 1.0, abs=1e-12)
 
 
 def test_first_frame_is_right_initial_contact(gait):

@@ -43,6 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core import backend as B
+from ..core.periodic import positive_runs
 from ..errors import InputError
 from ..model.contact import CONTACT_THRESHOLD_N
 from .protocol import mirrored_name
@@ -222,7 +223,7 @@ class AngleWindow(ClutchRule):
             raise InputError("clutch.joint", self.coordinate, f"one of {', '.join(names[3:])}")
         sign = 1.0 if self.when == "above" else -1.0
         phase, values = _leg_samples(gait, side, gait.q[:, names.index(self.coordinate)])
-        runs = _runs(phase, sign * (values - self.angle))
+        runs = positive_runs(phase, sign * (values - self.angle))
         if not runs:
             raise InputError("clutch.angle", self.angle, f"an angle that {self.coordinate} passes {self.when} on this "
                              f"motion (range {np.degrees(values.min()):.1f} to {np.degrees(values.max()):.1f} deg)")
@@ -263,28 +264,6 @@ def _leg_samples(gait, side: str, values: np.ndarray) -> tuple[np.ndarray, np.nd
     return phase, np.interp(shifted, time[:-1], np.asarray(values, dtype=float)[:-1], period=period)
 
 
-def _runs(phase: np.ndarray, signal: np.ndarray) -> list[tuple[float, float]]:
-    """Intervals ``(start, end)`` of one periodic cycle where ``signal > 0``, by linear interpolation
-    between samples; ``end`` may exceed 1 (a run through the end of the cycle); ``[(0, 1)]`` if it is
-    positive throughout."""
-    a, b = signal[:-1], signal[1:]
-    t0, t1 = phase[:-1], phase[1:]
-    up = np.flatnonzero((a <= 0.0) & (b > 0.0))
-    down = np.flatnonzero((a > 0.0) & (b <= 0.0))
-    ups = np.sort(t0[up] + (0.0 - a[up]) / (b[up] - a[up]) * (t1[up] - t0[up]))
-    downs = np.sort(t0[down] + (0.0 - a[down]) / (b[down] - a[down]) * (t1[down] - t0[down]))
-    if not len(ups) and not len(downs):
-        return [(0.0, 1.0)] if np.all(signal > 0.0) else []
-    runs = []
-    for start in ups:
-        later = downs[downs > start]
-        end = later[0] if len(later) else (downs[0] + 1.0 if len(downs) else start + 1.0)
-        runs.append((float(start), float(end)))
-    if not len(ups):  # loaded from the cycle's start (its upward crossing on the last sample) to the first down
-        runs.append((0.0, float(downs[0])))
-    return runs
-
-
 def gait_events(gait, side: str) -> dict[str, float]:
     """Phases of leg ``side``'s gait events on a motion with the contact model's forces (module Notes).
 
@@ -318,7 +297,7 @@ def gait_events(gait, side: str) -> dict[str, float]:
                                                  ("heel", forces[keys[0]][:, 1], None, "heel_off"),
                                                  ("toe", forces[keys[1]][:, 1], "foot_flat", None)):
         phase, samples = _leg_samples(gait, side, values)
-        runs = _runs(phase, samples - CONTACT_THRESHOLD_N)
+        runs = positive_runs(phase, samples - CONTACT_THRESHOLD_N)
         if not runs or runs == [(0.0, 1.0)]:
             raise InputError("gait.contact_forces", f"{side}_{name}",
                              f"a contact that is loaded above {CONTACT_THRESHOLD_N:g} N for part of the cycle only")

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ...core.periodic import positive_runs
 from ...errors import InputError
 from ...model import JOINT_NAMES, HumanModel
 from ...model.contact import CONTACT_THRESHOLD_N
@@ -218,7 +219,9 @@ class Gait:
     @property
     def stance_fraction(self) -> float:
         """Fraction of the cycle during which the right foot carries more than 20 N (NaN when the
-        gait has no ground forces).
+        gait has no ground forces): the crossings of 20 N interpolated linearly between frames
+        (:func:`walkassist.core.periodic.positive_runs`, the rule of the clutches' gait events and
+        of the force plates' events), so that the stance does not snap to the mesh.
 
         A measured gait whose ``solver`` records the force plates' events (``events``, from the raw
         vertical forces: :mod:`walkassist.gait.events`) takes the stance from them, not from its
@@ -228,8 +231,9 @@ class Gait:
             return float(recorded)
         if not self.has_ground_forces:
             return float("nan")
-        on = self.foot_force("r")[:, 1] > CONTACT_THRESHOLD_N
-        return float(np.trapezoid(on.astype(float), self.time) / self.stride_time)
+        phase = (self.time - self.time[0]) / self.stride_time
+        runs = positive_runs(phase, self.foot_force("r")[:, 1] - CONTACT_THRESHOLD_N)
+        return float(sum(end - start for start, end in runs))
 
     def scalars(self) -> dict:
         """The scalar results, SI units in the key names (what ``gait.json`` holds)."""
