@@ -126,7 +126,7 @@ def _result(values):
 
 
 def test_conditions_failing_the_validation_are_listed_unassisted_first():
-    from walkassist.report.sweep import SweepResult, SweepRow
+    from walkassist.report.sweep import SweepResult, SweepRow, sweep_figure
 
     fail = {"passed": False, "failures": ["cadence 14.5 % above", "stride length 12.6 % below"]}
     rows = [SweepRow(1.25, 0.0, "unassisted", {}, {"validation": {"passed": True, "failures": []}}),
@@ -140,6 +140,13 @@ def test_conditions_failing_the_validation_are_listed_unassisted_first():
         "1.75 m/s stiffness 50 N m/rad: cadence 14.5 % above; stride length 12.6 % below"]
     table = list(csv.DictReader(result.csv_text().splitlines()))
     assert [r["validation_passed"] for r in table] == ["true", "", "false", "false", ""]
+    # the figure marks the failing conditions that have a value: here the two 1.75 m/s rows
+    for row in rows:
+        row.values.update({"eq2_change_pct": -row.stiffness / 50.0} if row.status != "failed: Infeasible_Problem_Detected"
+                          else {})
+    figure = sweep_figure(result)
+    crosses = [line for line in figure.axes[0].get_lines() if line.get_marker() == "x"]
+    assert len(crosses) == 1 and list(crosses[0].get_xdata()) == [0.0, 50.0]
 
 
 def test_the_comparison_with_the_measured_changes(tmp_path):

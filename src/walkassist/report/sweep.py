@@ -274,10 +274,12 @@ def _unit_key(unit: str) -> str:
 
 
 def _panel(ax, result: SweepResult, key: str, title: str, ylabel: str, colors, style: str = "-o",
-           label: str = "predicted", zero: bool = True) -> bool:
+           label: str = "predicted", zero: bool = True, mark_invalid: bool = True) -> bool:
     """One quantity against stiffness per speed; False if no condition has it. With ``zero``, the
-    unassisted condition's 0 starts every line (a quantity the unassisted gait has not)."""
+    unassisted condition's 0 starts every line (a quantity the unassisted gait has not). With
+    ``mark_invalid``, a cross marks each condition whose gait fails the motion validation."""
     drawn = False
+    invalid_labelled = False
     for v in result.speeds:
         points = [(r.stiffness, r.values.get(key)) for r in result.rows if r.speed == v and r.values.get(key) is not None]
         if zero and points and all(r.stiffness != 0.0 for r in result.rows if r.speed == v and r.values.get(key) is not None):
@@ -286,6 +288,13 @@ def _panel(ax, result: SweepResult, key: str, title: str, ylabel: str, colors, s
             k, y = zip(*points)
             ax.plot(k, y, style, color=colors[v], markersize=4, label=f"{v:.2f} m/s {label}")
             drawn = True
+        failing = [(r.stiffness, r.values[key]) for r in result.rows if r.speed == v and r.values.get(key) is not None
+                   and r.info.get("validation", {}).get("passed") is False]
+        if mark_invalid and failing:
+            k, y = zip(*failing)
+            ax.plot(k, y, "x", color="k", markersize=8, markeredgewidth=1.4,
+                    label=None if invalid_labelled else "gait fails the validation")
+            invalid_labelled = True
     ax.set_title(title, fontsize=10)
     ax.set_xlabel(f"stiffness ({result.unit})")
     ax.set_ylabel(ylabel)
@@ -327,7 +336,7 @@ def sweep_figure(result: SweepResult) -> Figure:
     axes = fig.subplots(2, 3)
     _panel(axes[0, 0], result, "eq2_change_pct", "Eq. 2 (positive joint power), predicted", "change (%)", colors)
     _panel(axes[0, 0], result, "eq2_change_same_basin_pct", "Eq. 2 (positive joint power), predicted", "change (%)",
-           colors, ":", "against the unassisted optimum of the same basin")
+           colors, ":", "against the unassisted optimum of the same basin", mark_invalid=False)
     _measured(axes[0, 0], result, "metabolic_change_pct", colors, "measured metabolic change,")
     if _panel(axes[0, 1], result, "metabolic_change_pct", "metabolic cost, predicted", "change (%)", colors):
         _measured(axes[0, 1], result, "metabolic_change_pct", colors)
