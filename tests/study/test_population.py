@@ -283,6 +283,10 @@ MEN_HEIGHT = "height_m = { p5 = 1.628, p95 = 1.874 }"
 MEN_MASS = "mass_kg = { p50 = 87.4, p90 = 119.4, p95 = 130.3 }"
 
 
+#: The default design objective's line (paper Eq. 2).
+OBJECTIVE = 'objective = [{kind = "positive_power", joints = [], weight = 1.0}]'
+
+
 @pytest.mark.parametrize("old, new, field", [
     ('distribution = "lognormal"', 'distribution = "weibull"', "population.sample.distribution"),
     (MEN_HEIGHT, "height_m = { mean = 1.75, sd = -0.05 }", "population.sample.groups[0].height_m.sd"),
@@ -299,6 +303,10 @@ MEN_MASS = "mass_kg = { p50 = 87.4, p90 = 119.4, p95 = 130.3 }"
     ("height_edges_m = [1.65, 1.78]", "height_edges_m = [1.65]", "sizes.height_edges_m"),
     ("resolution = 20", "resolution = 12", "design.resolution"),
     ("resolution = 20", "restarts = 4", "design.restarts"),
+    (OBJECTIVE, 'objective = [{kind = "peak_moment", joints = ["ankle_angle"]}]', "design.objective[0].kind"),
+    (OBJECTIVE, 'objective = [{kind = "positive_work", joints = ["elbow"]}]', "design.objective[0].joints[0]"),
+    (OBJECTIVE, 'objective = [{kind = "positive_power", weight = 0.0}]', "design.objective[0].weight"),
+    (OBJECTIVE, "objective = []", "design.objective"),
 ])
 def test_bad_config_exits_2_in_one_line_and_writes_nothing(tmp_path, capsys, old, new, field):
     config = _write_config(tmp_path, **{old: new})
