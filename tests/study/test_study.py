@@ -80,12 +80,20 @@ def test_continuation_starts_nearest_1_3_and_continues_from_nearest_solved():
 def test_stage_graph_of_the_default_study():
     config = default_config()
     stages = {s.name: s for s in build_stages(config)}
-    assert list(stages) == ["model", "gait_1.30", "gait_1.10", "gait_1.50", "gait_0.90", "placement",
+    assert list(stages) == ["model", "gait_1.30", "gait_0.90", "gait_1.10", "gait_1.50", "placement",
                             "design_spread_placement", "landscape", "stiffness", "normative_gaits",
                             "normative_placement", "normative_stiffness", "transfer", "normative_landscape",
                             "design_spread", "figures", "figure_bovi_0.90", "figure_bovi_1.10", "figure_bovi_1.30",
                             "figure_bovi_1.50", "animation", "report"]
     assert all(stages[f"gait_{v}"].upstream == ("model",) for v in ("1.30", "1.10", "1.50", "0.90"))
+    # the placement speed first (step 1 waits for it), then the slowest walk, the longest to predict
+    data = default_config().model_dump(mode="json")
+    data["placement"]["speed_m_s"] = 1.1
+    assert [s.name for s in build_stages(validate_config(data))][1:5] == ["gait_1.10", "gait_0.90", "gait_1.30",
+                                                                          "gait_1.50"]
+    data["gait"]["continuation"] = True  # with continuation the solve order: each continues from a solved one
+    assert [s.name for s in build_stages(validate_config(data))][1:5] == ["gait_1.30", "gait_1.10", "gait_1.50",
+                                                                          "gait_0.90"]
     assert stages["placement"].upstream == ("gait_1.30",)
     assert stages["gait_0.90"].label == "gait 0.90 m/s (two normative starts)"
     assert stages["placement"].label == "step 1: placement at 1.30 m/s"
@@ -110,7 +118,7 @@ def test_the_transfer_stages_follow_the_gait_source_and_the_switch():
     data["transfer"]["enabled"] = False
     data["placement"]["landscape_resolution"] = 0
     names = [s.name for s in build_stages(validate_config(data))]
-    assert names == ["model", "gait_1.30", "gait_1.10", "gait_1.50", "gait_0.90", "placement",
+    assert names == ["model", "gait_1.30", "gait_0.90", "gait_1.10", "gait_1.50", "placement",
                      "design_spread_placement", "stiffness", "design_spread", "figures", "figure_bovi_0.90",
                      "figure_bovi_1.10", "figure_bovi_1.30", "figure_bovi_1.50", "animation", "report"]
     # one text per speed: summary keys, stage labels and folders

@@ -194,7 +194,7 @@ def gait_stages(config) -> list[Stage]:
     sections = ("model", "gait.source", *_gait_keys(config), *restarts)
     optima = {"optima": True} if spreads_design(config) else {}
     stages = []
-    for speed, source in study_plan(config):
+    for speed, source in _gait_stage_order(config):
         upstream, label = ("model",), f"gait {speed_label(speed)} m/s (two normative starts)"
         if source is not None:
             upstream += (gait_stage_name(source),)
@@ -205,6 +205,18 @@ def gait_stages(config) -> list[Stage]:
                     **optima},
             label=label, summarize=_gait_summary))
     return stages
+
+
+def _gait_stage_order(config) -> list[tuple[float, float | None]]:
+    """The gait stages' order in the stage list, which the runner starts first come first: with
+    continuation the solve order (:func:`study_plan`); without, the placement speed first (step 1
+    waits for it), then the others slowest walk first, the slowest to predict (measured 2026-12-24
+    on the default study, 2 jobs: 0.9 m/s 16.7 s against 8.6-12.6 s at 1.1-1.5 m/s; started last, it
+    held the study's end back by about 4 s). Independent stages: the results do not depend on it."""
+    plan = study_plan(config)
+    if config.gait.continuation:
+        return plan
+    return sorted(plan, key=lambda item: (item[0] != config.placement.speed_m_s, item[0]))
 
 
 def spreads_design(config) -> bool:
