@@ -1,6 +1,7 @@
 """The package's layers (docs/architecture.md), read from the source: every import of a module of
 walkassist goes to its own layer or a lower one, at module level; no module of the gait layer keeps
-state that its functions change (a hidden cache)."""
+state that its functions change (a hidden cache); the gait layer imports no SciPy subpackage a
+prediction does not use."""
 
 from __future__ import annotations
 
@@ -116,3 +117,17 @@ def test_the_checks_see_an_upward_import_and_a_module_cache(tmp_path):
     path.write_text("from ..gait import predict\n_CACHE = {}\n\ndef get(k):\n    _CACHE[k] = 1\n")
     assert [t for _, t, _ in _imports(path, ("model", "probe"))] == [("gait",)]
     assert _mutated_module_names(ast.parse(path.read_text())) == {"_CACHE"}
+
+
+def test_the_gait_layer_imports_no_scipy_subpackage_a_prediction_does_not_use():
+    """``scipy.interpolate``, ``scipy.optimize`` and ``scipy.linalg`` are imported where lab data,
+    markers, the muscles' start and the second-order check use them: at module level they cost
+    every ``walkassist gait`` 0.5 s of its import (1.0 s -> 0.5 s, measured 2026-12-24), and a
+    torque-driven prediction uses none of them."""
+    import subprocess
+    import sys
+
+    code = ("import sys, walkassist.gait, walkassist.gait.problems.multistart; "
+            "print(sorted(m for m in ('scipy.interpolate', 'scipy.optimize', 'scipy.linalg') if m in sys.modules))")
+    loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
+    assert loaded == "[]", loaded

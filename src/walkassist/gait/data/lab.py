@@ -68,9 +68,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from ...errors import InputError
 from ...formats import Table, read_external_loads, read_mot, read_motion, read_xml_root, resolve_datafile
@@ -81,6 +81,9 @@ from .plausibility import (RESIDUAL_MOMENT_FRACTION, hip_centre_warning, mass_wa
 from .reference import MOMENT_SIGNS, bovi_coordinates, reference_at
 from .result import CONTACT_THRESHOLD_N, Gait
 from .speeds import SPEED_RANGE_M_S
+
+if TYPE_CHECKING:
+    from scipy.interpolate import CubicSpline
 
 #: Default low-pass cut-off of measured kinematics and ground reactions, Hz.
 CUTOFF_HZ = 6.0
@@ -158,6 +161,8 @@ class PeriodicFit:
         drift = on_grid[-1] - on_grid[0]
         periodic = on_grid - np.outer(_centred_ramp(grid, start, period), drift)
         if cutoff_hz is None:
+            from scipy.interpolate import CubicSpline  # here: importing it costs every prediction 0.4 s
+
             periodic[-1] = periodic[0]
             return cls(float(start), float(period), drift, None, CubicSpline(grid, periodic, bc_type="periodic"))
         c = np.fft.rfft(periodic[:-1], axis=0) / samples

@@ -33,7 +33,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from ...errors import InputError
 from ...formats import write_mot
@@ -159,6 +158,8 @@ def overground_trial(gait: Gait, *, first_phase: float = -0.3, duration_cycles: 
 def _coordinates_at(gait: Gait, phase: np.ndarray) -> np.ndarray:
     """Every coordinate at gait phases ``phase`` (cycles): the periodic cubic spline through the
     gait's frames, ``pelvis_tx`` advancing a stride per cycle."""
+    from scipy.interpolate import CubicSpline  # here: importing it costs every prediction 0.4 s
+
     names = gait.model.coordinate_names
     local = np.mod(phase, 1.0) * gait.stride_time
     q = np.empty((len(phase), len(names)))

@@ -33,7 +33,6 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from ...errors import InputError
 from ...model import HumanModel
@@ -294,6 +293,8 @@ def inverse_kinematics(model: HumanModel, marker_set: MarkerSet, time: np.ndarra
         k = int(np.argmin(used))
         raise InputError(f"markers at t = {time[k]:.3f} s", f"{used[k]} of the marker set seen",
                          f"at least {MIN_MARKERS} markers in every frame (fill gaps in the capture software)")
+    from scipy.optimize import least_squares  # here: importing it costs every prediction 0.2 s
+
     starts = _batched_start(model, specs, points, measured, seen_all, many)
     for k in range(frames):
         seen = seen_all[k]

@@ -46,7 +46,6 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
-from scipy.optimize import lsq_linear
 
 from ...errors import InputError
 from ...model import HumanModel
@@ -297,6 +296,8 @@ def start_states(model: HumanModel, muscles: MuscleActuation, q, qd, qdd, half_p
                                                                 muscles.settings.joint_damping)
                        for c in coordinates])
     unit = MOMENT_ROW_SCALE_BW_M * model.mass * model.gravity
+    from scipy.optimize import lsq_linear  # here: importing it costs every torque-driven prediction 0.2 s
+
     n = len(muscles.muscle_names)
     activation = np.empty((n, n_nodes))
     for k in range(n_nodes):

@@ -35,7 +35,6 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
-import scipy.linalg
 
 from ...errors import InputError
 
@@ -125,6 +124,8 @@ def second_order_check(hessian, jacobian, x, g, bounds_x, bounds_g, lam_x, lam_g
     -------
     SecondOrderCheck
     """
+    import scipy.linalg  # here: importing it costs every prediction 0.2 s; the check is optional
+
     hessian = np.asarray(hessian, dtype=float)
     jacobian = np.asarray(jacobian, dtype=float)
     x, g = np.asarray(x, dtype=float).ravel(), np.asarray(g, dtype=float).ravel()
