@@ -261,27 +261,11 @@ def _fixed_design(gaits, stiffness=5000.0):
     return design_map(model, PLACEMENT, (0.0, 5e4), l0), start, (right, left)
 
 
-def test_a_coupled_set_of_one_speed_is_the_per_speed_codesign():
-    """The coupled NLP over one speed is the per-speed co-design NLP: same J and design to rounding."""
-    from walkassist.gait.problems.codesign import (
-        predict_codesign,
-        predict_codesign_shared,
-    )
-
-    model, gaits = two_speeds()
-    design, start, springs = _fixed_design(gaits)
-    alone, d_alone = predict_codesign(model, SPEED, springs, design, start, initial_guess=gaits[SPEED],
-                                      settings=SETTINGS)
-    coupled, d_coupled = predict_codesign_shared(model, [SPEED], springs, design, start,
-                                                 initial_guesses={SPEED: gaits[SPEED]}, settings=SETTINGS)
-    assert coupled[SPEED].solver["objective_nlp"] == pytest.approx(alone.solver["objective_nlp"], rel=1e-9)
-    np.testing.assert_allclose(d_coupled, d_alone, atol=1e-7)
-
-
-def test_a_coupled_set_of_one_speed_with_another_objective_is_the_per_speed_codesign_with_it():
-    """The ankles' positive power as each speed's main term (relative to its start's): the coupled
-    NLP over one speed is the per-speed co-design with that objective, and the co-designed ankles do
-    less positive work than at the start."""
+@pytest.mark.parametrize("objective", [pytest.param(None, id="eq2"), pytest.param("ankles", id="ankles")])
+def test_a_coupled_set_of_one_speed_is_the_per_speed_codesign(objective):
+    """The coupled NLP over one speed is the per-speed co-design NLP: same J and design to rounding;
+    also with the ankles' positive power as each speed's main term (relative to its start's), where
+    the co-designed ankles do less positive work than at the start."""
     from walkassist.device.objective import Objective, ObjectiveTerm
     from walkassist.gait.problems.codesign import (
         predict_codesign,
@@ -291,15 +275,16 @@ def test_a_coupled_set_of_one_speed_with_another_objective_is_the_per_speed_code
     model, gaits = two_speeds()
     design, start, springs = _fixed_design(gaits)
     ankles = Objective((ObjectiveTerm("positive_power", ("ankle_angle",)),))
-    settings = replace(SETTINGS, design_objective=ankles)
+    settings = SETTINGS if objective is None else replace(SETTINGS, design_objective=ankles)
     alone, d_alone = predict_codesign(model, SPEED, springs, design, start, initial_guess=gaits[SPEED],
                                       settings=settings)
     coupled, d_coupled = predict_codesign_shared(model, [SPEED], springs, design, start,
                                                  initial_guesses={SPEED: gaits[SPEED]}, settings=settings)
     assert coupled[SPEED].solver["objective_nlp"] == pytest.approx(alone.solver["objective_nlp"], rel=1e-9)
     np.testing.assert_allclose(d_coupled, d_alone, atol=1e-7)
-    worn = springs_from_record(coupled[SPEED].solver["device"])
-    assert ankles.value(assist(coupled[SPEED], worn), gaits[SPEED]) < 1.0
+    if objective is not None:
+        worn = springs_from_record(coupled[SPEED].solver["device"])
+        assert ankles.value(assist(coupled[SPEED], worn), gaits[SPEED]) < 1.0
 
 
 def test_with_the_design_held_fixed_each_coupled_gait_is_its_own_speeds_prediction_with_the_device():

@@ -32,6 +32,11 @@ def _converged(rows) -> list[dict]:
     return [r for r in rows if r["status"] == "converged" and r.get("general_reduction_pct") is not None]
 
 
+def _objective_label(summary: dict) -> str:
+    """What the study's designs reduce (``summary["design_objective"]["label"]``; paper Eq. 2 without it)."""
+    return summary.get("design_objective", {}).get("label", PAPER_OBJECTIVE)
+
+
 def _short(objective: str) -> str:
     """The objective's name on an axis: ``Eq. 2`` for the paper's, else ``the design objective``."""
     return "Eq. 2" if objective == PAPER_OBJECTIVE else "the design objective"
@@ -109,7 +114,7 @@ def _fmt(value, digits: int = 1) -> str:
 def render_population_report(summary: dict, figures: dict[str, list[str]]) -> str:
     """``report.md`` of a population study from its summary and the written figure files."""
     red, loss = summary["reduction_pct"], summary["loss_pp"]
-    objective = summary.get("design_objective", {}).get("label", PAPER_OBJECTIVE)
+    objective = _objective_label(summary)
     paper = objective == PAPER_OBJECTIVE
     counts = ", ".join(f"{n} {status}" for status, n in summary["status_counts"].items())
     lines = ["# Population study", "",
@@ -189,7 +194,7 @@ def write_population_report(rows, summary: dict, directory, formats=("png",)) ->
         Figure name -> files written.
     """
     directory = Path(directory)
-    objective = summary.get("design_objective", {}).get("label", PAPER_OBJECTIVE)
+    objective = _objective_label(summary)
     figures = {name: save_figure(make(rows, objective), directory, name, formats) for name, make in FIGURES.items()}
     (directory / "report.md").write_text(render_population_report(summary, figures), encoding="utf-8")
     return figures

@@ -56,13 +56,13 @@ from .. import __version__
 from ..core.atomic import atomic_write_text, replace_directory
 from ..core.labels import speed_label
 from ..core.progress import Progress
+from ..device import Design, assist_design
 from ..device.design import D_S_RANGE
 from ..device.design_space import V_RANGE
 from ..device.objective import Objective
 from ..errors import InputError, SolverError
 from ..gait import Gait, normative, predict, validate
 from ..gait.data.reference import speed_range
-from ..optimize.batch import BatchObjective
 from ..optimize.placement import optimize_placement
 from ..optimize.population import LocalShards, optimize_population_design, shard_size, shard_slices
 from ..optimize.population_objective import PopulationObjective
@@ -592,9 +592,8 @@ def _finish(config, out: Path, bodies, speeds, tasks, solved: dict, solve_wall: 
 
 def _objective_reduction(gait, objective, attachment, design) -> float:
     """Reduction of ``objective`` (not Eq. 2) by step 2's speed-specific ``design`` at ``attachment``, %."""
-    batch = BatchObjective(gait, objective)
-    value = batch.evaluate(attachment.u1, attachment.v1, attachment.u2, attachment.v2, design.d_s, design.stiffness)
-    return _reduction(float(value[0]), batch.baseline)
+    worn = Design(attachment.u1, attachment.v1, attachment.u2, attachment.v2, design.d_s, design.stiffness)
+    return objective.reduction_pct(assist_design(gait, worn), gait)
 
 
 def _reduction(assisted: float, baseline: float) -> float:
@@ -641,6 +640,7 @@ def _stats(values, worst: str = "min") -> dict:
 
 
 def _summary(config, bodies, speeds, rows, designs, solved, solve_wall, design_wall, version) -> dict:
+    objective = config.design.design_objective()
     converged = [r for r in rows if r["status"] == "converged"]
     per_size = {name: {"bodies": sum(b.size == name for b in bodies),
                        "size_reduction_pct": _stats(r.get("size_reduction_pct") for r in converged if r["size"] == name)}
@@ -649,8 +649,7 @@ def _summary(config, bodies, speeds, rows, designs, solved, solve_wall, design_w
         "version": version,
         "bodies": len(bodies), "speeds_m_s": speeds, "tasks": len(rows),
         "gait_source": config.gait.source,
-        "design_objective": {"label": config.design.design_objective().label(),
-                             "terms": config.design.design_objective().records()},
+        "design_objective": {"label": objective.label(), "terms": objective.records()},
         "status_counts": {s: sum(r["status"] == s for r in rows) for s in sorted({r["status"] for r in rows})},
         "validation_passed": sum(bool(r.get("validation_passed")) for r in converged),
         "height_m": _stats(b.height_m for b in bodies),
