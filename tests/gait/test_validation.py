@@ -10,7 +10,7 @@ from walkassist import HumanModel
 from walkassist.errors import InputError
 from walkassist.gait import Gait
 from walkassist.gait.data.reference import reference_at
-from walkassist.gait.data.validation import ValidationTargets, validate
+from walkassist.gait.data.validation import ValidationTargets, validate, verdict
 
 FRAMES = 2001  # pct step 0.05 %, so the GRF knots below are samples
 
@@ -216,3 +216,13 @@ def test_bad_input(model):
     with pytest.raises(InputError) as info:
         validate(Gait(model, 2.5, time, q, z, z, z, _grf(time, _two_humps)))
     assert info.value.field == "speed"
+
+
+def test_the_verdict_is_the_validation_or_none_where_there_is_none(model):
+    """``verdict``: what the multistart fallback, the co-design, the sweep and the CLI's warnings ask."""
+    time, q = _reference_motion(model, 1.3)
+    z = np.zeros_like(q)
+    gait = Gait(model, 1.3, time, q, z, z, z, _grf(time, _two_humps))
+    assert verdict(gait).as_dict() == validate(gait).as_dict()
+    assert verdict(Gait(model, 2.5, time, q, z, z, z, _grf(time, _two_humps))) is None  # beyond the reference
+    assert verdict("not a gait") is None

@@ -612,15 +612,12 @@ def _validation_warning(gaits: dict) -> str | None:
     (2011) and the motion metrics that miss their targets
     (:attr:`walkassist.gait.data.validation.GaitValidation.failures`); None if all pass (a gait outside
     the reference's speeds and heights has no verdict). Printed after the command's result."""
-    from ..errors import InputError
-    from ..gait import validate
+    from ..gait.data.validation import verdict
 
     failing = []
     for folder, gait in gaits.items():
-        try:
-            failures = validate(gait).failures
-        except InputError:
-            continue
+        judged = verdict(gait)
+        failures = judged.failures if judged is not None else []
         if failures:
             failing.append(f"{folder} ({gait.speed:.2f} m/s): {'; '.join(failures)}")
     if not failing:

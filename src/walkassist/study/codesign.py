@@ -58,8 +58,9 @@ from ..device.design_space import DesignSpace, band_of
 from ..device.spring import Spring, mirrored_body
 from ..device.variables import DESIGN_VARIABLES, design_map, design_of, design_values
 from ..errors import InputError, SolverError
-from ..gait import Gait, NLPCache, PredictSettings, normative, predict, predict_speeds, validate
+from ..gait import Gait, NLPCache, PredictSettings, normative, predict, predict_speeds
 from ..gait.data.speeds import distinct_speeds, gait_per_speed
+from ..gait.data.validation import verdict
 from ..gait.problems.codesign import predict_codesign, predict_codesign_shared
 from ..model import HumanModel
 from ..optimize.joint import joint_design
@@ -212,10 +213,8 @@ class SpeedCodesign:
 
 def _passes(gait: Gait) -> bool | None:
     """Whether ``gait`` passes :func:`walkassist.gait.validate` (None outside its range)."""
-    try:
-        return bool(validate(gait).passed)
-    except InputError:
-        return None
+    judged = verdict(gait)
+    return None if judged is None else bool(judged.passed)
 
 
 @dataclass

@@ -51,7 +51,8 @@ from ..device.assist import assist
 from ..device.describe import build_devices, stiffness_unit
 from ..device.variables import springs_from_record
 from ..errors import InputError, SolverError
-from ..gait import Gait, NLPCache, predict, predict_speeds, validate
+from ..gait import Gait, NLPCache, predict, predict_speeds
+from ..gait.data.validation import verdict
 from ..gait.data.speeds import check_speed
 from ..gait.problems.predict import prepare_solver, with_nodes
 from ..report.figures import LEG_JOINTS
@@ -299,11 +300,9 @@ def validation_record(gait: Gait) -> dict:
     """``{"passed", "failures"}`` of :func:`walkassist.gait.validate` on ``gait`` (the motion metrics
     that miss their targets, one line each); ``passed`` None for a gait outside the reference's
     speeds and heights, which has no verdict."""
-    try:
-        validation = validate(gait)
-    except InputError:
-        return {"passed": None, "failures": []}
-    return {"passed": validation.passed, "failures": validation.failures}
+    judged = verdict(gait)
+    return {"passed": None, "failures": []} if judged is None else {"passed": judged.passed,
+                                                                    "failures": judged.failures}
 
 
 def _needs_gait(config: StudyConfig, plan: dict) -> bool:

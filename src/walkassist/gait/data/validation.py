@@ -352,6 +352,15 @@ def validate(gait: Gait, targets: ValidationTargets | None = None) -> GaitValida
     return GaitValidation(gait.speed, model.height, model.mass, ref, tuple(metrics), curves)
 
 
+def verdict(gait: Gait, targets: ValidationTargets | None = None) -> GaitValidation | None:
+    """:func:`validate`, or None where it has no verdict: a gait outside the reference's range of
+    speed and height (or not a Gait), for which :func:`validate` raises."""
+    try:
+        return validate(gait, targets)
+    except InputError:
+        return None
+
+
 def _kinetic_metrics(gait: Gait, pct: np.ndarray, ref: GaitReference, targets: ValidationTargets,
                      curves: dict) -> list[Metric]:
     """Kinetic realism of the right leg: moment and power correlations, hip negative work, stance."""
