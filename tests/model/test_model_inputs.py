@@ -135,3 +135,13 @@ def test_forward_dynamics_checks_tau(model):
     bad = np.zeros((3, N))
     bad[0, 0] = float("nan")
     _raises(lambda: model.forward_dynamics(q, qd, bad), "tau[0, pelvis_tx]", "nan")
+
+
+def test_with_actuation_is_the_same_body_driven_otherwise():
+    """Every option of the body (geometry, toes, contact, gravity) is kept; only the actuation changes."""
+    body = HumanModel(1.62, 58.0, contact=ContactParameters(friction=0.9), gravity=9.7, lumbar_angle_deg=3.0,
+                      trunk_com_angle_deg=-2.0, toes=True, mtp_stiffness=30.0, mtp_damping=1.5, actuation="muscles")
+    twin = body.with_actuation("torques")
+    assert twin.actuation == "torques"
+    assert {**twin.to_dict(), "actuation": "muscles"} == body.to_dict()
+    assert twin.with_actuation("muscles").to_dict() == body.to_dict()

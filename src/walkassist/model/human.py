@@ -610,10 +610,9 @@ class HumanModel:
     def with_actuation(self, actuation: str) -> "HumanModel":
         """The same body (segments, contact, toes) driven by ``actuation`` (one of
         :data:`ACTUATIONS`), e.g. the torque-driven twin of a muscle-driven body."""
+        options = {name: getattr(self, name) for name in MODEL_OPTIONS}  # every option, as to_dict keeps them
         return HumanModel(height=self.height, mass=self.mass, contact=self.contact, gravity=self.gravity,
-                          lumbar_angle_deg=self.lumbar_angle_deg, trunk_com_angle_deg=self.trunk_com_angle_deg,
-                          toes=self.toes, mtp_stiffness=self.mtp_stiffness, mtp_damping=self.mtp_damping,
-                          actuation=actuation)
+                          **{**options, "actuation": actuation})
 
     def to_opensim(self, path, devices: Sequence = ()) -> None:
         """Write the model as an OpenSim 4.x ``.osim`` file (see :mod:`walkassist.model.opensim`).
