@@ -20,8 +20,10 @@ validation metric passed. If no start of a speed converges its status is printed
 process with the same :class:`~walkassist.gait.nlp.cache.NLPCache` (the NLPs built for the first
 speed reused: speed and prior curves are parameters). Prints, for each, wall time, the CPU time of
 this process and of its workers (``os.times``) and the kept solve's IPOPT
-iterations and time; the time to import walkassist's solver first. Target: the further speed at
-most 2 s wall on the idle 2-core machine.
+iterations and time; the time to import walkassist's solver first. Then the further speed in one
+solve from the first speed's gait (``predict(..., initial_guess=gait)``, continuation, as
+``predict_speeds(..., continuation=True)`` does). Target: the further speed at most 2 s wall on
+the idle 2-core machine.
 """
 
 import argparse
@@ -122,6 +124,8 @@ def further_speed(model, settings, first: float, further: float, processes: int,
         before, start = os.times(), time.perf_counter()
         gait = predict(model, speed, settings=settings, processes=processes, cache=cache)
         check = validate(gait)
+        if label == "first":
+            first_gait = gait
         wall, after = time.perf_counter() - start, os.times()
         cpu = (after.user - before.user) + (after.system - before.system)
         workers = (after.children_user - before.children_user) + (after.children_system - before.children_system)
@@ -133,7 +137,18 @@ def further_speed(model, settings, first: float, further: float, processes: int,
               f"kept {gait.solver['start']} ({gait.solver['iterations']} iterations, IPOPT "
               f"{gait.solver['time_s']:.2f} s), J {gait.solver['objective_nlp']:.6f}, validation "
               f"{'passed' if check.passed else 'FAILED'}", flush=True)
+    before, start = os.times(), time.perf_counter()
+    gait = predict(model, further, settings=settings, initial_guess=first_gait, cache=cache)
+    wall, after = time.perf_counter() - start, os.times()
+    rows["further_from_first"] = {"speed_m_s": further, "wall_s": wall,
+                                  "cpu_s": (after.user - before.user) + (after.system - before.system),
+                                  "iterations": gait.solver["iterations"], "ipopt_s": gait.solver["time_s"],
+                                  "objective_nlp": gait.solver["objective_nlp"],
+                                  "validation_passed": validate(gait).passed}
+    print(f"further speed {further:.2f} m/s in one solve from the first speed's gait (continuation): {wall:.2f} s "
+          f"wall ({gait.solver['iterations']} iterations), J {gait.solver['objective_nlp']:.6f}")
     print(f"target: the further speed at most 2 s wall idle; measured {rows['further']['wall_s']:.2f} s "
+          f"with the default starts, {wall:.2f} s in one solve from the first speed's gait "
           f"(load average {os.getloadavg()[0]:.2f})")
     if json_path:
         with open(json_path, "w", encoding="utf-8") as f:

@@ -134,7 +134,9 @@ def test_solver_failure_is_one_line_exit_1_and_writes_nothing(tmp_path, monkeypa
 
     module = importlib.import_module("walkassist.gait.problems.multistart")
     monkeypatch.setattr(module, "solve_prediction", failing_predict)
-    monkeypatch.setattr(module, "prepare_starts", lambda *args: None)  # nothing to build
+    monkeypatch.setattr(module, "prepare_normative_starts", lambda *args: None)  # nothing to build
+    monkeypatch.setattr(module, "prepare_solver", lambda *args: None)
+    monkeypatch.setattr(module, "normative_start", lambda model, speed, collocation, start, cache: start)
     result = invoke("gait", "--speed", "1.3", "--out", str(tmp_path / "g"))
     assert_one_line_error(result, 1, "Maximum_Iterations_Exceeded", "raise gait.max_iterations")
     assert not (tmp_path / "g").exists() or not any((tmp_path / "g").iterdir())

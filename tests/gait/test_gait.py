@@ -423,9 +423,11 @@ def test_predict_speeds_keeps_the_best_start_of_every_speed(monkeypatch):
 
     monkeypatch.setattr(module, "solve_prediction", stand_in)
     monkeypatch.setattr(module, "validate", lambda gait: SimpleNamespace(passed=True))  # no fallback
-    warmed = []  # nothing to build or track ahead for the stand-in
-    monkeypatch.setattr(module, "prepare_starts",
-                        lambda model, speed, settings, starts, cache, device=None: warmed.append(speed))
+    warmed = []  # nothing to build or track ahead for the stand-in: a named start is made as its key
+    monkeypatch.setattr(module, "prepare_normative_starts", lambda *args: None)
+    monkeypatch.setattr(module, "prepare_solver",
+                        lambda model, speed, settings, cache, device=None: warmed.append(speed))
+    monkeypatch.setattr(module, "normative_start", lambda model, speed, collocation, start, cache: start)
     gaits = predict_speeds(model, [1.1, 1.3], processes=1)
     assert list(gaits) == [1.1, 1.3]
     assert gaits[1.1].solver["start"] == "normative tracking, free trunk"

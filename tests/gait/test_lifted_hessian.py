@@ -166,6 +166,10 @@ def test_the_compiled_dynamics_equal_the_virtual_machine_to_the_last_bit(tmp_pat
             np.testing.assert_array_equal(dense(a), dense(b))
     again = FunctionCompiler(tmp_path).compile(functions)  # from the cache: the one library
     assert len(list(tmp_path.glob("*.so"))) == 1 and again[0].class_name() == "External"
+    z_square = ca.SX.sym("z", 2)
+    for power in (2, 3):  # other functions of the same name: another library each
+        FunctionCompiler(tmp_path).compile([ca.Function("dynamics", [z_square], [z_square**power])])
+    assert len(list(tmp_path.glob("*.so"))) == 3
 
 
 def test_without_a_compiler_the_functions_stay_as_they_are_with_a_note(tmp_path, capsys):

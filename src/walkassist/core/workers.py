@@ -76,12 +76,13 @@ def map_in_workers(function, jobs, processes: int, context=None) -> list:
         with fork_pool(min(processes, len(jobs)), context) as pool:
             if context is None:
                 return pool.starmap(function, jobs, chunksize=1)
-            return pool.starmap(_with_context, [(function, *job) for job in jobs], chunksize=1)
+            return pool.starmap(call_with_context, [(function, *job) for job in jobs], chunksize=1)
     if context is None:
         return [function(*job) for job in jobs]
     return [function(context, *job) for job in jobs]
 
 
-def _with_context(function, *job):
-    """``function(worker_context(), *job)``: a pool's task with the worker's context."""
+def call_with_context(function, *job):
+    """``function(worker_context(), *job)``: a task of a :func:`fork_pool` with the worker's
+    context (``function`` module-level, sent by name)."""
     return function(_context, *job)

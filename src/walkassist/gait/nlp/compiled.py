@@ -9,8 +9,9 @@ are the same to the last bit, since CasADi generates the same operations in the 
 the flags forbid contracting them).
 
 :class:`FunctionCompiler` generates the C code of a set of functions, names the shared library
-by the SHA-256 of that code (with the compiler command and CasADi's version), compiles it once
-into the cache folder and loads the compiled functions from there in every later process. A
+by the SHA-256 of their serialization (with the compiler command, CasADi's version and the
+generator's options), compiles it once into the cache folder and loads the compiled functions
+from there in every later process, without generating the code again. A
 body (its dimensions are constants in the code) costs one compilation, a few seconds. Without a
 C compiler, or with an unwritable cache folder, it says so in one line on stderr and returns the
 functions as they are (CasADi's virtual machine: the same numbers, slower).
@@ -32,6 +33,8 @@ import casadi as ca
 #: Flags of the compilation: optimized, position independent, and no floating-point contraction
 #: (fused multiply-adds would change the last bits against the virtual machine).
 COMPILE_FLAGS = ("-O2", "-fPIC", "-shared", "-ffp-contract=off")
+#: Version of the code generation here (its options; part of a library's name).
+GENERATOR = "CodeGenerator walkassist_compiled, with_header False"
 #: Environment variable naming the cache folder (default: ``$XDG_CACHE_HOME/walkassist/compiled``,
 #: else ``~/.cache/walkassist/compiled``).
 CACHE_VARIABLE = "WALKASSIST_CACHE_DIR"
@@ -77,15 +80,18 @@ class FunctionCompiler:
         if self.compiler is None:
             _note("no C compiler found (set CC); the gait NLP's dynamics run in CasADi's virtual machine")
             return functions
-        generator = ca.CodeGenerator("walkassist_compiled", {"with_header": False})
-        for function in functions:
-            generator.add(function)
-        code = generator.dump()
-        key = hashlib.sha256("\n".join([code, self.compiler, *COMPILE_FLAGS, ca.__version__]).encode()).hexdigest()
+        # The generated code is a function of the functions and CasADi's version: their
+        # serialization names the library, so a cached one is loaded without generating it
+        # (a third of the time of generating it).
+        key = hashlib.sha256("\n".join([*(function.serialize() for function in functions), self.compiler,
+                                         *COMPILE_FLAGS, ca.__version__, GENERATOR]).encode()).hexdigest()
         library = self.folder / f"{key[:32]}.so"
         if not library.is_file():
+            generator = ca.CodeGenerator("walkassist_compiled", {"with_header": False})
+            for function in functions:
+                generator.add(function)
             try:
-                self._build(code, library)
+                self._build(generator.dump(), library)
             except (OSError, subprocess.CalledProcessError) as error:
                 _note(f"compiling the gait NLP's dynamics failed ({_reason(error)}); they run in CasADi's "
                       "virtual machine")

@@ -12,6 +12,7 @@ forked after that inherit it.
 
 from __future__ import annotations
 
+import contextlib
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from ...core.atomic import atomic_write_text
-from ...core.workers import map_in_workers
+from ...core.workers import call_with_context, fork_pool, map_in_workers
 from ...device.variables import check_devices, spring_layout
 from ...errors import InputError, SolverError
 from ...model import HumanModel
@@ -35,6 +36,7 @@ from .starts import (
     TORQUE_START,
     default_starts,
     fallback_starts,
+    normative_start,
     perturbed_start,
     start_label,
     prepare_normative_starts,
@@ -191,33 +193,50 @@ def predict_or_error(model, speed, settings, initial_guess, second_order=False, 
         return error
 
 
-def prepare_starts(model: HumanModel, speed: float, settings: PredictSettings, starts, cache: NLPCache,
-                   device=None) -> None:
-    """Build into ``cache`` the prediction's solver (with ``device``) and the coarse tracking
-    solvers of the normative ``starts``, before forking the workers that inherit them."""
-    prepare_solver(model, speed, settings, cache, device)
-    prepare_normative_starts(model, speed, settings.collocation, starts, cache)
+def _make_start(cache: NLPCache, model, speed, settings, start):
+    """In a worker: the initial guess a named ``start`` is made from (its normative tracking, or
+    :func:`torque_start`'s gait) on the solvers of the worker's inherited ``cache``, or the
+    :class:`SolverError` of a failed solve."""
+    try:
+        if start == TORQUE_START:
+            return torque_start(model, speed, settings, cache)
+        return normative_start(model, speed, settings.collocation, start, cache)
+    except SolverError as error:
+        return error
 
 
-def _solve_start(cache: NLPCache, model, speed, settings, start, second_order, device=None):
-    """In a worker: :func:`predict_or_error` from ``start`` (its tracking, then its prediction) on the
-    solvers of the worker's inherited ``cache``."""
-    return predict_or_error(model, speed, settings, start, second_order, device, cache)
+def _solve_made_start(cache: NLPCache, model, speed, settings, start, made, second_order, device=None):
+    """In a worker: the prediction from ``made``, the initial guess of ``start`` (a Gait start
+    itself, a named one's :func:`_make_start`), labelled as :func:`predict_or_error` labels the
+    solve from ``start``; a SolverError (of ``made`` or of this solve) is returned."""
+    if isinstance(made, SolverError):
+        return made
+    try:
+        gait = solve_prediction(model, speed, made, settings=settings, second_order=second_order, device=device,
+                                cache=cache)
+    except SolverError as error:
+        return error
+    gait.solver["initial_guess"] = start_label(start)
+    return gait
 
 
 def _solve_starts(model, speed: float, settings: PredictSettings | None, starts, processes: int,
                   second_order: bool = False, device=None, cache: NLPCache | None = None) -> list:
     """:func:`predict_or_error` of every start (Gait or SolverError, in start order).
 
-    With one process or one start, one after the other in this process. Otherwise this process
-    builds into ``cache`` the IPOPT solvers of the prediction and of the normative starts' coarse
-    tracking (about 1.5 s at 50 nodes), and each start (its tracking, then its prediction) is solved
-    in a worker forked after that, which inherits them.
+    With one process or one start, one after the other in this process. Otherwise in two stages
+    of worker processes, each at most ``processes`` at a time: this process builds into ``cache``
+    the coarse tracking solvers of the normative starts and forks the workers that make the named
+    starts (:func:`_make_start`: the trackings, a muscle-driven body's torque-driven start); while
+    they run, it builds the prediction's solver (about 1 s at 50 nodes) and forks the workers of
+    the predictions, which inherit it; each start's prediction is handed to them as soon as its
+    initial guess is made (a Gait start at once).
 
     Notes
     -----
     The results are those of solving each start in this process (the same computations on the
-    same solvers).
+    same solvers). Building the prediction while the trackings run uses the core that building
+    before them left idle (measured 2026-12-24, docs/solver.md).
     """
     cache = NLPCache() if cache is None else cache
     if processes <= 1 or len(starts) <= 1:
@@ -225,9 +244,31 @@ def _solve_starts(model, speed: float, settings: PredictSettings | None, starts,
     speed, settings = check_prediction(model, speed, settings)
     # a Gait start as it is, a normative one by its key (None is "normative")
     starts = [g if isinstance(g, Gait) else "normative" if g is None else g for g in starts]
-    prepare_starts(model, speed, settings, starts, cache, device)
-    return map_in_workers(_solve_start, [(model, speed, settings, g, second_order, device) for g in starts],
-                          min(processes, len(starts)), cache)
+    named = [k for k, g in enumerate(starts) if not isinstance(g, Gait)]
+    prepare_normative_starts(model, speed, settings.collocation, starts, cache)
+    with contextlib.ExitStack() as pools:
+        made = iter(())
+        if named:
+            makers = pools.enter_context(fork_pool(min(processes, len(named)), cache))
+            made = makers.imap_unordered(_made_start_job, [(k, model, speed, settings, starts[k]) for k in named])
+        prepare_solver(model, speed, settings, cache, device)
+        solvers = pools.enter_context(fork_pool(min(processes, len(starts)), cache))
+
+        def solve(k, initial_guess):
+            return solvers.apply_async(call_with_context, (_solve_made_start, model, speed, settings, starts[k],
+                                                           initial_guess, second_order, device))
+
+        results = {k: solve(k, g) for k, g in enumerate(starts) if isinstance(g, Gait)}
+        for k, initial_guess in made:
+            results[k] = solve(k, initial_guess)
+        return [results[k].get() for k in range(len(starts))]
+
+
+def _made_start_job(job: tuple):
+    """A task of the start makers' pool, ``job = (k, *arguments)``: ``(k, _make_start(context,
+    *arguments))``."""
+    k, *arguments = job
+    return k, call_with_context(_make_start, *arguments)
 
 
 def predict_best(model: HumanModel, speed: float, starts=None, *, fallback=None,
