@@ -148,7 +148,7 @@ def predict_codesign(model: HumanModel, speed: float, start_springs, design: Spr
     bodies, start_design = _checked_design(model, start_springs, design, start_design)
     problem, objective, regularization, parameters = codesign_nlp(model, speed, settings, bodies, design,
                                                                   NLPCache() if cache is None else cache)
-    guess = resample(initial_guess, settings.collocation.nodes, speed)
+    guess = resample(initial_guess, settings.collocation.nodes, speed, settings.collocation.stride_time_bounds)
     guess.design = start_design
     if not settings.design_objective.is_paper:
         parameters[REFERENCE_PARAMETER] = objective_references(problem, problem.design_objective_terms, guess,
@@ -248,7 +248,8 @@ def predict_codesign_shared(model: HumanModel, speeds, start_springs, design: Sp
     bodies, start_design = _checked_design(model, start_springs, design, start_design)
     coupled, objective, terms, parameters = shared_codesign_nlp(model, speeds, settings, bodies, design,
                                                                 NLPCache() if cache is None else cache)
-    starts = [resample(guesses[v], settings.collocation.nodes, v) for v in speeds]
+    starts = [resample(guesses[v], settings.collocation.nodes, v, settings.collocation.stride_time_bounds)
+              for v in speeds]
     if not settings.design_objective.is_paper:  # each speed's terms relative to their values on its start
         for problem, start, values in zip(coupled.problems, starts, parameters):
             start.design = start_design

@@ -132,7 +132,7 @@ def solve_prediction(model: HumanModel, speed: float, initial_guess: Gait | str,
         initial_guess = normative_start(model, speed, settings.collocation, initial_guess, cache)
     worn = tuple(d.on(initial_guess) for d in device)
     bodies, numbers = spring_layout(model, worn)
-    guess = resample(initial_guess, settings.collocation.nodes, speed)
+    guess = resample(initial_guess, settings.collocation.nodes, speed, settings.collocation.stride_time_bounds)
     problem, objective, regularization_value, parameters = prediction(model, speed, settings, cache, bodies)
     rounds = []
     if not settings.design_objective.is_paper:

@@ -79,28 +79,47 @@ TRACKING_START_NODES = 25
 RESTART_DEGREES = 2.0
 
 
-def resample(gait: Gait, nodes: int, speed: float) -> Trajectory:
-    """First half cycle of ``gait`` on ``nodes`` intervals, its forward motion rescaled to ``speed``.
+def resample(gait: Gait, nodes: int, speed: float, stride_time_bounds: tuple[float, float] | None = None) -> Trajectory:
+    """First half cycle of ``gait`` on ``nodes`` intervals, as a start at ``speed``.
 
-    The joint motion keeps its phase; the pelvis's forward position and velocity are scaled by
-    ``speed / gait.speed`` so the guess travels at the new speed with the same stride time. A
-    muscle-driven gait's muscle variables come along (``Trajectory.extra``, units x nodes).
+    At another speed the motion is slowed down or sped up: the same poses at the same phases over
+    the same stride length, the time stretched by ``gait.speed / speed`` (velocities times ``rate``,
+    accelerations times ``rate**2``, ``rate = gait.speed / speed`` inverted), so that every point
+    of the body moves as before, only at another pace: a foot on the ground stays on it. Where the
+    stretched stride time would leave ``stride_time_bounds`` (s) it is held at the bound and the
+    rest of the speed change is made by scaling the pelvis's forward motion alone. At the gait's own
+    speed the start is the gait's first half (nothing scaled). A muscle-driven gait's muscle
+    variables come along (``Trajectory.extra``, units x nodes; the tendon force rate times ``rate``).
+
+    Notes
+    -----
+    Scaling only the pelvis's forward motion (the rule before 2026-12-24) keeps the stride time
+    and moves the stance foot forward or back over the ground at ``(speed / gait.speed - 1)``
+    times the walking speed; the contact law's friction then made the start's pelvis residuals
+    large. From the default 1.3 m/s gait, one prediction at 1.1 / 0.9 / 1.5 m/s took 988 / 424 /
+    307 IPOPT iterations with that start and 45 / 63 / 31 with this one (docs/solver.md,
+    "Continuation").
     """
-    half = 0.5 * gait.stride_time
-    t = np.linspace(0.0, half, nodes + 1)
-    cols = [np.interp(t, gait.time, gait.q[:, i]) for i in range(gait.q.shape[1])]
-    q = np.column_stack(cols)
-    qd = np.column_stack([np.interp(t, gait.time, gait.qd[:, i]) for i in range(gait.q.shape[1])])
-    qdd = np.column_stack([np.interp(t, gait.time, gait.qdd[:, i]) for i in range(gait.q.shape[1])])
+    half_source = 0.5 * gait.stride_time
+    half = half_source * (gait.speed / speed)  # exactly the source's at its own speed
+    if stride_time_bounds is not None:
+        half = float(np.clip(half, 0.5 * stride_time_bounds[0], 0.5 * stride_time_bounds[1]))
+    rate = half_source / half  # source time per start time
+    source_time = np.linspace(0.0, half_source, nodes + 1)
+
+    def at_phases(values: np.ndarray) -> np.ndarray:
+        return np.column_stack([np.interp(source_time, gait.time, column) for column in values.T])
+
+    q, qd, qdd = at_phases(gait.q), rate * at_phases(gait.qd), rate * rate * at_phases(gait.qdd)
     tx = COORDINATE_NAMES.index("pelvis_tx")
-    ratio = speed / gait.speed
-    q[:, tx] = (q[:, tx] - q[0, tx]) * ratio
-    qd[:, tx] *= ratio
-    qdd[:, tx] *= ratio
+    forward = speed / (gait.speed * rate)  # what the stretch leaves of the speed change
+    q[:, tx] = (q[:, tx] - q[0, tx]) * forward
+    qd[:, tx] *= forward
+    qdd[:, tx] *= forward
     extra = {}
     if gait.muscle_states is not None:
-        extra = {name: np.array([np.interp(t, gait.time, column) for column in gait.muscle_states[name].T])
-                 for name in MUSCLE_VARIABLES}
+        extra = {name: at_phases(gait.muscle_states[name]).T for name in MUSCLE_VARIABLES}
+        extra["tendon_force_rate"] = rate * extra["tendon_force_rate"]
     return Trajectory(q, qd, qdd, half, extra=extra)
 
 
