@@ -69,3 +69,23 @@ def test_beyond_the_stride_time_bounds_the_pelvis_takes_the_rest_of_the_speed_ch
     unbounded = resample(gait, NODES, 0.7)
     travelled = unbounded.q[-1, tx] / unbounded.half_period  # the stretched gait's average speed
     assert start.q[-1, tx] / start.half_period == pytest.approx(travelled, rel=1e-12)
+
+
+def test_a_muscle_driven_gaits_states_keep_their_phases_and_the_tendon_force_rate_its_pace():
+    """The muscle variables at the same phases; the tendon force rate, a time derivative, times the
+    pace ratio (the activation and excitation are states and controls, not rates)."""
+    from walkassist.gait import Gait
+
+    body = HumanModel(actuation="muscles")
+    gait = synthetic_gait(body, 1.3, seed=2)
+    rng = np.random.default_rng(3)
+    states = {name: rng.uniform(0.05, 0.9, size=(gait.time.size, len(body.muscles.muscle_names)))
+              for name in ("activation", "tendon_force", "tendon_force_rate", "excitation", "activation_rate")}
+    gait = Gait.from_motion(body, 1.3, gait.time, gait.q, gait.qd, gait.qdd, muscle_states=states)
+    same, faster = resample(gait, NODES, 1.3), resample(gait, NODES, 1.5, (0.6, 2.0))
+    for name in ("activation", "tendon_force", "excitation"):
+        np.testing.assert_array_equal(faster.extra[name], same.extra[name])
+    np.testing.assert_allclose(faster.extra["tendon_force_rate"], 1.5 / 1.3 * same.extra["tendon_force_rate"],
+                               rtol=1e-15)
+    phases = np.linspace(0.0, 0.5 * gait.stride_time, NODES + 1)
+    np.testing.assert_array_equal(same.extra["activation"][0], np.interp(phases, gait.time, states["activation"][:, 0]))
