@@ -33,8 +33,9 @@ import casadi as ca
 #: Flags of the compilation: optimized, position independent, and no floating-point contraction
 #: (fused multiply-adds would change the last bits against the virtual machine).
 COMPILE_FLAGS = ("-O2", "-fPIC", "-shared", "-ffp-contract=off")
-#: Version of the code generation here (its options; part of a library's name).
-GENERATOR = "CodeGenerator walkassist_compiled, with_header False"
+#: Name and options of CasADi's code generator (part of a library's name).
+GENERATOR_NAME = "walkassist_compiled"
+GENERATOR_OPTIONS = (("with_header", False),)
 #: Environment variable naming the cache folder (default: ``$XDG_CACHE_HOME/walkassist/compiled``,
 #: else ``~/.cache/walkassist/compiled``).
 CACHE_VARIABLE = "WALKASSIST_CACHE_DIR"
@@ -82,12 +83,13 @@ class FunctionCompiler:
             return functions
         # The generated code is a function of the functions and CasADi's version: their
         # serialization names the library, so a cached one is loaded without generating it
-        # (a third of the time of generating it).
+        # (about a third of the time of generating it).
         key = hashlib.sha256("\n".join([*(function.serialize() for function in functions), self.compiler,
-                                         *COMPILE_FLAGS, ca.__version__, GENERATOR]).encode()).hexdigest()
+                                         *COMPILE_FLAGS, ca.__version__, GENERATOR_NAME,
+                                         repr(GENERATOR_OPTIONS)]).encode()).hexdigest()
         library = self.folder / f"{key[:32]}.so"
         if not library.is_file():
-            generator = ca.CodeGenerator("walkassist_compiled", {"with_header": False})
+            generator = ca.CodeGenerator(GENERATOR_NAME, dict(GENERATOR_OPTIONS))
             for function in functions:
                 generator.add(function)
             try:
