@@ -44,3 +44,41 @@ def terminate_as_exception() -> Iterator[None]:
         yield
     finally:
         signal.signal(signal.SIGTERM, previous)
+
+
+#: The interrupts :func:`interrupts_deferred` holds back.
+DEFERRED = (signal.SIGINT, signal.SIGTERM)
+
+
+@contextlib.contextmanager
+def interrupts_deferred() -> Iterator[None]:
+    """Within the block, SIGINT and SIGTERM are recorded, and their handler runs when it ends.
+
+    For CasADi's graph building: its C++ code calls back into Python (SWIG's conversions), and an
+    exception a signal handler raises in such a call is dropped, so that Ctrl-C during the build of
+    an NLP was lost about once in thirty tries at the right moment (measured 2026-12-24 on
+    ``walkassist gait``; the handler ran inside ``casadi.plus`` and the command went on to the end).
+    Only signals whose handler is a Python function are deferred (the default action and an
+    ignored signal act as before, e.g. a pool's worker still dies at once on SIGTERM); only from
+    the main thread. The first signal received is acted on, once, when the block ends (or with the
+    block's own exception, which it then replaces).
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    received: list[int] = []
+
+    def record(signum, _frame):
+        received.append(signum)
+
+    previous = {signum: signal.getsignal(signum) for signum in DEFERRED}
+    deferred = {signum: handler for signum, handler in previous.items() if callable(handler)}
+    for signum in deferred:
+        signal.signal(signum, record)
+    try:
+        yield
+    finally:
+        for signum, handler in deferred.items():
+            signal.signal(signum, handler)
+        if received:
+            deferred[received[0]](received[0], None)

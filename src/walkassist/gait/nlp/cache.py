@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 from typing import Callable
 
+from ...core.signals import interrupts_deferred
 from ...model import HumanModel
 
 
@@ -36,5 +37,7 @@ class NLPCache:
         entry = self._built.get(kind)
         if entry is None or entry[0] != key:
             self._built.pop(kind, None)  # free the old NLP before building the next
-            self._built[kind] = (key, build())
+            with interrupts_deferred():  # CasADi's build drops an exception raised in a signal handler
+                built = build()
+            self._built[kind] = (key, built)
         return self._built[kind][1]

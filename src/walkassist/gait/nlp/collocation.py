@@ -58,6 +58,7 @@ import numpy as np
 
 from ...device.variables import SpringDesignVariables, as_layouts
 from ...core.checks import check_flag, check_integer, finite_number
+from ...core.signals import interrupts_deferred
 from ...errors import InputError, SolverError
 from ...model import COORDINATE_NAMES, JOINT_NAMES, HumanModel
 from ..data.result import CONTACT_THRESHOLD_N, Gait
@@ -339,41 +340,46 @@ class CollocationNLP(ABC):
         (speed, reference curves), reuses them, also in processes forked after they were built.
         """
         if not self.prepared(objective):
-            st = self.settings
-            options = {
-                "ipopt.max_iter": st.max_iterations,
-                "ipopt.tol": st.tolerance,
-                "ipopt.constr_viol_tol": st.constraint_tolerance,
-                "ipopt.mu_strategy": "monotone",
-                # The variables and constraints are scaled by hand (O(1) near a gait); IPOPT's
-                # gradient-based scaling would scale the objective by 100 / max|grad f| at the
-                # start (1/38 at the 1.3 m/s normative start), making the barrier term dominate
-                # the objective for a start-dependent stretch of the path.
-                "ipopt.nlp_scaling_method": "none",
-                # The objective is a mean over the mesh (each node's terms ~1/N): as a sum over
-                # the nodes, a joint's positive-power slack costs ~1 per unit, so the barrier at
-                # mu ~ 0.1 moves it by ~0.1 (7 W), not by 5 (350 W) (docs/solver.md).
-                "ipopt.obj_scaling_factor": float(st.nodes),
-                "ipopt.print_level": st.print_level,
-                "ipopt.linear_solver": "mumps",
-                "ipopt.sb": "yes",  # no banner on stdout
-                "print_time": False, "record_time": True,
-            }
-            options.update({f"ipopt.{k}": v for k, v in self._ipopt_options().items()})
-            options.update({f"ipopt.{k}": v for k, v in st.extra_ipopt})
-            load_ipopt_single_threaded()
-            split = self._split(objective) if st.gauss_newton_start and st.lifted_hessian else None
-            if split is None:
-                self._solver = _Solvers(objective, len(self._g), self._nlpsol(objective, options), None)
-            else:
-                mu = float(options.get("ipopt.mu_init", IPOPT_MU_INIT))
-                first = {**options, **gauss_newton_stage_options(mu, st.max_iterations)}
-                warm = {**options, "ipopt.warm_start_init_point": "yes", "ipopt.mu_init": mu,
-                        **{f"ipopt.warm_start_{k}": WARM_START_PUSH for k in
-                           ("bound_push", "bound_frac", "mult_bound_push", "slack_bound_push", "slack_bound_frac")}}
-                self._solver = _Solvers(objective, len(self._g), self._nlpsol(objective, warm),
-                                        self._nlpsol(split[0], first, residuals=split[1]))
+            with interrupts_deferred():  # CasADi's build drops an exception raised in a signal handler
+                self._build_solvers(objective)
         return self._solver.exact
+
+    def _build_solvers(self, objective) -> None:
+        """Build the solvers of :meth:`prepare` into ``self._solver``."""
+        st = self.settings
+        options = {
+            "ipopt.max_iter": st.max_iterations,
+            "ipopt.tol": st.tolerance,
+            "ipopt.constr_viol_tol": st.constraint_tolerance,
+            "ipopt.mu_strategy": "monotone",
+            # The variables and constraints are scaled by hand (O(1) near a gait); IPOPT's
+            # gradient-based scaling would scale the objective by 100 / max|grad f| at the
+            # start (1/38 at the 1.3 m/s normative start), making the barrier term dominate
+            # the objective for a start-dependent stretch of the path.
+            "ipopt.nlp_scaling_method": "none",
+            # The objective is a mean over the mesh (each node's terms ~1/N): as a sum over
+            # the nodes, a joint's positive-power slack costs ~1 per unit, so the barrier at
+            # mu ~ 0.1 moves it by ~0.1 (7 W), not by 5 (350 W) (docs/solver.md).
+            "ipopt.obj_scaling_factor": float(st.nodes),
+            "ipopt.print_level": st.print_level,
+            "ipopt.linear_solver": "mumps",
+            "ipopt.sb": "yes",  # no banner on stdout
+            "print_time": False, "record_time": True,
+        }
+        options.update({f"ipopt.{k}": v for k, v in self._ipopt_options().items()})
+        options.update({f"ipopt.{k}": v for k, v in st.extra_ipopt})
+        load_ipopt_single_threaded()
+        split = self._split(objective) if st.gauss_newton_start and st.lifted_hessian else None
+        if split is None:
+            self._solver = _Solvers(objective, len(self._g), self._nlpsol(objective, options), None)
+        else:
+            mu = float(options.get("ipopt.mu_init", IPOPT_MU_INIT))
+            first = {**options, **gauss_newton_stage_options(mu, st.max_iterations)}
+            warm = {**options, "ipopt.warm_start_init_point": "yes", "ipopt.mu_init": mu,
+                    **{f"ipopt.warm_start_{k}": WARM_START_PUSH for k in
+                       ("bound_push", "bound_frac", "mult_bound_push", "slack_bound_push", "slack_bound_frac")}}
+            self._solver = _Solvers(objective, len(self._g), self._nlpsol(objective, warm),
+                                    self._nlpsol(split[0], first, residuals=split[1]))
 
     def _nlpsol(self, objective, options: dict, residuals=None) -> ca.Function:
         """IPOPT's solver of ``min objective`` (with ``residuals``: ``objective + r' r``, its
