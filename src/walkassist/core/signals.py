@@ -55,9 +55,9 @@ def interrupts_deferred() -> Iterator[None]:
     """Within the block, SIGINT and SIGTERM are recorded, and their handler runs when it ends.
 
     For CasADi's graph building: its C++ code calls back into Python (SWIG's conversions), and an
-    exception a signal handler raises in such a call is dropped, so that Ctrl-C during the build of
-    an NLP was lost about once in thirty tries at the right moment (measured 2026-12-24 on
-    ``walkassist gait``; the handler ran inside ``casadi.plus`` and the command went on to the end).
+    exception a signal handler raises in such a call is dropped: ``walkassist gait`` sent SIGINT or
+    SIGTERM 0.55-0.75 s after its start, while it built the prediction, ran to its end in 10 of 80
+    tries (measured 2026-12-24; the handler ran inside ``casadi.plus``), in none with the deferral.
     Only signals whose handler is a Python function are deferred (the default action and an
     ignored signal act as before, e.g. a pool's worker still dies at once on SIGTERM); only from
     the main thread. The first signal received is acted on, once, when the block ends (or with the

@@ -83,9 +83,9 @@ def resample(gait: Gait, nodes: int, speed: float, stride_time_bounds: tuple[flo
     """First half cycle of ``gait`` on ``nodes`` intervals, as a start at ``speed``.
 
     At another speed the motion is slowed down or sped up: the same poses at the same phases over
-    the same stride length, the time stretched by ``gait.speed / speed`` (velocities times ``rate``,
-    accelerations times ``rate**2``, ``rate = gait.speed / speed`` inverted), so that every point
-    of the body moves as before, only at another pace: a foot on the ground stays on it. Where the
+    the same stride length, the time stretched by ``gait.speed / speed`` (velocities times
+    ``rate = speed / gait.speed``, accelerations times ``rate**2``), so that every point of the
+    body moves as before, only at another pace: a foot on the ground stays on it. Where the
     stretched stride time would leave ``stride_time_bounds`` (s) it is held at the bound and the
     rest of the speed change is made by scaling the pelvis's forward motion alone. At the gait's own
     speed the start is the gait's first half (nothing scaled). A muscle-driven gait's muscle
