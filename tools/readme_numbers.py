@@ -49,6 +49,8 @@ def figures(summary: dict) -> dict[str, str]:
     found = {
         "step1_bodies": f"{placement['body1']} → {placement['body2']}",
         "step1_reduction": _percent(-placement["reduction_pct"]),
+        # what the tutorial's one-line reading of summary.json prints
+        "step1_print": f"`{placement['body1']} {placement['body2']} {placement['reduction_pct']!r}`",
         "speed_specific_stiffness": ", ".join(f"{summary['speed_specific'][k]['stiffness_N_per_m'] / 1000:.1f}"
                                               for k in sorted(summary["speed_specific"])) + " kN/m",
         "general_stiffness": f"{summary['general']['stiffness_N_per_m'] / 1000:.1f} kN/m",

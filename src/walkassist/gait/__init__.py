@@ -18,8 +18,8 @@ from .data.trials import TrialSet, mean_gait
 from .data.validation import validate
 from .nlp.cache import NLPCache
 from .nlp.collocation import CollocationSettings
-from .problems.multistart import (FALLBACK_RESTARTS, Optima, Optimum, predict, predict_best, predict_optima,
-                                  predict_speeds)
+from .problems.multistart import (FALLBACK_RESTARTS, Optima, Optimum, load_optima, predict, predict_best,
+                                  predict_optima, predict_speeds)
 from .problems.settings import PredictSettings
 from .problems.starts import (DEFAULT_STARTS, FALLBACK_STARTS, MUSCLE_DEFAULT_STARTS, MUSCLE_FALLBACK_STARTS,
                               NAMED_STARTS, NORMATIVE_STARTS, perturbed_start)
@@ -28,5 +28,5 @@ from .problems.track import TrackSettings, track, track_reference
 __all__ = ["CollocationSettings", "DEFAULT_STARTS", "FALLBACK_RESTARTS", "FALLBACK_STARTS", "Gait", "NLPCache",
            "MUSCLE_DEFAULT_STARTS", "MUSCLE_FALLBACK_STARTS", "NAMED_STARTS", "NORMATIVE_STARTS", "Optima", "Optimum",
            "PredictSettings", "TrackSettings", "TrialSet", "from_c3d",
-           "from_data", "hip_in_pelvis_of_osim", "mean_gait", "normative", "perturbed_start", "predict", "predict_best",
+           "from_data", "hip_in_pelvis_of_osim", "load_optima", "mean_gait", "normative", "perturbed_start", "predict", "predict_best",
            "predict_optima", "predict_speeds", "reference_at", "synthetic_gait", "track", "track_reference", "validate"]
