@@ -2,7 +2,7 @@
 
 Run: ``python benchmarks/bench_device.py [--gait DIR] [--frames 101] [--designs 100000] [--optimize]``.
 Uses a saved gait folder if ``--gait`` is given, else the seeded synthetic Fourier-series gait of
-:mod:`walkassist.gait.synthetic` with ``--frames`` frames. Prints designs per wall-clock second
+:mod:`walkassist.gait.data.synthetic` with ``--frames`` frames. Prints designs per wall-clock second
 and per CPU second of this process (one thread; the CPU figure is the per-core rate and is less
 disturbed by other processes on a shared machine), best of three runs.
 """

@@ -2,7 +2,7 @@
 
 Run: ``python benchmarks/bench_landscape.py [--gait DIR] [--resolution 40] [--cells 35] [--compare]``.
 Uses a saved gait folder if ``--gait`` is given, else the seeded synthetic Fourier-series gait of
-:mod:`walkassist.gait.synthetic`. One thread. Prints the wall and CPU time, evaluations per CPU
+:mod:`walkassist.gait.data.synthetic`. One thread. Prints the wall and CPU time, evaluations per CPU
 second and the best design; ``--cells N`` compares the maximum of N random cells and of the best
 cell with a brute force (a grid of 5 x 5 points of (u1, u2) in the cell, edges included, times
 21 x 21 x 41 of (v1, v2, d_s), then Nelder-Mead on the exact objective from five of its best 200

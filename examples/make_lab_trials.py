@@ -12,7 +12,7 @@ everything up from a small config, then ``main()`` to write the files:
   markers at 100 Hz, two type-2 force platforms at 1 kHz).
 
 Each trial starts 30 % (or 40 %) of a cycle before a right heel strike and lasts 1.8 cycles;
-plate 1 holds that right stance and plate 2 the next left one (walkassist.gait.lab_trial), so each
+plate 1 holds that right stance and plate 2 the next left one (walkassist.gait.data.lab_trial), so each
 foot has one stance on a plate, and the left push-off at the start of the cycle is off the plates.
 docs/lab_data.md reads them back.
 """

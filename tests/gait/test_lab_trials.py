@@ -1,6 +1,6 @@
 """Overground trials made from predicted gaits, cut to two force plates, read back as a lab would.
 
-Each trial is :func:`walkassist.gait.lab_trial.overground_trial` of a predicted gait: 1.8
+Each trial is :func:`walkassist.gait.data.lab_trial.overground_trial` of a predicted gait: 1.8
 cycles from 30 % before a right heel strike, kinematics at 100 Hz, two plates at 1 kHz, plate 1
 under the right foot's stance from that heel strike and plate 2 under the next left stance, so
 that each foot has one stance on a plate and the cycle holds the left push-off before plate 2

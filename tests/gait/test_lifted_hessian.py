@@ -3,7 +3,7 @@
 Checked against CasADi's symbolic derivatives of the same functions with the small function
 substituted (an independent differentiation of the whole graph), on an analytic case, on a
 small NLP with every kind of coupling, and on the gait NLPs themselves (prediction and tracking,
-10 intervals); and the compiled dynamics (walkassist.gait.compiled) against CasADi's virtual
+10 intervals); and the compiled dynamics (walkassist.gait.nlp.compiled) against CasADi's virtual
 machine.
 """
 

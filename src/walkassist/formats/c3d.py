@@ -16,7 +16,7 @@ working surface, ``M_A`` the moment about it, which ezc3d computes from the chan
 centre of pressure has to be divided out where the plate carries no load. Its sign: C3D files
 store the force on the plate or the reaction on the subject depending on the writer (ezc3d's
 Qualisys sample reads upward while loaded); the reader returns the wrench as stored, and
-:func:`walkassist.gait.c3d.from_c3d`, which knows the lab's vertical axis, turns the sign of a plate
+:func:`walkassist.gait.data.c3d.from_c3d`, which knows the lab's vertical axis, turns the sign of a plate
 whose vertical force is mostly downward.
 """
 

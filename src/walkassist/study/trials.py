@@ -2,7 +2,7 @@
 
 A lab records several trials of a subject; each is one cycle of that subject's walking, and they
 differ (stride to stride, trial to trial). The device is designed once, on the subject's mean gait
-(:func:`walkassist.gait.trials.mean_gait`), with step 1 of the paper
+(:func:`walkassist.gait.data.trials.mean_gait`), with step 1 of the paper
 (:func:`walkassist.optimize.optimize_placement`); then the same design is worn on every trial
 (:func:`walkassist.optimize.evaluate_design`, its free length from its ``d_s`` on each trial, paper
 Eq. 4). The spread of the reductions over the trials is what the subject can expect from one
@@ -80,7 +80,7 @@ def design_on_mean(trials: TrialSet, *, stiffness: float = 5000.0) -> TrialsDesi
     Parameters
     ----------
     trials : TrialSet
-        From :func:`walkassist.gait.trials.mean_gait`.
+        From :func:`walkassist.gait.data.trials.mean_gait`.
     stiffness : float
         Step 1's fixed stiffness, N/m (:func:`walkassist.optimize.optimize_placement`, at its defaults).
 
@@ -89,7 +89,7 @@ def design_on_mean(trials: TrialSet, *, stiffness: float = 5000.0) -> TrialsDesi
     TrialsDesign
     """
     if not isinstance(trials, TrialSet):
-        raise InputError("trials", trials, "a walkassist.gait.trials.TrialSet (mean_gait of the trials)")
+        raise InputError("trials", trials, "a walkassist.gait.data.trials.TrialSet (mean_gait of the trials)")
     placement = optimize_placement(trials.mean, stiffness=stiffness)
     worn = tuple(evaluate_design(g, placement) for g in trials.trials)
     return TrialsDesign(placement, trials.names, worn)

@@ -4,16 +4,16 @@ Notes
 -----
 1. **Read** (:func:`walkassist.formats.c3d.read_c3d`, ezc3d): the markers (m, lab frame) and each
    force platform's force and moment about the lab origin.
-2. **Lab axes and projection** (:mod:`walkassist.gait.markers`): up from the marker set, the
+2. **Lab axes and projection** (:mod:`walkassist.gait.data.markers`): up from the marker set, the
    walking direction ``e_f`` from the pelvis markers' advance (or the marker set), right
    ``e_r = e_f x e_u``; each marker projected on the sagittal plane.
-3. **Planar inverse kinematics** of our body, frame by frame (:func:`walkassist.gait.markers.inverse_kinematics`),
+3. **Planar inverse kinematics** of our body, frame by frame (:func:`walkassist.gait.data.markers.inverse_kinematics`),
    its marker residuals recorded in the gait (``solver["inverse_kinematics"]``).
 4. **Plates to feet.** Each plate's sagittal load is its force ``(F . e_f, F . e_u)`` and its moment
    about the lab origin about the right axis, ``M_O . e_r`` (exact whatever the lateral position of
    the centre of pressure). A plate whose vertical force is mostly downward stored the force on
    the plate: its sign is turned (said in one line). Each stance on a plate (its events,
-   :func:`walkassist.gait.events.foot_events`) goes to the foot whose markers are nearest, in the
+   :func:`walkassist.gait.data.events.foot_events`) goes to the foot whose markers are nearest, in the
    horizontal plane, to the plate's centre of pressure over the stance; each sample between
    stances to the foot of the nearest stance in time.
 5. **The gait**, as :func:`walkassist.gait.from_data` makes it from kinematics and loads: the cycle
@@ -48,7 +48,7 @@ def from_c3d(model: HumanModel, path, *, marker_set=None, speed: float | None = 
         The C3D file: marker trajectories of ``marker_set`` and force platforms (types 1-4).
     marker_set : MarkerSet, str or path-like, optional
         The markers' placement on the body and the lab's axes
-        (:func:`walkassist.gait.markers.load_marker_set`); default the Plug-in Gait set shipped with
+        (:func:`walkassist.gait.data.markers.load_marker_set`); default the Plug-in Gait set shipped with
         walkassist.
     speed, start, cutoff_hz, only_leg
         As :func:`walkassist.gait.from_data`.

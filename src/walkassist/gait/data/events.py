@@ -3,7 +3,7 @@
 Notes
 -----
 **Events.** A foot's stances are the intervals where its raw (unfiltered) vertical ground
-reaction exceeds :data:`walkassist.gait.result.CONTACT_THRESHOLD_N` (20 N, the threshold of the
+reaction exceeds :data:`walkassist.gait.data.result.CONTACT_THRESHOLD_N` (20 N, the threshold of the
 predicted gaits' stance), the crossings interpolated linearly between samples. Intervals closer
 than :data:`MERGE_GAP_S` are one stance (noise around the threshold), and loaded intervals shorter
 than :data:`MIN_STANCE_S` are not stances (a plate's noise or a touch). A stance's start is a heel

@@ -10,7 +10,7 @@ Notes
 **Cycle.** One gait cycle from right-foot initial contact to the next. With ground reactions
 the contacts are the right foot's heel strikes on the plates, the rises of its raw vertical force
 through :data:`CONTACT_THRESHOLD_N` (interpolated linearly between samples;
-:mod:`walkassist.gait.events`), at or after ``start`` when it is given: the first two that lie
+:mod:`walkassist.gait.data.events`), at or after ``start`` when it is given: the first two that lie
 0.5-2.5 s apart within the kinematics, or, with one heel strike in the trial (two plates), that
 heel strike and the end found from the kinematics; without a right heel strike, ``start`` (else
 an error). Without ground reactions the cycle starts at ``start`` or the first frame (then a
@@ -45,9 +45,9 @@ interpolated linearly.
 
 **Plates.** A foot on the ground but on no plate during the cycle (where its own stance on a plate
 one stride away says it must be) is completed from that stance, its point of application moved by
-the stride (:func:`walkassist.gait.events.complete_uncovered`; recorded as ``completed``, and a
+the stride (:func:`walkassist.gait.data.events.complete_uncovered`; recorded as ``completed``, and a
 warning); a foot on the ground that no plate completes (the measured feet carry under
-:data:`walkassist.gait.events.NO_FLIGHT_FRACTION` of body weight together) is an error naming the
+:data:`walkassist.gait.data.events.NO_FLIGHT_FRACTION` of body weight together) is an error naming the
 interval, unless ``only_leg`` analyses the covered leg alone. After the periodic filter a foot's
 loads are set to zero where it is off the ground (outside its measured and completed stances):
 the filter spreads a stance's loads into the swing, where the fast-moving foot turns them into
@@ -553,7 +553,7 @@ def from_data(model: HumanModel, kinematics, *, moments=None, grf=None, external
         pelvis-moment residual was 51.8 instead of 9.5 N m RMS and the right hip and knee moments
         30.3 and 34.5 N m RMS off OpenSim's, instead of 4.4 and 5.4); default: the file's pelvis origin is the
         hip centre (walkassist's own files). Without it, a warning says when the residuals point to
-        a missing hip centre (:mod:`walkassist.gait.plausibility`).
+        a missing hip centre (:mod:`walkassist.gait.data.plausibility`).
     only_leg : {"r", "l"}, optional
         Analyse only this leg, whose stances the plates hold: its moments come from its own loads
         (a leg's joint moments depend on no other load), and the other leg is this one half a
@@ -633,7 +633,7 @@ def gait_from_measurements(model: HumanModel, time: np.ndarray, coordinates: dic
     read_notes : sequence of str
         What was done to read the inputs (recorded as ``read``).
     check_hip_centre : bool
-        Run the hip-centre plausibility check (module :mod:`walkassist.gait.plausibility`).
+        Run the hip-centre plausibility check (module :mod:`walkassist.gait.data.plausibility`).
 
     Returns
     -------

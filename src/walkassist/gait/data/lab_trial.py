@@ -4,7 +4,7 @@ A predicted gait is one exact, periodic cycle with its ground reactions. A lab h
 else: a few strides walked over a walkway with two (or a few) force plates, each plate measuring
 the one foot that lands on it, written by its software as OpenSim files or as C3D. These
 functions make such trials from a gait, so that the data route (:func:`walkassist.gait.from_data`,
-:func:`walkassist.gait.c3d.from_c3d`) can be checked against a gait whose true kinetics are known,
+:func:`walkassist.gait.data.c3d.from_c3d`) can be checked against a gait whose true kinetics are known,
 and so that a lab can try the route before its own files are ready.
 
 Notes
@@ -332,7 +332,7 @@ def write_c3d_trial(trial: OvergroundTrial, path, marker_set=None) -> Path:
     trial : OvergroundTrial
     path : str or path-like
     marker_set : MarkerSet, optional
-        Default: :func:`walkassist.gait.markers.load_marker_set`.
+        Default: :func:`walkassist.gait.data.markers.load_marker_set`.
 
     Returns
     -------

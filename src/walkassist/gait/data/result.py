@@ -224,7 +224,7 @@ class Gait:
         of the force plates' events), so that the stance does not snap to the mesh.
 
         A measured gait whose ``solver`` records the force plates' events (``events``, from the raw
-        vertical forces: :mod:`walkassist.gait.events`) takes the stance from them, not from its
+        vertical forces: :mod:`walkassist.gait.data.events`) takes the stance from them, not from its
         low-pass filtered forces, whose ringing around the contacts shifts the 20 N crossings."""
         recorded = self.solver.get("events", {}).get("stance_fraction")
         if recorded is not None:

@@ -33,7 +33,7 @@ height)`` of the gait and scores (targets: :class:`ValidationTargets`):
 - normative bands, for information: how many of the 101 points of each right-leg angle, moment
   and power curve fall within the reference's mean +- SD at that point (``|x - mu| <= sigma``;
   the ankle angle against Bovi's curve re-zeroed at initial contact, as
-  :func:`walkassist.gait.reference.bovi_coordinates` does, since Bovi's ankle carries an offset of
+  :func:`walkassist.gait.data.reference.bovi_coordinates` does, since Bovi's ankle carries an offset of
   about -22 deg there), next to the correlations with the mean.
 """
 
