@@ -1,9 +1,11 @@
-"""Every Python block of README.md and docs/*.md parses, and every name it imports from walkassist
-exists (the blocks that need a gait solve are not run; tests/test_tutorial_snippets.py runs some)."""
+"""Every Python block of README.md and docs/*.md parses, every name it imports from walkassist
+exists, and every call of such a name passes only keywords its signature has (the blocks that need
+a gait solve are not run; tests/test_tutorial_snippets.py runs some)."""
 
 import ast
 import importlib
 import importlib.util
+import inspect
 import re
 from pathlib import Path
 
@@ -34,8 +36,31 @@ def missing_imports(tree: ast.AST) -> list[str]:
     return missing
 
 
+def unknown_keywords(tree: ast.AST) -> list[str]:
+    """``name(keyword=...)`` calls of names the block imports from walkassist whose signature has
+    no such parameter (and no ``**kwargs``)."""
+    imported = {}
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.module and node.module.split(".")[0] == "walkassist":
+            module = importlib.import_module(node.module)
+            imported.update({alias.asname or alias.name: getattr(module, alias.name)
+                             for alias in node.names if hasattr(module, alias.name)})
+    unknown = []
+    for node in ast.walk(tree):
+        if not (isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and callable(imported.get(node.func.id))):
+            continue
+        try:
+            parameters = inspect.signature(imported[node.func.id]).parameters
+        except (TypeError, ValueError):  # no signature to check
+            continue
+        if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in parameters.values()):
+            continue
+        unknown += [f"{node.func.id}({k.arg}=...)" for k in node.keywords if k.arg is not None and k.arg not in parameters]
+    return unknown
+
+
 @pytest.mark.parametrize("path", PAGES, ids=lambda p: p.name)
-def test_every_python_block_parses_and_imports_names_that_exist(path):
+def test_every_python_block_parses_and_uses_walkassist_names_and_keywords_that_exist(path):
     problems = []
     for line, source in python_blocks(path):
         try:
@@ -44,6 +69,8 @@ def test_every_python_block_parses_and_imports_names_that_exist(path):
             problems.append(f"{path.name}:{line}: {error}")
             continue
         problems += [f"{path.name}:{line}: imports {name}, which does not exist" for name in missing_imports(tree)]
+        problems += [f"{path.name}:{line}: calls {call}, a keyword the function does not take"
+                     for call in unknown_keywords(tree)]
     assert not problems, "\n".join(problems)
 
 
@@ -52,3 +79,9 @@ def test_the_check_sees_a_missing_name():
     assert missing_imports(ast.parse("from walkassist.gait import predict, no_such_function")) == [
         "walkassist.gait.no_such_function"]
     assert missing_imports(ast.parse("import walkassist.no_such_module")) == ["walkassist.no_such_module"]
+
+
+def test_the_check_sees_a_keyword_the_function_does_not_take():
+    """A removed keyword (step 1's former ``seed``) is reported; the function's own are not."""
+    block = "from walkassist.study.trials import design_on_mean\ndesign_on_mean(t, stiffness=5000.0, seed=2023)"
+    assert unknown_keywords(ast.parse(block)) == ["design_on_mean(seed=...)"]
