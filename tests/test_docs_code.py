@@ -85,3 +85,23 @@ def test_the_check_sees_a_keyword_the_function_does_not_take():
     """A removed keyword (step 1's former ``seed``) is reported; the function's own are not."""
     block = "from walkassist.study.trials import design_on_mean\ndesign_on_mean(t, stiffness=5000.0, seed=2023)"
     assert unknown_keywords(ast.parse(block)) == ["design_on_mean(seed=...)"]
+
+
+#: A repository path as the pages write it (``tests/device/test_devices.py``, ``examples/x.toml``).
+REPOSITORY_PATH = re.compile(r"(?<![\w/.-])((?:tests|benchmarks|examples|tools|src/walkassist|docs)/[\w/.-]*\w"
+                             r"\.(?:py|toml|csv|json|md|mot|sto|osim|c3d|png|txt|xml))")
+
+
+def missing_paths(text: str) -> list[str]:
+    """The repository paths a page names that do not exist."""
+    return [m.group(1) for m in REPOSITORY_PATH.finditer(text) if not (ROOT / m.group(1)).exists()]
+
+
+@pytest.mark.parametrize("path", PAGES, ids=lambda p: p.name)
+def test_every_repository_path_a_page_names_exists(path):
+    assert not missing_paths(path.read_text(encoding="utf-8"))
+
+
+def test_the_path_check_sees_a_moved_file():
+    assert missing_paths("checked in tests/test_devices.py and tests/device/test_devices.py") == [
+        "tests/test_devices.py"]
