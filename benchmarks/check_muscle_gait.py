@@ -1,7 +1,7 @@
 """Muscle-driven metabolic-optimal gaits at the paper's speeds against people: kinetics, metabolic cost, EMG timing.
 
 Run: ``python benchmarks/check_muscle_gait.py [--speeds 0.9 1.1 1.3 1.5] [--prior-weight 100]
-[--nodes 50] [--no-toes] [--out DIR] [--figure FILE.png] [--json FILE]``; ``--gaits DIR ...`` scores saved
+[--nodes 50] [--no-toes] [--toe-tip 0.95] [--out DIR] [--figure FILE.png] [--json FILE]``; ``--gaits DIR ...`` scores saved
 gait folders (e.g. a sweep's unassisted gaits) instead of predicting.
 
 Every speed is predicted as ``walkassist gait --actuation muscles`` does (``predict`` from the two
@@ -37,6 +37,8 @@ from pathlib import Path
 import numpy as np
 
 from walkassist import HumanModel
+from walkassist.model import ContactParameters
+from walkassist.model.human import TOE_MODEL_CONTACT_POINTS
 from walkassist.errors import SolverError
 from walkassist.gait import CollocationSettings, Gait, PredictSettings, predict, validate
 
@@ -125,6 +127,9 @@ def main():
     parser.add_argument("--processes", type=int, default=2)
     parser.add_argument("--toes", action=argparse.BooleanOptionalAction, default=None,
                         help="a toe segment on each foot (default: HumanModel's, with toes when muscle-driven)")
+    parser.add_argument("--toe-tip", type=float, default=None, metavar="FRACTION",
+                        help="with toes: the toes' contact point, fraction of the foot length from the heel "
+                             f"(default {dict(TOE_MODEL_CONTACT_POINTS)['tip']:g}, TOE_MODEL_CONTACT_POINTS)")
     parser.add_argument("--out", type=Path, help="save the gait folders here (<out>/gait_<speed>)")
     parser.add_argument("--figure", type=Path, help="the activation timing figure (png)")
     parser.add_argument("--json", type=Path)
@@ -136,9 +141,14 @@ def main():
     if args.prior_weight is not None:
         fields["tracking_weight"] = args.prior_weight
     settings = PredictSettings.for_muscles(**fields)
-    model = HumanModel(actuation="muscles", toes=args.toes)
-    print(f"muscle-driven metabolic gaits: 1.70 m, 70 kg, {'with' if model.toes else 'without'} toes, nodes {args.nodes}, "
-          f"prior weight {settings.tracking_weight:g}")
+    contact = None
+    if args.toe_tip is not None:
+        contact = ContactParameters(points=tuple((name, args.toe_tip if name == "tip" else fraction)
+                                                 for name, fraction in TOE_MODEL_CONTACT_POINTS))
+    model = HumanModel(actuation="muscles", toes=args.toes, contact=contact)
+    points = ", ".join(f"{name} {fraction:g}" for name, fraction in model.contact.points)
+    print(f"muscle-driven metabolic gaits: 1.70 m, 70 kg, {'with' if model.toes else 'without'} toes "
+          f"(contact points {points}), nodes {args.nodes}, prior weight {settings.tracking_weight:g}")
     gaits, rows = {}, {}
     saved = {} if args.gaits is None else {gait.speed: gait for gait in map(Gait.load, args.gaits)}
     for speed in sorted(saved) if saved else args.speeds:
