@@ -27,6 +27,6 @@ from .problems.track import TrackSettings, track, track_reference
 
 __all__ = ["CollocationSettings", "DEFAULT_STARTS", "FALLBACK_RESTARTS", "FALLBACK_STARTS", "Gait", "NLPCache",
            "MUSCLE_DEFAULT_STARTS", "MUSCLE_FALLBACK_STARTS", "NAMED_STARTS", "NORMATIVE_STARTS", "Optima", "Optimum",
-           "PredictSettings", "TrackSettings", "TrialSet", "from_c3d",
-           "from_data", "hip_in_pelvis_of_osim", "load_optima", "mean_gait", "normative", "perturbed_start", "predict", "predict_best",
-           "predict_optima", "predict_speeds", "reference_at", "synthetic_gait", "track", "track_reference", "validate"]
+           "PredictSettings", "TrackSettings", "TrialSet", "from_c3d", "from_data", "hip_in_pelvis_of_osim",
+           "load_optima", "mean_gait", "normative", "perturbed_start", "predict", "predict_best", "predict_optima",
+           "predict_speeds", "reference_at", "synthetic_gait", "track", "track_reference", "validate"]
