@@ -1,6 +1,5 @@
 """The tutorial's Python blocks that need no gait solve run as written (docs/tutorial.md)."""
 
-import re
 from pathlib import Path
 
 import numpy as np
@@ -11,14 +10,15 @@ from walkassist.device import Attachment, assist
 from walkassist.gait.data.synthetic import synthetic_gait
 from walkassist.optimize import optimize_stiffness
 
+from .test_docs_code import python_blocks
+
 TUTORIAL = Path(__file__).parents[1] / "docs" / "tutorial.md"
 
 
 def python_block(after: str) -> str:
     """The first ```python block of the tutorial after the line containing ``after``."""
-    text = TUTORIAL.read_text(encoding="utf-8")
-    start = text.index(after)
-    return re.search(r"```python\n(.*?)```", text[start:], re.S).group(1)
+    line = next(k for k, text in enumerate(TUTORIAL.read_text(encoding="utf-8").splitlines(), 1) if after in text)
+    return next(source for start, source in python_blocks(TUTORIAL) if start > line)
 
 
 @pytest.fixture(scope="module")
