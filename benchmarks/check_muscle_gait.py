@@ -1,7 +1,7 @@
 """Muscle-driven metabolic-optimal gaits at the paper's speeds against people: kinetics, metabolic cost, EMG timing.
 
 Run: ``python benchmarks/check_muscle_gait.py [--speeds 0.9 1.1 1.3 1.5] [--prior-weight 100]
-[--nodes 50] [--no-toes] [--toe-tip 0.95] [--out DIR] [--figure FILE.png] [--json FILE]``; ``--gaits DIR ...`` scores saved
+[--nodes 50] [--no-toes] [--toe-tip 0.95] [--metabolic-exponent 1] [--out DIR] [--figure FILE.png] [--json FILE]``; ``--gaits DIR ...`` scores saved
 gait folders (e.g. a sweep's unassisted gaits) instead of predicting.
 
 Every speed is predicted as ``walkassist gait --actuation muscles`` does (``predict`` from the two
@@ -124,6 +124,8 @@ def main():
     parser.add_argument("--prior-weight", type=float, default=None,
                         help="tracking_weight (default: PredictSettings.for_muscles()'s)")
     parser.add_argument("--nodes", type=int, default=50)
+    parser.add_argument("--metabolic-exponent", type=float, default=None, metavar="P",
+                        help="PredictSettings.metabolic_exponent (default: for_muscles()'s)")
     parser.add_argument("--processes", type=int, default=2)
     parser.add_argument("--toes", action=argparse.BooleanOptionalAction, default=None,
                         help="a toe segment on each foot (default: HumanModel's, with toes when muscle-driven)")
@@ -140,6 +142,8 @@ def main():
     fields = {"collocation": CollocationSettings(nodes=args.nodes)}
     if args.prior_weight is not None:
         fields["tracking_weight"] = args.prior_weight
+    if args.metabolic_exponent is not None:
+        fields["metabolic_exponent"] = args.metabolic_exponent
     settings = PredictSettings.for_muscles(**fields)
     contact = None
     if args.toe_tip is not None:

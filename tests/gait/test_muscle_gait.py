@@ -18,6 +18,7 @@ from walkassist.gait import CollocationSettings, Gait, NLPCache, PredictSettings
 from walkassist.gait.nlp.collocation import swap_legs
 from walkassist.gait.nlp.lifted import lifted_hessian
 from walkassist.gait.nlp.muscles import MUSCLE_VARIABLES, _inverse_activation, swap_units
+from walkassist.gait.nlp import terms as terms_module
 from walkassist.gait.nlp.terms import MetabolicCost
 from walkassist.gait.problems.predict import prediction
 from walkassist.gait.problems.settings import MUSCLE_DEFAULTS
@@ -170,9 +171,10 @@ def test_the_muscle_nlp_hessian_equals_casadis(small_problem):
                                atol=1e-12 * np.abs(expected).max())
 
 
-def test_metabolic_cost_gradient_equals_finite_differences(small_problem):
+@pytest.mark.parametrize("exponent", [1.0, 2.0])
+def test_metabolic_cost_gradient_equals_finite_differences(small_problem, exponent):
     problem, _, parameters = small_problem
-    cost = MetabolicCost().expression(problem)
+    cost = MetabolicCost(exponent).expression(problem)
     x, p = problem.variables(), problem._parameter_vector()
     expanded = problem._expand(cost)[0]
     function = ca.Function("cost", [x, p], [expanded])
@@ -187,6 +189,36 @@ def test_metabolic_cost_gradient_equals_finite_differences(small_problem):
         down[j] -= step
         numeric = (function(up, pv) - function(down, pv)).full().item() / (2 * step)
         assert numeric == pytest.approx(exact[j], rel=1e-5, abs=1e-7 * np.abs(exact).max())
+
+
+def test_metabolic_cost_exponent_weighs_each_units_power(small_problem):
+    """With exponent p the cost is (1/(m v)) (P_basal + mean_k sum_u P_ref (P_uk/P_ref)^p), P_ref the
+    even share of 3 W/kg: computed here from the units' powers at a random point; p = 1 is the cost
+    of transport; above it the cost grows with the spread of the powers (Cauchy-Schwarz bound)."""
+    problem, _, parameters = small_problem
+    x, p = problem.variables(), problem._parameter_vector()
+    xv, pv, _ = random_point(problem, parameters, 12)
+
+    def value(expression):
+        return ca.Function("value", [x, p], [problem._expand(ca.densify(expression))[0]])(xv, pv).full()
+
+    m = terms_module._muscle_expressions(problem, "metabolic")
+    power, basal, speed = value(m.metabolic_power), value(m.basal_power).item(), value(problem.speed_parameter).item()
+    mass = problem.model.mass
+    reference = mass * terms_module.REFERENCE_NET_POWER / power.shape[0]
+    for exponent in (1.0, 2.0, 2.5):
+        expected = (basal + np.mean(np.sum(reference * (power / reference) ** exponent, axis=0))) / (mass * speed)
+        assert value(MetabolicCost(exponent).expression(problem)).item() == pytest.approx(expected, rel=1e-12)
+    squared = value(MetabolicCost(2.0).expression(problem)).item() * mass * speed - basal
+    bound = np.mean(np.sum(power, axis=0) ** 2) / (power.shape[0] * reference)
+    assert squared >= bound * (1 - 1e-12) and squared > 1.01 * bound  # the random point's powers are uneven
+
+
+@pytest.mark.parametrize("value", [0.5, 3.5, True, "2"])
+def test_metabolic_exponent_out_of_range_is_refused(value):
+    with pytest.raises(InputError) as caught:
+        PredictSettings.for_muscles(metabolic_exponent=value)
+    assert caught.value.field == "settings.metabolic_exponent" and "1-3" in str(caught.value)
 
 
 def test_design_objective_muscle_terms_on_the_nlp(small_problem):
@@ -265,6 +297,20 @@ def test_the_shipped_muscle_study_has_the_muscle_defaults():
     assert set(MUSCLE_DEFAULTS) <= set(type(config.gait).model_fields)
     default = default_config()
     assert default.model.actuation == "torques" and predict_settings(default.gait) == PredictSettings()
+
+
+def test_the_metabolic_exponent_of_a_study_reaches_the_prediction_and_is_checked():
+    from walkassist.study.config import ConfigError, config_hash, muscle_config, muscle_config_text, parse_config
+    from walkassist.study.pipeline import predict_settings
+
+    text = muscle_config_text().replace("metabolic_exponent = 1.0", "metabolic_exponent = 2")
+    squared = parse_config(text)
+    assert predict_settings(squared.gait) == PredictSettings.for_muscles(metabolic_exponent=2.0)
+    assert config_hash(squared) != config_hash(muscle_config())
+    without = parse_config(text.replace("metabolic_exponent = 2", ""))
+    assert config_hash(without) == config_hash(muscle_config())  # the default a file without the key means
+    with pytest.raises(ConfigError, match=r"gait\.metabolic_exponent = 4.*1-3"):
+        parse_config(text.replace("metabolic_exponent = 2", "metabolic_exponent = 4"))
 
 
 def test_the_muscle_device_experiments_predict_with_the_muscle_defaults():

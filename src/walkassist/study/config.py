@@ -5,7 +5,7 @@ the setup of Guzelbulut, Shimono & Suzuki (2023). Every key is required, so a st
 self-describing; the only optional keys are the ``[model.contact]`` overrides of the contact law and
 the keys of :data:`HASH_NEUTRAL_DEFAULTS` (added later, each with the default that a file written
 before them means): the keys of the muscle-driven body (``[model] actuation``, ``[gait]
-objective``, ``activation_weight``, ``muscle_rate_weight``), whose defaults are the paper's
+objective``, ``activation_weight``, ``muscle_rate_weight``, ``metabolic_exponent``), whose defaults are the paper's
 torque-driven body, those of the design over the gait optima, and ``[placement] resolution``
 (step 1's cells per u axis, default that of :func:`walkassist.optimize.optimize_placement`). ``muscles.toml`` (``walkassist
 config --show --muscles``) is the same study on the muscle-driven body with the metabolic
@@ -190,6 +190,9 @@ class GaitConfig(ConfigSection):
     muscle_rate_weight: float = Field(1e-3, ge=0.0, le=1e6,
                                       description="a number >= 0 (activation and tendon-force rates; muscles only); "
                                                   "optional")
+    metabolic_exponent: float = Field(1.0, ge=1.0, le=3.0,
+                                      description="a number in 1-3 (each unit's metabolic power to this power in the "
+                                                  "metabolic objective; 1 = the cost of transport); optional")
     optima_margin_pct: float = Field(DEFAULT_OPTIMA_MARGIN_PCT, ge=0.0, le=100.0,
                                      description="a number in 0-100 (% of the best J: the gait optima the design "
                                                  "spread keeps; 0 = only the best)")
@@ -463,7 +466,7 @@ def muscle_config() -> StudyConfig:
 #: value they are left out of :func:`config_hash`, so such a file keeps its hash.
 HASH_NEUTRAL_DEFAULTS = {"model": {"actuation": "torques"},
                          "gait": {"objective": "eq2", "activation_weight": 1.0, "muscle_rate_weight": 1e-3,
-                                  "optima_margin_pct": DEFAULT_OPTIMA_MARGIN_PCT, "restarts": 0},
+                                  "metabolic_exponent": 1.0, "optima_margin_pct": DEFAULT_OPTIMA_MARGIN_PCT, "restarts": 0},
                          "placement": {"resolution": DEFAULT_RESOLUTION}}
 #: The ``[gait]`` keys of the design over the gait optima (walkassist.study.spread).
 SPREAD_GAIT_KEYS = ("optima_margin_pct", "restarts")

@@ -319,19 +319,52 @@ class MuscleRates(CostTerm):
 
 class MetabolicCost:
     """Metabolic energy per distance per unit body mass, J/(kg m) (the gross cost of transport,
-    basal rate included), the main term of the metabolic objective.
+    basal rate included), the main term of the metabolic objective; with ``exponent > 1`` each
+    unit's power enters raised to it, as in PredSim's objective (``S.weights.E_exp = 2``, Falisse
+    et al. 2019, J R Soc Interface 16:20190402).
+
+    Parameters
+    ----------
+    exponent : float
+        ``p``, 1-3: 1 is the cost of transport itself; above 1 a unit's power counts more, the more
+        it exceeds the even share ``P_ref``, so peaks in time and across units cost more.
 
     Notes
     -----
-    ``CoT = (1/(m v)) (P_basal + (1/N) sum_{k<N} sum_m P_mk)``: by symmetry the last node's power
-    is the first's, so the trapezoidal mean over the half cycle is the plain mean over nodes
-    ``0..N-1``, and over a full cycle it is the same; the distance per time is the speed ``v``.
+    ``J = (1/(m v)) (P_basal + (1/N) sum_{k<N} sum_u P_ref (P_uk / P_ref)^p)`` with ``P_ref =
+    m P_walk / n_units``, ``P_walk`` = :data:`REFERENCE_NET_POWER` (W/kg, the net metabolic power of
+    walking at about 1.3 m/s), so that ``J`` is the cost of transport for ``p = 1`` or whenever
+    every unit spends the even share. By symmetry the last node's power is the first's, so the
+    trapezoidal mean over the half cycle is the plain mean over nodes ``0..N-1``, and over a full
+    cycle it is the same; the distance per time is the speed ``v``.
     """
+
+    def __init__(self, exponent: float = 1.0):
+        self.exponent = check_metabolic_exponent(exponent, "exponent")
 
     def expression(self, problem) -> ca.SX:
         m = _muscle_expressions(problem, "metabolic")
-        mean = m.basal_power + ca.sum2(ca.sum1(m.metabolic_power)) / m.metabolic_power.shape[1]
+        power = m.metabolic_power
+        if self.exponent != 1.0:
+            reference = problem.model.mass * REFERENCE_NET_POWER / power.shape[0]
+            power = reference * (power / reference) ** self.exponent
+        mean = m.basal_power + ca.sum2(ca.sum1(power)) / power.shape[1]
         return mean / (problem.model.mass * problem.speed_parameter)
+
+
+#: ``P_walk`` of :class:`MetabolicCost`: the net metabolic power of walking at about 1.3 m/s, W/kg
+#: (Ralston 1958's relation, 4.27 W/kg gross, less the basal 1.2 W/kg).
+REFERENCE_NET_POWER = 3.0
+#: Allowed exponents of :class:`MetabolicCost` (PredSim's default is 2).
+METABOLIC_EXPONENT_RANGE = (1.0, 3.0)
+
+
+def check_metabolic_exponent(value, field: str) -> float:
+    """``value`` as the metabolic cost's exponent, or :class:`InputError` naming ``field``."""
+    low, high = METABOLIC_EXPONENT_RANGE
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not low <= value <= high:
+        raise InputError(field, value, f"a number in {low:g}-{high:g} (1 = the cost of transport)")
+    return float(value)
 
 
 def upright_posture(problem, *, trunk: bool = True, head: bool = True, lean: float = 0.0):

@@ -218,6 +218,8 @@ def settings_record(settings: PredictSettings, actuation: str = "torques") -> di
               "min_support_BW": settings.collocation.min_support, "tolerance": settings.collocation.tolerance,
               **{name: getattr(settings, name) for name, default in PRIOR_OPTION_DEFAULTS.items()
                  if getattr(settings, name) != default}}
+    if settings.metabolic_exponent != 1.0:
+        record["metabolic_exponent"] = settings.metabolic_exponent
     if not settings.design_objective.is_paper:
         record["design_objective"] = settings.design_objective.records()
     return record
@@ -301,7 +303,8 @@ def prediction_objective(problem: HalfCycleProblem, settings: PredictSettings, p
     if not settings.design_objective.is_paper:
         main, problem.design_objective_terms = objective_main_term(problem, settings.design_objective)
     else:
-        main = (MetabolicCost() if settings.objective == "metabolic" else PositivePower()).expression(problem)
+        main = (MetabolicCost(settings.metabolic_exponent) if settings.objective == "metabolic"
+                else PositivePower()).expression(problem)
     quadratic, residuals = least_squares_parts(problem, settings.terms(prior, problem.actuation.name))
     objective = problem.least_squares_objective(main + quadratic, residuals)
     return problem, objective, quadratic + ca.sumsqr(residuals)

@@ -21,6 +21,7 @@ from ..nlp.terms import (
     MuscleRates,
     SupportRate,
     TorqueRate,
+    check_metabolic_exponent,
 )
 
 #: The objectives of prediction: paper Eq. 2 (total positive joint power of the net joint
@@ -84,6 +85,9 @@ class PredictSettings:
     muscle_rate_weight : float
         ``w_rate``: weight of the mean squared activation and tendon-force rates, in units of
         100 1/s (muscle-driven bodies only).
+    metabolic_exponent : float
+        Exponent of each unit's metabolic power in the ``"metabolic"`` objective, 1-3
+        (:class:`~..nlp.terms.MetabolicCost`; 1 = the cost of transport, PredSim uses 2).
 
     The muscle-driven body's recommended weights are :data:`MUSCLE_DEFAULTS`
     (:meth:`for_muscles`).
@@ -104,6 +108,7 @@ class PredictSettings:
     design_objective: Objective = field(default_factory=Objective)
     activation_weight: float = 1.0
     muscle_rate_weight: float = 1e-3
+    metabolic_exponent: float = 1.0
 
     @classmethod
     def for_muscles(cls, **fields) -> "PredictSettings":
@@ -122,6 +127,8 @@ class PredictSettings:
                 raise InputError(f"settings.{name}", value, f"a number in -{limit:g} to {limit:g} deg")
         if self.prior_ankle_zero not in PRIOR_ANKLE_ZEROS:
             raise InputError("settings.prior_ankle_zero", self.prior_ankle_zero, f"one of {PRIOR_ANKLE_ZEROS}")
+        object.__setattr__(self, "metabolic_exponent",
+                           check_metabolic_exponent(self.metabolic_exponent, "settings.metabolic_exponent"))
         if self.objective not in OBJECTIVES:
             raise InputError("settings.objective", self.objective, f"one of {', '.join(OBJECTIVES)}")
         if self.objective != "eq2" and not self.design_objective.is_paper:
