@@ -1,7 +1,7 @@
 """Muscle-driven metabolic-optimal gaits at the paper's speeds against people: kinetics, metabolic cost, EMG timing.
 
 Run: ``python benchmarks/check_muscle_gait.py [--speeds 0.9 1.1 1.3 1.5] [--prior-weight 100]
-[--nodes 50] [--no-toes] [--toe-tip 0.95] [--metabolic-exponent 1] [--out DIR] [--figure FILE.png] [--json FILE]``; ``--gaits DIR ...`` scores saved
+[--nodes 50] [--no-toes] [--toe-tip 0.95] [--metabolic-exponent 1] [--achilles-stiffness 17.5] [--out DIR] [--figure FILE.png] [--json FILE]``; ``--gaits DIR ...`` scores saved
 gait folders (e.g. a sweep's unassisted gaits) instead of predicting.
 
 Every speed is predicted as ``walkassist gait --actuation muscles`` does (``predict`` from the two
@@ -12,7 +12,8 @@ and saved under ``--out``. Printed:
    workers, user + system -- and the regularization's share of the objective) and the motion
    validation against Bovi et al. (2011) (``walkassist.gait.validate``);
 2. kinetic realism against Bovi's means at the speed: hip moment r, knee power r, ankle moment r,
-   ankle power r, stance % (targets >= 0.90, >= 0.60, >= 0.95, >= 0.90, within 3 points);
+   ankle power r, stance % (targets >= 0.90, >= 0.60, >= 0.95, >= 0.90, within 3 points), and the
+   positive work of each joint (both legs, per unit time, W/kg) against Bovi's per-subject means;
 3. metabolic cost: gross and net metabolic power (W/kg) and cost of transport (J/(kg m)) beside
    Ralston (1958)'s measured relation for level walking, ``E = 29 + 0.0053 v^2`` cal/(kg min)
    with ``v`` in m/min (Ralston HJ, Energy-speed relation and optimal speed during level walking,
@@ -28,6 +29,7 @@ and saved under ``--out``. Printed:
 """
 
 import argparse
+import functools
 import json
 import resource
 import sys
@@ -36,11 +38,15 @@ from pathlib import Path
 
 import numpy as np
 
+import walkassist.model.human as human_module
 from walkassist import HumanModel
-from walkassist.model import ContactParameters
-from walkassist.model.human import TOE_MODEL_CONTACT_POINTS
 from walkassist.errors import SolverError
 from walkassist.gait import CollocationSettings, Gait, PredictSettings, predict, validate
+from walkassist.gait.data.reference import reference_at
+from walkassist.model import JOINT_NAMES, ContactParameters
+from walkassist.model.human import TOE_MODEL_CONTACT_POINTS
+from walkassist.model.muscles import MuscleActuation, MuscleSettings
+from walkassist.model.power import positive_power
 
 PAPER_SPEEDS = (0.9, 1.1, 1.3, 1.5)
 #: Ralston (1958): gross metabolic power ``a + b v^2``, W/kg, v in m/s (29 cal/(kg min) and
@@ -70,6 +76,15 @@ def ralston_power(speed: float) -> float:
 def in_window(percent: np.ndarray, window) -> np.ndarray:
     start, end = window
     return (percent >= start) & (percent <= end) if start <= end else (percent >= start) | (percent <= end)
+
+
+def joint_positive_power(gait: Gait) -> dict:
+    """Per joint kind: ``(ours, Bovi's)`` positive work of both legs per unit time, W/kg (the
+    validation's ``P+`` split by joint; Bovi's from the per-subject positive work per stride)."""
+    per_joint = dict(zip(JOINT_NAMES, positive_power(gait.time, gait.powers)))
+    reference = reference_at(gait.speed, gait.model.height)
+    return {joint: (sum(v for name, v in per_joint.items() if name.startswith(joint)) / gait.model.mass,
+                    2.0 * reference.positive_work[joint] / reference.stride_time) for joint in ("hip", "knee", "ankle")}
 
 
 def timing(gait: Gait) -> dict:
@@ -124,6 +139,9 @@ def main():
     parser.add_argument("--prior-weight", type=float, default=None,
                         help="tracking_weight (default: PredictSettings.for_muscles()'s)")
     parser.add_argument("--nodes", type=int, default=50)
+    parser.add_argument("--achilles-stiffness", type=float, default=None, metavar="KT",
+                        help="MuscleSettings.achilles_tendon_stiffness (default 17.5); given to every "
+                             "muscle-driven body of this process as tendon_experiments.py does")
     parser.add_argument("--metabolic-exponent", type=float, default=None, metavar="P",
                         help="PredictSettings.metabolic_exponent (default: for_muscles()'s)")
     parser.add_argument("--processes", type=int, default=2)
@@ -149,10 +167,15 @@ def main():
     if args.toe_tip is not None:
         contact = ContactParameters(points=tuple((name, args.toe_tip if name == "tip" else fraction)
                                                  for name, fraction in TOE_MODEL_CONTACT_POINTS))
+    if args.achilles_stiffness is not None:
+        muscle_settings = MuscleSettings(achilles_tendon_stiffness=args.achilles_stiffness)
+        human_module.MuscleActuation = functools.partial(MuscleActuation, settings=muscle_settings)
     model = HumanModel(actuation="muscles", toes=args.toes, contact=contact)
     points = ", ".join(f"{name} {fraction:g}" for name, fraction in model.contact.points)
     print(f"muscle-driven metabolic gaits: 1.70 m, 70 kg, {'with' if model.toes else 'without'} toes "
-          f"(contact points {points}), nodes {args.nodes}, prior weight {settings.tracking_weight:g}")
+          f"(contact points {points}), nodes {args.nodes}, prior weight {settings.tracking_weight:g}, "
+          f"Achilles kT {model.muscles.settings.achilles_tendon_stiffness:g}, "
+          f"metabolic exponent {settings.metabolic_exponent:g}")
     gaits, rows = {}, {}
     saved = {} if args.gaits is None else {gait.speed: gait for gait in map(Gait.load, args.gaits)}
     for speed in sorted(saved) if saved else args.speeds:
@@ -181,6 +204,7 @@ def main():
                        "stance_reference_percent": metrics["stance_percent"].reference,
                        **power, "ralston_W_per_kg": ralston_power(speed),
                        "ralston_cost_of_transport_J_per_kg_m": ralston_power(speed) / speed,
+                       "positive_power_W_per_kg": joint_positive_power(gait),
                        "timing": timing(gait)}
     print("\n1. convergence and motion validation")
     print(f"{'speed':>6} {'status':>16} {'iter':>5} {'IPOPT s':>8} {'wall s':>7} {'CPU s':>7} {'reg.':>5}  validation")
@@ -202,6 +226,11 @@ def main():
         print(f"{v:6.2f} {k['hip_moment_correlation']:8.3f} {k['knee_power_correlation']:9.3f} "
               f"{k['ankle_moment_correlation']:10.3f} {k['ankle_power_correlation']:10.3f} {r['stance_percent']:9.1f} "
               f"{r['stance_reference_percent']:7.1f}")
+    print("positive work of both legs per unit time, W/kg (Bovi's per-subject means), change %")
+    for v, r in solved.items():
+        parts = (f"{joint} {ours:.3f} ({bovi:.3f}) {100.0 * (ours / bovi - 1.0):+.0f} %"
+                 for joint, (ours, bovi) in r["positive_power_W_per_kg"].items())
+        print(f"{v:6.2f}  " + ", ".join(parts))
     print("\n3. metabolic cost against Ralston (1958), gross (basal rate included)")
     print(f"{'speed':>6} {'P W/kg':>7} {'net P':>6} {'Ralston P':>10} {'diff %':>7} {'CoT J/kg/m':>11} {'net CoT':>8} "
           f"{'Ralston CoT':>12}")
