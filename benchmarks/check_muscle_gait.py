@@ -1,7 +1,7 @@
 """Muscle-driven metabolic-optimal gaits at the paper's speeds against people: kinetics, metabolic cost, EMG timing.
 
 Run: ``python benchmarks/check_muscle_gait.py [--speeds 0.9 1.1 1.3 1.5] [--prior-weight 100]
-[--nodes 50] [--no-toes] [--toe-tip 0.95] [--metabolic-exponent 1] [--achilles-stiffness 17.5] [--out DIR] [--figure FILE.png] [--json FILE]``; ``--gaits DIR ...`` scores saved
+[--nodes 50] [--no-toes] [--toe-tip 1.0] [--metabolic-exponent 1] [--achilles-stiffness 35] [--out DIR] [--figure FILE.png] [--json FILE]``; ``--gaits DIR ...`` scores saved
 gait folders (e.g. a sweep's unassisted gaits) instead of predicting.
 
 Every speed is predicted as ``walkassist gait --actuation muscles`` does (``predict`` from the two
@@ -140,9 +140,9 @@ def main():
                         help="tracking_weight (default: PredictSettings.for_muscles()'s)")
     parser.add_argument("--nodes", type=int, default=50)
     parser.add_argument("--achilles-stiffness", type=float, default=None, metavar="KT",
-                        help="MuscleSettings.achilles_tendon_stiffness (default 17.5); given to every "
+                        help="MuscleSettings.achilles_tendon_stiffness (default 35); given to every "
                              "muscle-driven body of this process as tendon_experiments.py does")
-    parser.add_argument("--metabolic-exponent", type=float, default=None, metavar="P",
+    parser.add_argument("--metabolic-exponent", type=int, default=None, metavar="P",
                         help="PredictSettings.metabolic_exponent (default: for_muscles()'s)")
     parser.add_argument("--processes", type=int, default=2)
     parser.add_argument("--toes", action=argparse.BooleanOptionalAction, default=None,

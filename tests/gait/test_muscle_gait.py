@@ -171,7 +171,7 @@ def test_the_muscle_nlp_hessian_equals_casadis(small_problem):
                                atol=1e-12 * np.abs(expected).max())
 
 
-@pytest.mark.parametrize("exponent", [1.0, 2.0])
+@pytest.mark.parametrize("exponent", [1, 2])
 def test_metabolic_cost_gradient_equals_finite_differences(small_problem, exponent):
     problem, _, parameters = small_problem
     cost = MetabolicCost(exponent).expression(problem)
@@ -206,7 +206,7 @@ def test_metabolic_cost_exponent_weighs_each_units_power(small_problem):
     power, basal, speed = value(m.metabolic_power), value(m.basal_power).item(), value(problem.speed_parameter).item()
     mass = problem.model.mass
     reference = mass * terms_module.REFERENCE_NET_POWER / power.shape[0]
-    for exponent in (1.0, 2.0, 2.5):
+    for exponent in (1, 2, 3):
         expected = (basal + np.mean(np.sum(reference * (power / reference) ** exponent, axis=0))) / (mass * speed)
         assert value(MetabolicCost(exponent).expression(problem)).item() == pytest.approx(expected, rel=1e-12)
     squared = value(MetabolicCost(2.0).expression(problem)).item() * mass * speed - basal
@@ -214,11 +214,11 @@ def test_metabolic_cost_exponent_weighs_each_units_power(small_problem):
     assert squared >= bound * (1 - 1e-12) and squared > 1.01 * bound  # the random point's powers are uneven
 
 
-@pytest.mark.parametrize("value", [0.5, 3.5, True, "2"])
+@pytest.mark.parametrize("value", [0, 1.5, 4, True, "2"])
 def test_metabolic_exponent_out_of_range_is_refused(value):
     with pytest.raises(InputError) as caught:
         PredictSettings.for_muscles(metabolic_exponent=value)
-    assert caught.value.field == "settings.metabolic_exponent" and "1-3" in str(caught.value)
+    assert caught.value.field == "settings.metabolic_exponent" and "1, 2 or 3" in str(caught.value)
 
 
 def test_design_objective_muscle_terms_on_the_nlp(small_problem):
@@ -303,13 +303,13 @@ def test_the_metabolic_exponent_of_a_study_reaches_the_prediction_and_is_checked
     from walkassist.study.config import ConfigError, config_hash, muscle_config, muscle_config_text, parse_config
     from walkassist.study.pipeline import predict_settings
 
-    text = muscle_config_text().replace("metabolic_exponent = 1.0", "metabolic_exponent = 2")
+    text = muscle_config_text().replace("metabolic_exponent = 1", "metabolic_exponent = 2")
     squared = parse_config(text)
-    assert predict_settings(squared.gait) == PredictSettings.for_muscles(metabolic_exponent=2.0)
+    assert predict_settings(squared.gait) == PredictSettings.for_muscles(metabolic_exponent=2)
     assert config_hash(squared) != config_hash(muscle_config())
     without = parse_config(text.replace("metabolic_exponent = 2", ""))
     assert config_hash(without) == config_hash(muscle_config())  # the default a file without the key means
-    with pytest.raises(ConfigError, match=r"gait\.metabolic_exponent = 4.*1-3"):
+    with pytest.raises(ConfigError, match=r"gait\.metabolic_exponent = 4.*1, 2 or 3"):
         parse_config(text.replace("metabolic_exponent = 2", "metabolic_exponent = 4"))
 
 

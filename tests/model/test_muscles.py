@@ -330,7 +330,9 @@ def test_parameters_follow_the_model_file_and_the_length_rule():
         assert ratio == pytest.approx(m["optimal_fiber_length_m"] / m["length_at_default_pose_m"], rel=1e-14)
         # the polynomials reproduce OpenSim's default-pose length within the fit tolerance
         assert default[i] == pytest.approx(actuation.geometry.default_pose_lengths[p.kind], abs=1e-3)
-    assert {p.kind: p.tendon_stiffness for p in actuation.parameters[:9]} == {
+    assert {p.kind: p.tendon_stiffness for p in actuation.parameters[:9]} == dict.fromkeys(MUSCLE_NAMES, 35.0)
+    softer = MuscleActuation(HumanModel(actuation="muscles"), settings=MuscleSettings(achilles_tendon_stiffness=17.5))
+    assert {p.kind: p.tendon_stiffness for p in softer.parameters[:9]} == {
         k: 17.5 if k in ("gastroc", "soleus") else 35.0 for k in MUSCLE_NAMES}
 
 

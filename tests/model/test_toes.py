@@ -82,7 +82,7 @@ def test_contact_points_beyond_the_joint_ride_on_the_toes(toes):
     tip = toes.point_kinematics("toes_r", dict((n, p) for s, n, p in toes.contact_points if s == "r")["tip"], q)[0]
     heel = toes.point_kinematics("foot_r", toes.landmarks["foot_r"]["heel"], q)[0]
     length = toes.anthropometry.foot.length
-    np.testing.assert_allclose(tip - heel, [[0.95 * length, 0.0]], atol=1e-15)
+    np.testing.assert_allclose(tip - heel, [[1.0 * length, 0.0]], atol=1e-15)
 
 
 @pytest.mark.parametrize("field, value", [("toes", "yes"), ("mtp_stiffness", -1.0), ("mtp_damping", 50.0)])
@@ -193,7 +193,7 @@ def test_the_configuration_builds_the_toe_model_with_its_contact_points():
     data = default_config().model_dump()
     data["model"]["toes"] = True
     model = validate_config(data).model.human_model()
-    assert model.toes and model.contact.points == (("heel", 0.0), ("toe", 0.7), ("tip", 0.95))
+    assert model.toes and model.contact.points == (("heel", 0.0), ("toe", 0.7), ("tip", 1.0))
     data["model"]["toes"] = "maybe"
     with pytest.raises(ConfigError, match="model.toes"):
         validate_config(data)

@@ -41,8 +41,10 @@ TOES_MASS_FRACTION = 0.15
 MTP_STIFFNESS = 25.0
 MTP_DAMPING = 2.0
 #: Contact points of the toe model: heel, the ball under the metatarsophalangeal joint (on the
-#: foot) and a point near the tip of the toes (on the toes).
-TOE_MODEL_CONTACT_POINTS = (("heel", 0.0), ("toe", MTP_FRACTION), ("tip", 0.95))
+#: foot) and the tip of the toes (on the toes; 1.0 of the foot length since 2026-12-24, 0.95
+#: before: with the longer roll-over the muscle-driven gaits' stance is within 3 points of
+#: people's at 0.9-1.5 m/s, docs/muscles.md, "The toes' tip and the Achilles tendon").
+TOE_MODEL_CONTACT_POINTS = (("heel", 0.0), ("toe", MTP_FRACTION), ("tip", 1.0))
 #: Axis sign of each joint coordinate, OpenSim gait-model conventions: hip flexion, lumbar
 #: extension and ankle dorsiflexion positive; knee_angle negative in flexion (rotation about +z,
 #: as in OpenSim's gait2392 and gait10dof18musc); neck_flexion about -z so that flexion is positive.

@@ -190,9 +190,9 @@ class GaitConfig(ConfigSection):
     muscle_rate_weight: float = Field(1e-3, ge=0.0, le=1e6,
                                       description="a number >= 0 (activation and tendon-force rates; muscles only); "
                                                   "optional")
-    metabolic_exponent: float = Field(1.0, ge=1.0, le=3.0,
-                                      description="a number in 1-3 (each unit's metabolic power to this power in the "
-                                                  "metabolic objective; 1 = the cost of transport); optional")
+    metabolic_exponent: int = Field(1, ge=1, le=3,
+                                    description="1, 2 or 3 (each unit's metabolic power to this power in the "
+                                                "metabolic objective; 1 = the cost of transport); optional")
     optima_margin_pct: float = Field(DEFAULT_OPTIMA_MARGIN_PCT, ge=0.0, le=100.0,
                                      description="a number in 0-100 (% of the best J: the gait optima the design "
                                                  "spread keeps; 0 = only the best)")
@@ -466,7 +466,7 @@ def muscle_config() -> StudyConfig:
 #: value they are left out of :func:`config_hash`, so such a file keeps its hash.
 HASH_NEUTRAL_DEFAULTS = {"model": {"actuation": "torques"},
                          "gait": {"objective": "eq2", "activation_weight": 1.0, "muscle_rate_weight": 1e-3,
-                                  "metabolic_exponent": 1.0, "optima_margin_pct": DEFAULT_OPTIMA_MARGIN_PCT, "restarts": 0},
+                                  "metabolic_exponent": 1, "optima_margin_pct": DEFAULT_OPTIMA_MARGIN_PCT, "restarts": 0},
                          "placement": {"resolution": DEFAULT_RESOLUTION}}
 #: The ``[gait]`` keys of the design over the gait optima (walkassist.study.spread).
 SPREAD_GAIT_KEYS = ("optima_margin_pct", "restarts")

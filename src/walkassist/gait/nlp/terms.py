@@ -325,8 +325,9 @@ class MetabolicCost:
 
     Parameters
     ----------
-    exponent : float
-        ``p``, 1-3: 1 is the cost of transport itself; above 1 a unit's power counts more, the more
+    exponent : int
+        ``p``: 1, 2 or 3 (whole, so that the term stays defined where an iterate's smoothed power
+        dips below zero); 1 is the cost of transport itself; above 1 a unit's power counts more, the more
         it exceeds the even share ``P_ref``, so peaks in time and across units cost more.
 
     Notes
@@ -339,13 +340,13 @@ class MetabolicCost:
     cycle it is the same; the distance per time is the speed ``v``.
     """
 
-    def __init__(self, exponent: float = 1.0):
+    def __init__(self, exponent: int = 1):
         self.exponent = check_metabolic_exponent(exponent, "exponent")
 
     def expression(self, problem) -> ca.SX:
         m = _muscle_expressions(problem, "metabolic")
         power = m.metabolic_power
-        if self.exponent != 1.0:
+        if self.exponent != 1:
             reference = problem.model.mass * REFERENCE_NET_POWER / power.shape[0]
             power = reference * (power / reference) ** self.exponent
         mean = m.basal_power + ca.sum2(ca.sum1(power)) / power.shape[1]
@@ -356,15 +357,14 @@ class MetabolicCost:
 #: (Ralston 1958's relation, 4.27 W/kg gross, less the basal 1.2 W/kg).
 REFERENCE_NET_POWER = 3.0
 #: Allowed exponents of :class:`MetabolicCost` (PredSim's default is 2).
-METABOLIC_EXPONENT_RANGE = (1.0, 3.0)
+METABOLIC_EXPONENTS = (1, 2, 3)
 
 
-def check_metabolic_exponent(value, field: str) -> float:
+def check_metabolic_exponent(value, field: str) -> int:
     """``value`` as the metabolic cost's exponent, or :class:`InputError` naming ``field``."""
-    low, high = METABOLIC_EXPONENT_RANGE
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not low <= value <= high:
-        raise InputError(field, value, f"a number in {low:g}-{high:g} (1 = the cost of transport)")
-    return float(value)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or value not in METABOLIC_EXPONENTS:
+        raise InputError(field, value, "1, 2 or 3 (1 = the cost of transport)")
+    return int(value)
 
 
 def upright_posture(problem, *, trunk: bool = True, head: bool = True, lean: float = 0.0):

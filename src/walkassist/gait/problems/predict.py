@@ -218,7 +218,7 @@ def settings_record(settings: PredictSettings, actuation: str = "torques") -> di
               "min_support_BW": settings.collocation.min_support, "tolerance": settings.collocation.tolerance,
               **{name: getattr(settings, name) for name, default in PRIOR_OPTION_DEFAULTS.items()
                  if getattr(settings, name) != default}}
-    if settings.metabolic_exponent != 1.0:
+    if settings.metabolic_exponent != 1:
         record["metabolic_exponent"] = settings.metabolic_exponent
     if not settings.design_objective.is_paper:
         record["design_objective"] = settings.design_objective.records()

@@ -85,8 +85,8 @@ class PredictSettings:
     muscle_rate_weight : float
         ``w_rate``: weight of the mean squared activation and tendon-force rates, in units of
         100 1/s (muscle-driven bodies only).
-    metabolic_exponent : float
-        Exponent of each unit's metabolic power in the ``"metabolic"`` objective, 1-3
+    metabolic_exponent : int
+        Exponent of each unit's metabolic power in the ``"metabolic"`` objective, 1, 2 or 3
         (:class:`~..nlp.terms.MetabolicCost`; 1 = the cost of transport, PredSim uses 2).
 
     The muscle-driven body's recommended weights are :data:`MUSCLE_DEFAULTS`
@@ -108,7 +108,7 @@ class PredictSettings:
     design_objective: Objective = field(default_factory=Objective)
     activation_weight: float = 1.0
     muscle_rate_weight: float = 1e-3
-    metabolic_exponent: float = 1.0
+    metabolic_exponent: int = 1
 
     @classmethod
     def for_muscles(cls, **fields) -> "PredictSettings":
