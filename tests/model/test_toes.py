@@ -138,10 +138,13 @@ def test_eq2_counts_the_actuated_joints_only(gait):
 
 @pytest.mark.slow
 def test_the_foot_rolls_over_its_toes_before_it_leaves_the_ground(gait):
-    """In late stance the ball lifts while the toes still carry load, bent upward."""
+    """In late stance the ball lifts while the toes still carry load, bent upward. The stance is
+    the one that starts the cycle (the last frame may already be the next one's heel strike)."""
     ball = gait.contact_forces["r_toe"][:, 1] > CONTACT_THRESHOLD_N
     tip = gait.contact_forces["r_tip"][:, 1] > CONTACT_THRESHOLD_N
-    stance_end = np.flatnonzero(gait.foot_force("r")[:, 1] > CONTACT_THRESHOLD_N).max()
+    loaded = gait.foot_force("r")[:, 1] > CONTACT_THRESHOLD_N
+    assert loaded[0]
+    stance_end = np.flatnonzero(~loaded)[0] - 1
     assert tip[stance_end] and not ball[stance_end]
     mtp = np.degrees(gait.q[stance_end, gait.model.coordinate_names.index("mtp_angle_r")])
     assert 5.0 < mtp < 60.0, mtp
