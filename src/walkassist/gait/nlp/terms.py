@@ -326,9 +326,10 @@ class MetabolicCost:
     Parameters
     ----------
     exponent : int
-        ``p``: 1, 2 or 3 (whole, so that the term stays defined where an iterate's smoothed power
-        dips below zero); 1 is the cost of transport itself; above 1 a unit's power counts more, the more
-        it exceeds the even share ``P_ref``, so peaks in time and across units cost more.
+        ``p``: 1, 2 or 3 (whole, so that the term stays defined where an iterate's smoothed
+        power dips below zero); 1 is the cost of transport itself; above 1 a unit's power counts
+        the more, the more it exceeds the even share ``P_ref``, so peaks in time and across units
+        cost more.
 
     Notes
     -----
