@@ -83,8 +83,8 @@ def joint_positive_power(gait: Gait) -> dict:
     validation's ``P+`` split by joint; Bovi's from the per-subject positive work per stride)."""
     per_joint = dict(zip(JOINT_NAMES, positive_power(gait.time, gait.powers)))
     reference = reference_at(gait.speed, gait.model.height)
-    return {joint: (sum(v for name, v in per_joint.items() if name.startswith(joint)) / gait.model.mass,
-                    2.0 * reference.positive_work[joint] / reference.stride_time) for joint in ("hip", "knee", "ankle")}
+    return {joint: (sum(v for name, v in per_joint.items() if name.startswith(joint)) / gait.model.mass, theirs)
+            for joint, theirs in reference.positive_power.items()}
 
 
 def timing(gait: Gait) -> dict:

@@ -83,6 +83,8 @@ def test_design_figures_are_reproduced():
         assert ref.summed_positive_power == pytest.approx(power, rel=0.02)
         assert ref.cadence == pytest.approx(cadence, rel=0.02)
         assert ref.summed_positive_power == pytest.approx(2 * sum(ref.positive_work.values()) / ref.stride_time)
+        assert sum(ref.positive_power.values()) == pytest.approx(ref.summed_positive_power, rel=1e-14)
+        assert ref.positive_power["ankle"] == pytest.approx(2 * ref.positive_work["ankle"] / ref.stride_time)
 
 
 def test_mean_curve_power_against_a_fine_grid_integral():

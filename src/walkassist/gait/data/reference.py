@@ -274,6 +274,12 @@ class GaitReference:
         return {j: self.parameters[f"{j}_negative_work_J_per_kg"] for j in JOINTS}
 
     @property
+    def positive_power(self) -> dict[str, float]:
+        """Positive work of each of hip, knee, ankle, both legs, per unit time ``2 W_j+ / T``,
+        W/kg: :attr:`summed_positive_power` split by joint."""
+        return {j: 2.0 * w / self.stride_time for j, w in self.positive_work.items()}
+
+    @property
     def summed_positive_power(self) -> float:
         """Positive work of hip, knee and ankle of both legs per unit time, W/kg.
 
