@@ -214,6 +214,13 @@ def test_metabolic_cost_exponent_weighs_each_units_power(small_problem):
     assert squared >= bound * (1 - 1e-12) and squared > 1.01 * bound  # the random point's powers are uneven
 
 
+def test_the_gaits_settings_record_the_metabolic_exponent_only_when_not_one():
+    from walkassist.gait.problems.predict import settings_record
+
+    assert "metabolic_exponent" not in settings_record(PredictSettings.for_muscles(), "muscles")
+    assert settings_record(PredictSettings.for_muscles(metabolic_exponent=2), "muscles")["metabolic_exponent"] == 2
+
+
 @pytest.mark.parametrize("value", [0, 1.5, 4, True, "2"])
 def test_metabolic_exponent_out_of_range_is_refused(value):
     with pytest.raises(InputError) as caught:

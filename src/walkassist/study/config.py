@@ -6,8 +6,8 @@ self-describing; the only optional keys are the ``[model.contact]`` overrides of
 the keys of :data:`HASH_NEUTRAL_DEFAULTS` (added later, each with the default that a file written
 before them means): the keys of the muscle-driven body (``[model] actuation``, ``[gait]
 objective``, ``activation_weight``, ``muscle_rate_weight``, ``metabolic_exponent``), whose
-defaults are the paper's torque-driven body, those of the design over the gait optima, and ``[placement] resolution``
-(step 1's cells per u axis, default that of :func:`walkassist.optimize.optimize_placement`). ``muscles.toml`` (``walkassist
+defaults are the paper's torque-driven body, those of the design over the gait optima, and
+``[placement] resolution`` (step 1's cells per u axis, default that of :func:`walkassist.optimize.optimize_placement`). ``muscles.toml`` (``walkassist
 config --show --muscles``) is the same study on the muscle-driven body with the metabolic
 objective.
 Keys carry their SI unit in the name (``height_m``, ``stiffness_N_per_m``).

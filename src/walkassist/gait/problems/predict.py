@@ -70,7 +70,7 @@ from ..nlp.devices import LOCK_VARIABLES
 from ..nlp.muscles import actuation_of
 from ..nlp.objectives import REFERENCE_PARAMETER, objective_main_term, objective_references
 from ..nlp.terms import MetabolicCost, PositivePower, least_squares_parts, weights_record
-from .settings import FOOT_FLAT_PHASE, PRIOR_OPTION_DEFAULTS, PredictSettings
+from .settings import FOOT_FLAT_PHASE, OPTION_DEFAULTS, PredictSettings
 from .starts import NORMATIVE_STARTS, normative_start, resample, start_label
 from .track import reference_angles, tracked_curves
 
@@ -216,10 +216,8 @@ def settings_record(settings: PredictSettings, actuation: str = "torques") -> di
     record = {"nodes": settings.collocation.nodes, "objective": settings.objective,
               **weights_record(settings.terms(actuation=actuation)),
               "min_support_BW": settings.collocation.min_support, "tolerance": settings.collocation.tolerance,
-              **{name: getattr(settings, name) for name, default in PRIOR_OPTION_DEFAULTS.items()
+              **{name: getattr(settings, name) for name, default in OPTION_DEFAULTS.items()
                  if getattr(settings, name) != default}}
-    if settings.metabolic_exponent != 1:
-        record["metabolic_exponent"] = settings.metabolic_exponent
     if not settings.design_objective.is_paper:
         record["design_objective"] = settings.design_objective.records()
     return record

@@ -157,8 +157,10 @@ MUSCLE_DEFAULTS = {"objective": "metabolic", "tracking_weight": 100.0, "effort_w
                    "acceleration_weight": 1e-3, "torque_rate_weight": 0.0, "load_rate_weight": 0.1,
                    "support_rate_weight": 1.0, "midpoint_weight": 100.0, "activation_weight": 1.0,
                    "muscle_rate_weight": 1e-3}
-#: The prior's options and their defaults (recorded in ``Gait.solver["settings"]`` when not default).
-PRIOR_OPTION_DEFAULTS = {"prior_pelvis_offset_deg": 0.0, "trunk_lean_deg": 0.0, "prior_ankle_zero": "initial_contact"}
+#: Options recorded in ``Gait.solver["settings"]`` only when not at these defaults: the prior's and
+#: the metabolic objective's exponent.
+OPTION_DEFAULTS = {"prior_pelvis_offset_deg": 0.0, "trunk_lean_deg": 0.0, "prior_ankle_zero": "initial_contact",
+                   "metabolic_exponent": 1}
 #: Zeros of the prior's ankle curve (:attr:`PredictSettings.prior_ankle_zero`).
 PRIOR_ANKLE_ZEROS = ("initial_contact", "foot_flat")
 #: Phases (fractions of the cycle) over which the foot is flat for ``prior_ankle_zero = "foot_flat"``.

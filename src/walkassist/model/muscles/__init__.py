@@ -9,7 +9,8 @@ The model (sources and measured accuracy in ``docs/muscles.md``)
 * **Dynamics** (:mod:`.dynamics`): De Groote et al. (2016) with compliant tendons (``kT`` 35,
   the Achilles too; PredSim's softer 17.5 is an option), normalized tendon force as state, its
   derivative as control, the implicit Hill equilibrium as a residual, first-order activation
-  dynamics (15/60 ms) with excitations as controls; identical to OpenSim's DeGrooteFregly2016Muscle.
+  dynamics (15/60 ms) with excitations as controls; identical to OpenSim's
+  DeGrooteFregly2016Muscle.
 * **Geometry** (:mod:`.geometry`): muscle-tendon lengths as polynomials of the crossed joint
   angles fitted to OpenSim on our exported skeleton; moment arms ``-dl/dq``.
 * **Passive joint moments** (:mod:`.passive`) at hip, knee and ankle (exponential limits and

@@ -78,10 +78,10 @@ class MuscleSettings:
         ``kT`` of gastrocnemius and soleus (35 since 2026-12-24, the generic tendon of De Groote et
         al. 2016; 17.5, PredSim's gait1018 setting, before). At the soleus's peak walking force
         (0.46-0.54 ``F_max``) 35 strains the tendon 3.4-3.7 % and 17.5 6.8-7.5 %, against the
-        4.0-4.9 % Kharazi et al. (2021, Sci Rep 11:5830) measured in walking; with the toes' contact at their
-        tip, 35 gave 15 of the 20 kinetic targets with every paper speed's gait passing the motion
-        validation, 25 (4.8 %) a 0.9 m/s gait that fails it (docs/muscles.md, "The toes' tip and
-        the Achilles tendon").
+        4.0-4.9 % Kharazi et al. (2021, Sci Rep 11:5830) measured in walking; with the toes'
+        contact at their tip, 35 gave 15 of the 20 kinetic targets with every paper speed's gait
+        passing the motion validation, 25 (4.8 %) a 0.9 m/s gait that fails it (docs/muscles.md,
+        "The toes' tip and the Achilles tendon").
     fiber_damping : float
         Damping ``beta`` of the fibre, in maximal isometric forces per normalized fibre velocity
         (0.01, PredSim's ``S.misc.dampingCoefficient``).
